@@ -1,0 +1,146 @@
+//! Train one method on the paper's grid football and print a summary.
+//!
+//! ```text
+//! cargo run --release --example grid_football -- --opponents midfielder --method sands \
+//!     --episodes 100000 --seed 1 [--threshold X] [--tau T] [--json]
+//! ```
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+use utree::criterion::Method;
+use utree::experiment::{run, RunConfig, Trained};
+use utree::export;
+use utree_envs::grid::{GridConfig, GridFootball, Opponents};
+
+#[derive(Parser, Debug)]
+#[command(about = "U-Tree / SARSA on the paper's grid football")]
+struct Args {
+    /// static, offender or midfielder
+    #[arg(long, default_value = "midfielder")]
+    opponents: String,
+    /// sarsa, ks, uks, igr, uigr, smgr or sands
+    #[arg(long, default_value = "sands")]
+    method: String,
+    /// Learning episodes (paper: 100000)
+    #[arg(long, default_value_t = 100_000)]
+    episodes: usize,
+    /// Seed
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Split threshold (default: the method's tuned value)
+    #[arg(long)]
+    threshold: Option<f64>,
+    /// Softmax temperature of SANDS/SMGR (default: tuned value)
+    #[arg(long)]
+    tau: Option<f64>,
+    /// Minimum samples before a leaf is evaluated (default 240)
+    #[arg(long)]
+    min_leaf_samples: Option<usize>,
+    /// Write the learned tree as Graphviz DOT to this file
+    #[arg(long)]
+    dot: Option<std::path::PathBuf>,
+    /// Print one JSON object as the last line
+    #[arg(long)]
+    json: bool,
+    /// No progress bar
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+fn real_main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let opponents = Opponents::parse(&args.opponents)?;
+    let method = Method::parse(&args.method)?;
+    let mut env = GridFootball::new(GridConfig::new(opponents))?;
+    let mut cfg = RunConfig::new(method, args.episodes, args.seed);
+    cfg.threshold = args.threshold;
+    cfg.tau = args.tau;
+    if let Some(n) = args.min_leaf_samples {
+        cfg.utree.min_leaf_samples = n;
+    }
+    let pb = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(args.episodes as u64)
+    };
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} episodes ({eta})")
+            .unwrap()
+            .progress_chars("=> "),
+    );
+    pb.set_message(format!("{method} vs {opponents}"));
+    let mut recent = 0u64;
+    let (res, trained) = run(&mut env, &cfg, |ep, st| {
+        recent += st.moves as u64;
+        if (ep + 1) % 1000 == 0 {
+            pb.set_position(ep as u64 + 1);
+            pb.set_message(format!("{method} vs {opponents}: {:.1} moves", recent as f64 / 1000.0));
+            recent = 0;
+        }
+    })?;
+    pb.finish_and_clear();
+
+    let paper_states = GridFootball::with_opponents(opponents).paper_state_count();
+    println!("grid football, {} opponents, {} episodes, seed {}", opponents, res.episodes, res.seed);
+    println!("  method               {}", method);
+    if let Some(t) = res.threshold {
+        println!("  threshold            {t}");
+    }
+    if let Some(t) = res.tau {
+        println!("  tau                  {t}");
+    }
+    println!("  moves (last 10%)     {:.3}", res.moves_last);
+    println!("  goal rate (last 10%) {:.4}", res.goal_rate_last);
+    match &trained {
+        Trained::Sarsa(s) => {
+            println!("  table states         {} (paper count {}), {} visited", s.table_cells(), paper_states, s.visited());
+        }
+        _ => {
+            println!("  leaves               {}", res.leaves);
+            println!("  depth                {}", res.depth);
+            println!("  leaf evaluations     {}", res.evaluations);
+        }
+    }
+    println!("  env steps            {} ({:.2} M steps/s)", res.steps, res.steps as f64 / res.wall_s / 1e6);
+    println!("  wall time            {:.2} s", res.wall_s);
+    if let Some(path) = &args.dot {
+        let dot = match &trained {
+            Trained::Biased(t) => export::to_dot(t.tree()),
+            Trained::Unbiased(t) => export::to_dot(t.tree()),
+            Trained::Sarsa(_) => return Err("--dot needs a tree method".into()),
+        };
+        std::fs::write(path, dot)?;
+        println!("  tree written to      {}", path.display());
+    }
+    if args.json {
+        let leaves = match &trained {
+            Trained::Sarsa(s) => s.table_cells() as usize,
+            _ => res.leaves,
+        };
+        let v = serde_json::json!({
+            "method": method.name(),
+            "opponents": opponents.name(),
+            "episodes": res.episodes,
+            "seed": res.seed,
+            "threshold": res.threshold,
+            "tau": res.tau,
+            "moves_last": res.moves_last,
+            "goal_rate_last": res.goal_rate_last,
+            "leaves": leaves,
+            "visited_states": matches!(trained, Trained::Sarsa(_)).then_some(res.leaves),
+            "depth": res.depth,
+            "evaluations": res.evaluations,
+            "steps": res.steps,
+            "wall_s": res.wall_s,
+        });
+        println!("{v}");
+    }
+    Ok(())
+}

@@ -1,0 +1,118 @@
+//! IGR: Information Gain Ratio (paper eqs. 3-5). The entropy is that of the
+//! sample values `V(T)` of all samples pooled (eq. 3), the values cut into
+//! `bins` equal-width bins over the leaf's value range (**default** 10):
+//!
+//! `IGR = [H(S) - sum_i (m_i/m) H(S_i)] / [-sum_i (m_i/m) log2 (m_i/m)]`
+//!
+//! Running state: each sample's bin is computed once per leaf; moving a
+//! sample left moves one bin count; scoring costs `O(bins)`.
+//! [`Score::statistic`] is the information gain.
+
+use super::{CandidateStats, Criterion, Score};
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// The IGR criterion (UIGR is IGR on the unbiased store).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Igr {
+    /// Number of equal-width value bins, at least 2.
+    pub bins: usize,
+    #[serde(skip)]
+    st: State,
+}
+
+#[derive(Debug, Clone, Default, PartialEq)]
+struct State {
+    bin: Vec<u16>,
+    total: Vec<u32>,
+    left: Vec<u32>,
+    h_parent: f64,
+}
+
+/// Entropy in bits of a histogram with `n` entries.
+fn entropy(counts: impl Iterator<Item = u32>, n: u32) -> f64 {
+    if n == 0 {
+        return 0.0;
+    }
+    let nf = n as f64;
+    let mut h = 0.0;
+    for c in counts {
+        if c > 0 {
+            let p = c as f64 / nf;
+            h -= p * p.log2();
+        }
+    }
+    h
+}
+
+impl Igr {
+    /// IGR with `bins` value bins.
+    pub fn new(bins: usize) -> Result<Self> {
+        if !(2..=u16::MAX as usize).contains(&bins) {
+            return Err(Error::param("igr_bins", bins, "use between 2 and 65535 value bins (default 10)"));
+        }
+        Ok(Igr {
+            bins,
+            st: State::default(),
+        })
+    }
+}
+
+impl Criterion for Igr {
+    fn name(&self) -> &'static str {
+        "igr"
+    }
+
+    fn init(&mut self, _n_actions: usize, _actions: &[u16], values: &[f64]) {
+        let st = &mut self.st;
+        let (lo, hi) = values
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+        let width = hi - lo;
+        st.bin.clear();
+        st.bin.extend(values.iter().map(|&v| {
+            if width > 0.0 {
+                (((v - lo) / width * self.bins as f64) as usize).min(self.bins - 1) as u16
+            } else {
+                0
+            }
+        }));
+        st.total.clear();
+        st.total.resize(self.bins, 0);
+        for &b in &st.bin {
+            st.total[b as usize] += 1;
+        }
+        st.left.clear();
+        st.left.resize(self.bins, 0);
+        st.h_parent = entropy(st.total.iter().copied(), values.len() as u32);
+    }
+
+    fn reset(&mut self) {
+        self.st.left.fill(0);
+    }
+
+    #[inline]
+    fn update(&mut self, j: usize) {
+        self.st.left[self.st.bin[j] as usize] += 1;
+    }
+
+    fn score(&mut self, c: &CandidateStats) -> Option<Score> {
+        let st = &self.st;
+        let (m1, m) = (c.m_left, c.m);
+        let m2 = m - m1;
+        let h1 = entropy(st.left.iter().copied(), m1);
+        let h2 = entropy(st.total.iter().zip(&st.left).map(|(t, l)| t - l), m2);
+        let r1 = m1 as f64 / m as f64;
+        let r2 = 1.0 - r1;
+        let gain = st.h_parent - r1 * h1 - r2 * h2;
+        let split_info = -(r1 * r1.log2() + r2 * r2.log2());
+        if !(split_info > 0.0) {
+            return None;
+        }
+        Some(Score {
+            value: gain / split_info,
+            action: None,
+            statistic: gain,
+        })
+    }
+}

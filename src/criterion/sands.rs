@@ -1,0 +1,101 @@
+//! SANDS, State Abstraction in Nondeterministic Systems (paper eq. 16):
+//!
+//! `SANDS = max_a sum_i rho_i^a (pi_i(a) - pi(a)) Qhat(S_i, a)`
+//!
+//! with `pi = softmax(Qhat(S, .) / tau)` and `pi_i = softmax(Qhat(S_i, .) / tau)`
+//! over the supported actions, `rho_i^a = m_i^a / m^a` (estimators of the
+//! reconstructed section 4.3). The expected gain in return of replacing the
+//! leaf's softmax policy by the children's, judged on the greedy action.
+
+use super::{softmax_supported, CandidateStats, Criterion, Score};
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// The SANDS criterion. `tau`: softmax temperature (**default** 0.1, tuned).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sands {
+    /// Softmax temperature, `> 0`.
+    pub tau: f64,
+    #[serde(skip)]
+    buf: Buf,
+}
+
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct Buf {
+    pub pi: Vec<f64>,
+    pub pi1: Vec<f64>,
+    pub pi2: Vec<f64>,
+}
+
+impl Buf {
+    /// Fill the three softmaxes of a candidate.
+    #[inline]
+    pub fn fill(&mut self, c: &CandidateStats, tau: f64) {
+        let n = c.n_actions();
+        if self.pi.len() != n {
+            self.pi = vec![0.0; n];
+            self.pi1 = vec![0.0; n];
+            self.pi2 = vec![0.0; n];
+        }
+        softmax_supported(|a| c.q_parent(a), c.supported, tau, &mut self.pi);
+        softmax_supported(|a| c.q_left(a), c.supported, tau, &mut self.pi1);
+        softmax_supported(|a| c.q_right(a), c.supported, tau, &mut self.pi2);
+    }
+}
+
+pub(crate) fn check_tau(tau: f64) -> Result<()> {
+    if tau > 0.0 && tau.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::param("tau", tau, "the softmax temperature must be a finite number > 0 (e.g. 0.1)"))
+    }
+}
+
+impl Sands {
+    /// SANDS with temperature `tau`.
+    pub fn new(tau: f64) -> Result<Self> {
+        check_tau(tau)?;
+        Ok(Sands { tau, buf: Buf::default() })
+    }
+
+    /// The per-action SANDS term `sum_i rho_i^a (pi_i(a) - pi(a)) Qhat(S_i, a)`
+    /// of every action (NaN for unsupported ones).
+    pub fn terms(&mut self, c: &CandidateStats) -> Vec<f64> {
+        self.buf.fill(c, self.tau);
+        (0..c.n_actions()).map(|a| self.term(c, a)).collect()
+    }
+
+    #[inline]
+    fn term(&self, c: &CandidateStats, a: usize) -> f64 {
+        if !c.supported[a] {
+            return f64::NAN;
+        }
+        let r1 = c.rho_left(a);
+        let b = &self.buf;
+        r1 * (b.pi1[a] - b.pi[a]) * c.q_left(a) + (1.0 - r1) * (b.pi2[a] - b.pi[a]) * c.q_right(a)
+    }
+}
+
+impl Criterion for Sands {
+    fn name(&self) -> &'static str {
+        "sands"
+    }
+
+    fn score(&mut self, c: &CandidateStats) -> Option<Score> {
+        self.buf.fill(c, self.tau);
+        let mut best: Option<(f64, usize)> = None;
+        for a in 0..c.n_actions() {
+            if c.supported[a] {
+                let t = self.term(c, a);
+                if best.is_none_or(|(v, _)| t > v) {
+                    best = Some((t, a));
+                }
+            }
+        }
+        best.map(|(v, a)| Score {
+            value: v,
+            action: Some(a),
+            statistic: v,
+        })
+    }
+}

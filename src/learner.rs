@@ -1,0 +1,363 @@
+//! Q-values/samples -> criterion -> split: the U-Tree learner. SARSA on the
+//! tree's abstract states during episodes (sampling phase), and after every
+//! episode a processing phase that re-values the samples of the leaves that
+//! changed and splits those whose best candidate beats the threshold.
+
+use crate::config::{check_td, Checked};
+use crate::criterion::Criterion;
+use crate::env::{EnvSpec, Status, Step};
+use crate::error::{Error, Result};
+use crate::policy::{argmax, epsilon_greedy, EpsilonSchedule};
+use crate::rng::Rng;
+use crate::sample::SampleId;
+use crate::split::{Candidate, SplitParams, Splitter};
+use crate::store::SampleStore;
+use crate::train::Agent;
+use crate::tree::{ChildQ, LeafId, Tree, TreeStats};
+use serde::{Deserialize, Serialize};
+
+/// U-Tree hyper-parameters.
+///
+/// Defaults (paper section 5 and the criteria spec): `alpha = 0.1`,
+/// `gamma = 0.95`, epsilon 0.2 decaying by 0.99999 per episode,
+/// `capacity = 360` samples per leaf, `min_leaf_samples = 240`,
+/// `min_side = 3`, `threshold = 0.01` (SANDS' tuned value; set it per
+/// criterion), children copy the parent's Q, a processing phase after every
+/// episode, no cap on thresholds or leaves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UTreeParams {
+    /// Learning rate, in `(0, 1]`.
+    pub alpha: f64,
+    /// Discount, in `[0, 1)`.
+    pub gamma: f64,
+    /// Exploration schedule.
+    pub epsilon: EpsilonSchedule,
+    /// Samples per leaf `k` (the unbiased store keeps `k / |A|` per action).
+    pub capacity: usize,
+    /// A leaf is evaluated only when it holds at least this many samples.
+    pub min_leaf_samples: usize,
+    /// Split when the best candidate's score is strictly above this.
+    pub threshold: f64,
+    /// Splitter settings (`min_side`, threshold cap).
+    pub split: SplitParams,
+    /// Q-values of new children.
+    pub child_q: ChildQ,
+    /// Run the processing phase every this many episodes.
+    pub process_every: usize,
+    /// Stop splitting at this many leaves (`None`: no limit).
+    pub max_leaves: Option<usize>,
+}
+
+impl Default for UTreeParams {
+    fn default() -> Self {
+        UTreeParams {
+            alpha: 0.1,
+            gamma: 0.95,
+            epsilon: EpsilonSchedule::default(),
+            capacity: 360,
+            min_leaf_samples: 240,
+            threshold: 0.01,
+            split: SplitParams::default(),
+            child_q: ChildQ::CopyParent,
+            process_every: 1,
+            max_leaves: None,
+        }
+    }
+}
+
+impl UTreeParams {
+    /// Defaults (see the type's doc).
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Set the split threshold.
+    pub fn threshold(mut self, t: f64) -> Self {
+        self.threshold = t;
+        self
+    }
+    /// Set the learning rate.
+    pub fn alpha(mut self, a: f64) -> Self {
+        self.alpha = a;
+        self
+    }
+    /// Set the discount.
+    pub fn gamma(mut self, g: f64) -> Self {
+        self.gamma = g;
+        self
+    }
+    /// Set the exploration schedule.
+    pub fn epsilon(mut self, e: EpsilonSchedule) -> Self {
+        self.epsilon = e;
+        self
+    }
+    /// Set the leaf capacity.
+    pub fn capacity(mut self, k: usize) -> Self {
+        self.capacity = k;
+        self
+    }
+    /// Set the minimum samples for a leaf evaluation.
+    pub fn min_leaf_samples(mut self, n: usize) -> Self {
+        self.min_leaf_samples = n;
+        self
+    }
+    /// Set `min_side`.
+    pub fn min_side(mut self, n: usize) -> Self {
+        self.split.min_side = n;
+        self
+    }
+    /// Cap the thresholds scored per feature.
+    pub fn max_thresholds(mut self, n: Option<usize>) -> Self {
+        self.split.max_thresholds = n;
+        self
+    }
+    /// Set how children start their Q-values.
+    pub fn child_q(mut self, c: ChildQ) -> Self {
+        self.child_q = c;
+        self
+    }
+    /// Cap the number of leaves.
+    pub fn max_leaves(mut self, n: Option<usize>) -> Self {
+        self.max_leaves = n;
+        self
+    }
+    /// Validate.
+    pub fn check(self) -> Result<Checked<Self>> {
+        check_td(self.alpha, self.gamma)?;
+        self.epsilon.validate()?;
+        if self.capacity < 2 {
+            return Err(Error::param("capacity", self.capacity, "a leaf must hold at least 2 samples (paper: 360)"));
+        }
+        if self.min_leaf_samples > self.capacity {
+            return Err(Error::param(
+                "min_leaf_samples",
+                self.min_leaf_samples,
+                format!("cannot exceed the leaf capacity {} (a leaf would never be evaluated)", self.capacity),
+            ));
+        }
+        if !self.threshold.is_finite() {
+            return Err(Error::param("threshold", self.threshold, "the split threshold must be a finite number"));
+        }
+        if self.split.min_side == 0 {
+            return Err(Error::param("min_side", 0, "use at least 1 sample per side (default 3)"));
+        }
+        if self.split.max_thresholds == Some(0) {
+            return Err(Error::param("max_thresholds", 0, "use None for no cap, or at least 1"));
+        }
+        if self.process_every == 0 {
+            return Err(Error::param("process_every", 0, "run the processing phase at least every episode count >= 1"));
+        }
+        Ok(Checked(self))
+    }
+}
+
+/// Counters of the processing phases.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct ProcessStats {
+    /// Leaf evaluations (split searches).
+    pub evaluations: u64,
+    /// Splits made.
+    pub splits: u64,
+    /// Samples re-valued.
+    pub values: u64,
+}
+
+/// A U-Tree learner, generic over its split criterion `C` and sample store `S`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct UTree<C, S> {
+    params: Checked<UTreeParams>,
+    criterion: C,
+    tree: Tree<S>,
+    eps: f64,
+    episodes: u64,
+    cur_leaf: LeafId,
+    dirty: Vec<LeafId>,
+    stats: ProcessStats,
+    #[serde(skip)]
+    splitter: Splitter,
+    #[serde(skip)]
+    ids: Vec<SampleId>,
+}
+
+impl<C: Criterion, S: SampleStore> UTree<C, S> {
+    /// A one-leaf U-Tree for `spec`.
+    pub fn new(spec: &EnvSpec, params: Checked<UTreeParams>, criterion: C) -> Result<Self> {
+        let tree = Tree::new(spec, params.capacity)?;
+        if S::NAME == "unbiased" && params.capacity < spec.n_actions() {
+            return Err(Error::param(
+                "capacity",
+                params.capacity,
+                format!("the unbiased store needs at least one sample per action ({} actions)", spec.n_actions()),
+            ));
+        }
+        Ok(UTree {
+            eps: params.epsilon.start,
+            params,
+            criterion,
+            tree,
+            episodes: 0,
+            cur_leaf: 0,
+            dirty: Vec::new(),
+            stats: ProcessStats::default(),
+            splitter: Splitter::new(),
+            ids: Vec::new(),
+        })
+    }
+
+    /// The tree.
+    pub fn tree(&self) -> &Tree<S> {
+        &self.tree
+    }
+    /// The parameters.
+    pub fn params(&self) -> &UTreeParams {
+        &self.params
+    }
+    /// The criterion.
+    pub fn criterion(&self) -> &C {
+        &self.criterion
+    }
+    /// Size figures of the tree.
+    pub fn stats(&self) -> TreeStats {
+        self.tree.stats()
+    }
+    /// Processing-phase counters.
+    pub fn process_stats(&self) -> ProcessStats {
+        self.stats
+    }
+    /// Episodes completed.
+    pub fn episodes(&self) -> u64 {
+        self.episodes
+    }
+
+    /// Evaluate one leaf now: re-value its samples and find its best
+    /// candidate (no split is made).
+    pub fn evaluate_leaf(&mut self, leaf: LeafId) -> Option<Candidate> {
+        self.ids.clear();
+        self.tree.leaf(leaf).store.collect_ids(&mut self.ids);
+        let dim = self.tree.spec().n_features();
+        self.splitter.clear(dim);
+        let gamma = self.params.gamma;
+        for &id in &self.ids {
+            let v = self.tree.sample_value(id, gamma);
+            let s = self.tree.samples();
+            self.splitter.push(s.obs(id), s.action(id), v);
+        }
+        self.stats.evaluations += 1;
+        self.stats.values += self.ids.len() as u64;
+        self.splitter.best_split(self.tree.spec(), &self.params.split, &mut self.criterion)
+    }
+
+    /// The processing phase: evaluate every leaf that received samples since
+    /// its last evaluation and holds at least `min_leaf_samples`; split it
+    /// when its best score exceeds the threshold. Returns the splits made.
+    pub fn process(&mut self) -> Result<usize> {
+        let mut pending = std::mem::take(&mut self.dirty);
+        pending.sort_unstable();
+        let mut splits = 0;
+        for &leaf in &pending {
+            if self.tree.leaf(leaf).store.len() < self.params.min_leaf_samples {
+                self.dirty.push(leaf);
+                continue;
+            }
+            self.tree.clear_dirty(leaf);
+            let best = self.evaluate_leaf(leaf);
+            if let Some(c) = best {
+                let room = self.params.max_leaves.is_none_or(|m| self.tree.n_leaves() < m);
+                if c.score.value > self.params.threshold && room {
+                    self.tree.split(leaf, c.feature, c.threshold, c.score.value, self.params.child_q)?;
+                    splits += 1;
+                }
+            }
+        }
+        self.stats.splits += splits as u64;
+        Ok(splits)
+    }
+
+    /// Save as JSON (with a format version).
+    pub fn to_json(&self) -> Result<String>
+    where
+        C: Serialize,
+    {
+        serde_json::to_string(&Saved {
+            format: FORMAT,
+            model: self,
+        })
+        .map_err(|e| Error::Load(e.to_string()))
+    }
+
+    /// Load from [`UTree::to_json`]'s output.
+    pub fn from_json(s: &str) -> Result<Self>
+    where
+        C: for<'de> Deserialize<'de>,
+    {
+        let v: Saved<Self> = serde_json::from_str(s).map_err(|e| Error::Load(format!("not a saved U-Tree: {e}")))?;
+        if v.format != FORMAT {
+            return Err(Error::Load(format!(
+                "saved with format {} but this utree reads format {FORMAT}; re-save it with a matching utree version",
+                v.format
+            )));
+        }
+        let mut m = v.model;
+        m.params = m.params.into_inner().check()?;
+        m.tree.check_invariants().map_err(|e| Error::Load(format!("corrupt tree: {e}")))?;
+        Ok(m)
+    }
+}
+
+const FORMAT: u32 = 1;
+
+#[derive(Serialize, Deserialize)]
+struct Saved<T> {
+    format: u32,
+    model: T,
+}
+
+impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
+    fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
+        self.cur_leaf = self.tree.lookup(obs);
+        epsilon_greedy(self.tree.q(self.cur_leaf), self.eps, rng)
+    }
+
+    fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
+        let leaf = self.cur_leaf;
+        let terminal = step.status == Status::Terminated;
+        let (target, next_node, next_action) = if terminal {
+            (step.reward, 0, 0)
+        } else {
+            let node = self.tree.descend(0, next_obs);
+            let nl = self.tree.leaf_of_node(node);
+            let na = epsilon_greedy(self.tree.q(nl), self.eps, rng);
+            self.cur_leaf = nl;
+            (step.reward + self.params.gamma * self.tree.q(nl)[na], node, na)
+        };
+        if !self.tree.leaf(leaf).dirty {
+            self.dirty.push(leaf);
+        }
+        self.tree
+            .add_sample(leaf, obs, action, step.reward, next_obs, terminal, next_node, rng);
+        let alpha = self.params.alpha;
+        let q = &mut self.tree.q_mut(leaf)[action];
+        *q += alpha * (target - *q);
+        next_action
+    }
+
+    fn end_episode(&mut self, _rng: &mut Rng) -> Result<()> {
+        self.episodes += 1;
+        self.eps = self.params.epsilon.next(self.eps);
+        if self.episodes % self.params.process_every as u64 == 0 {
+            self.process()?;
+        }
+        Ok(())
+    }
+
+    fn greedy_action(&self, obs: &[f64]) -> usize {
+        argmax(self.tree.q(self.tree.lookup(obs)))
+    }
+
+    fn size(&self) -> usize {
+        self.tree.n_leaves()
+    }
+
+    fn epsilon(&self) -> f64 {
+        self.eps
+    }
+}

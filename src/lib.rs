@@ -1,0 +1,82 @@
+//! # utree
+//!
+//! U-Tree automatic state abstraction for reinforcement learning, with the
+//! split criteria of Asadpour, Nili Ahmadabadi and Siegwart (2006): SANDS
+//! and SMGR, the classic KS and IGR, and unbiased (per-action) sampling.
+//!
+//! The data flow, one module per step:
+//!
+//! ```text
+//! env (Env, EnvSpec) -> observation -> tree (lookup) -> leaf (Q-values, store)
+//!     -> sample (V(T), eq. 1) -> criterion (score) -> split (splitter) -> learner
+//! ```
+//!
+//! A minimal run:
+//!
+//! ```
+//! use utree::prelude::*;
+//!
+//! # fn main() -> utree::Result<()> {
+//! // A two-state corridor: walk right to the goal.
+//! struct Corridor { x: i64 }
+//! impl Env for Corridor {
+//!     fn spec(&self) -> &EnvSpec {
+//!         static SPEC: std::sync::OnceLock<EnvSpec> = std::sync::OnceLock::new();
+//!         SPEC.get_or_init(|| EnvSpec {
+//!             name: "corridor".into(),
+//!             features: vec![Feature::discrete("x", 0, 4)],
+//!             actions: vec!["left".into(), "right".into()],
+//!         })
+//!     }
+//!     fn reset(&mut self, _rng: &mut Rng, obs: &mut Vec<f64>) { self.x = 0; obs.push(0.0); }
+//!     fn step(&mut self, a: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
+//!         self.x = (self.x + if a == 1 { 1 } else { -1 }).clamp(0, 4);
+//!         obs.push(self.x as f64);
+//!         let done = self.x == 4;
+//!         Step { reward: if done { 1.0 } else { -0.01 },
+//!                status: if done { Status::Terminated } else { Status::Running } }
+//!     }
+//! }
+//! let mut env = TimeLimit::new(Corridor { x: 0 }, 100);
+//! let params = UTreeParams::new().capacity(60).min_leaf_samples(40).threshold(0.001).check()?;
+//! let mut agent: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), params, Sands::new(0.1)?)?;
+//! let log = train(&mut env, &mut agent, 200, 7, 10, |_, _, _| {})?;
+//! assert_eq!(log.moves.len(), 200);
+//! # Ok(()) }
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod criterion;
+pub mod env;
+pub mod error;
+pub mod experiment;
+pub mod export;
+pub mod learner;
+pub mod policy;
+pub mod rng;
+pub mod sample;
+pub mod sarsa;
+pub mod split;
+pub mod store;
+pub mod train;
+pub mod tree;
+
+pub use error::{Error, Result};
+pub use rng::Rng;
+
+/// The common imports.
+pub mod prelude {
+    pub use crate::config::Checked;
+    pub use crate::criterion::{AnyCriterion, Criterion, Igr, Ks, Method, Sands, Smgr};
+    pub use crate::env::{Env, EnvSpec, Feature, FeatureKind, Status, Step, TimeLimit};
+    pub use crate::learner::{UTree, UTreeParams};
+    pub use crate::policy::EpsilonSchedule;
+    pub use crate::rng::{rng_from_seed, Rng};
+    pub use crate::sarsa::{Sarsa, SarsaParams};
+    pub use crate::store::{BiasedStore, SampleStore, UnbiasedStore};
+    pub use crate::train::{train, Agent, TrainLog};
+    pub use crate::tree::{ChildQ, Tree, TreeStats};
+    pub use crate::{Error, Result};
+}

@@ -1,0 +1,305 @@
+//! The flat baseline: tabular SARSA over a discretised observation, with the
+//! paper's decaying epsilon-greedy schedule.
+//!
+//! Discrete features index the table by value; continuous features are cut
+//! into `bins` uniform bins over their declared bounds (values outside are
+//! clamped to the end bins). The table is dense when it has at most
+//! `dense_limit` cells and a hash map over visited cells otherwise.
+
+use crate::config::{check_td, Checked};
+use crate::env::{EnvSpec, FeatureKind, Status, Step};
+use crate::error::{Error, Result};
+use crate::policy::{epsilon_greedy, EpsilonSchedule};
+use crate::rng::Rng;
+use crate::train::Agent;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+/// SARSA hyper-parameters.
+///
+/// Defaults (paper, section 5): `alpha = 0.1`, `gamma = 0.95`, epsilon from
+/// 0.2 decaying by 0.99999 per episode; `bins = 10` per continuous feature;
+/// `dense_limit = 4_000_000` cells.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SarsaParams {
+    /// Learning rate, in `(0, 1]`.
+    pub alpha: f64,
+    /// Discount, in `[0, 1)`.
+    pub gamma: f64,
+    /// Exploration schedule.
+    pub epsilon: EpsilonSchedule,
+    /// Bins per continuous feature (at least 1).
+    pub bins: usize,
+    /// Largest table, in cells, that is stored densely.
+    pub dense_limit: u64,
+}
+
+impl Default for SarsaParams {
+    fn default() -> Self {
+        SarsaParams {
+            alpha: 0.1,
+            gamma: 0.95,
+            epsilon: EpsilonSchedule::default(),
+            bins: 10,
+            dense_limit: 4_000_000,
+        }
+    }
+}
+
+impl SarsaParams {
+    /// Paper defaults.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Set the learning rate.
+    pub fn alpha(mut self, alpha: f64) -> Self {
+        self.alpha = alpha;
+        self
+    }
+    /// Set the discount.
+    pub fn gamma(mut self, gamma: f64) -> Self {
+        self.gamma = gamma;
+        self
+    }
+    /// Set the exploration schedule.
+    pub fn epsilon(mut self, epsilon: EpsilonSchedule) -> Self {
+        self.epsilon = epsilon;
+        self
+    }
+    /// Set the bins per continuous feature.
+    pub fn bins(mut self, bins: usize) -> Self {
+        self.bins = bins;
+        self
+    }
+    /// Validate.
+    pub fn check(self) -> Result<Checked<Self>> {
+        check_td(self.alpha, self.gamma)?;
+        self.epsilon.validate()?;
+        if self.bins == 0 {
+            return Err(Error::param("bins", self.bins, "use at least one bin per continuous feature"));
+        }
+        Ok(Checked(self))
+    }
+}
+
+/// Maps an observation to a table cell (mixed-radix index).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Discretizer {
+    axes: Vec<Axis>,
+    cells: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+enum Axis {
+    Discrete { min: i64, n: u64 },
+    Continuous { low: f64, width: f64, n: u64 },
+}
+
+impl Discretizer {
+    /// Build from a spec with `bins` bins per continuous feature.
+    pub fn new(spec: &EnvSpec, bins: usize) -> Result<Self> {
+        spec.validate()?;
+        let mut cells: u64 = 1;
+        let mut axes = Vec::with_capacity(spec.n_features());
+        for f in &spec.features {
+            let axis = match f.kind {
+                FeatureKind::Discrete { min, max } => Axis::Discrete {
+                    min,
+                    n: (max - min + 1) as u64,
+                },
+                FeatureKind::Continuous { low, high } => Axis::Continuous {
+                    low,
+                    width: (high - low) / bins as f64,
+                    n: bins as u64,
+                },
+            };
+            let n = match axis {
+                Axis::Discrete { n, .. } | Axis::Continuous { n, .. } => n,
+            };
+            cells = cells.checked_mul(n).ok_or_else(|| {
+                Error::InvalidSpec("the flat table would have more than 2^64 cells; use fewer bins or features".into())
+            })?;
+            axes.push(axis);
+        }
+        Ok(Discretizer { axes, cells })
+    }
+
+    /// Number of cells (the flat table's state count).
+    pub fn cells(&self) -> u64 {
+        self.cells
+    }
+
+    /// Cell index of `obs`.
+    #[inline]
+    pub fn index(&self, obs: &[f64]) -> u64 {
+        let mut idx = 0u64;
+        for (axis, &v) in self.axes.iter().zip(obs) {
+            let (i, n) = match *axis {
+                Axis::Discrete { min, n } => (((v as i64) - min).clamp(0, n as i64 - 1) as u64, n),
+                Axis::Continuous { low, width, n } => {
+                    let b = ((v - low) / width).floor();
+                    (b.clamp(0.0, (n - 1) as f64) as u64, n)
+                }
+            };
+            idx = idx * n + i;
+        }
+        idx
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+enum Table {
+    Dense { q: Vec<f64>, visited: Vec<bool>, n_visited: usize },
+    Sparse { rows: HashMap<u64, u32>, q: Vec<f64> },
+}
+
+/// Tabular SARSA (the paper's flat baseline).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Sarsa {
+    params: Checked<SarsaParams>,
+    disc: Discretizer,
+    n_actions: usize,
+    table: Table,
+    eps: f64,
+    row: usize,
+}
+
+impl Sarsa {
+    /// A new table for `spec`, all Q-values 0.
+    pub fn new(spec: &EnvSpec, params: Checked<SarsaParams>) -> Result<Self> {
+        let disc = Discretizer::new(spec, params.bins)?;
+        let n_actions = spec.n_actions();
+        let table = if disc.cells() <= params.dense_limit {
+            Table::Dense {
+                q: vec![0.0; disc.cells() as usize * n_actions],
+                visited: vec![false; disc.cells() as usize],
+                n_visited: 0,
+            }
+        } else {
+            Table::Sparse {
+                rows: HashMap::new(),
+                q: Vec::new(),
+            }
+        };
+        Ok(Sarsa {
+            eps: params.epsilon.start,
+            params,
+            disc,
+            n_actions,
+            table,
+            row: 0,
+        })
+    }
+
+    /// The discretiser.
+    pub fn discretizer(&self) -> &Discretizer {
+        &self.disc
+    }
+
+    /// Number of cells in the table (the paper's flat state count).
+    pub fn table_cells(&self) -> u64 {
+        self.disc.cells()
+    }
+
+    /// Number of cells visited so far.
+    pub fn visited(&self) -> usize {
+        match &self.table {
+            Table::Dense { n_visited, .. } => *n_visited,
+            Table::Sparse { rows, .. } => rows.len(),
+        }
+    }
+
+    /// Q-values of the cell of `obs` (zeros for a never-visited cell).
+    pub fn q_values(&self, obs: &[f64]) -> Vec<f64> {
+        let cell = self.disc.index(obs);
+        let a = self.n_actions;
+        match &self.table {
+            Table::Dense { q, .. } => q[cell as usize * a..(cell as usize + 1) * a].to_vec(),
+            Table::Sparse { rows, q } => match rows.get(&cell) {
+                Some(&r) => q[r as usize * a..(r as usize + 1) * a].to_vec(),
+                None => vec![0.0; a],
+            },
+        }
+    }
+
+    /// Row index of a cell, creating it when needed.
+    #[inline]
+    fn row_of(&mut self, obs: &[f64]) -> usize {
+        let cell = self.disc.index(obs);
+        match &mut self.table {
+            Table::Dense { visited, n_visited, .. } => {
+                let c = cell as usize;
+                if !visited[c] {
+                    visited[c] = true;
+                    *n_visited += 1;
+                }
+                c
+            }
+            Table::Sparse { rows, q } => {
+                let next = rows.len() as u32;
+                let r = *rows.entry(cell).or_insert(next);
+                if r == next {
+                    q.extend(std::iter::repeat_n(0.0, self.n_actions));
+                }
+                r as usize
+            }
+        }
+    }
+
+    #[inline]
+    fn q_row(&self, row: usize) -> &[f64] {
+        let a = self.n_actions;
+        match &self.table {
+            Table::Dense { q, .. } | Table::Sparse { q, .. } => &q[row * a..(row + 1) * a],
+        }
+    }
+
+    #[inline]
+    fn q_mut(&mut self, row: usize, action: usize) -> &mut f64 {
+        let a = self.n_actions;
+        match &mut self.table {
+            Table::Dense { q, .. } | Table::Sparse { q, .. } => &mut q[row * a + action],
+        }
+    }
+}
+
+impl Agent for Sarsa {
+    fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
+        self.row = self.row_of(obs);
+        epsilon_greedy(self.q_row(self.row), self.eps, rng)
+    }
+
+    fn observe(&mut self, _obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
+        let (target, next_row, next_action) = if step.status == Status::Terminated {
+            (step.reward, self.row, 0)
+        } else {
+            let nr = self.row_of(next_obs);
+            let na = epsilon_greedy(self.q_row(nr), self.eps, rng);
+            (step.reward + self.params.gamma * self.q_row(nr)[na], nr, na)
+        };
+        let alpha = self.params.alpha;
+        let q = self.q_mut(self.row, action);
+        *q += alpha * (target - *q);
+        self.row = next_row;
+        next_action
+    }
+
+    fn end_episode(&mut self, _rng: &mut Rng) -> Result<()> {
+        self.eps = self.params.epsilon.next(self.eps);
+        Ok(())
+    }
+
+    fn greedy_action(&self, obs: &[f64]) -> usize {
+        let q = self.q_values(obs);
+        crate::policy::argmax(&q)
+    }
+
+    fn size(&self) -> usize {
+        self.visited()
+    }
+
+    fn epsilon(&self) -> f64 {
+        self.eps
+    }
+}
+

@@ -1,0 +1,178 @@
+//! The learning loop: environment -> observation -> agent -> action, one
+//! episode at a time, with the checks of [`crate::env`] on every step.
+
+use crate::env::{checked_reset, checked_step, Env, Status, Step};
+use crate::error::Result;
+use crate::rng::{run_rngs, Rng};
+use serde::{Deserialize, Serialize};
+
+/// An on-line learner over an [`Env`]'s observations.
+///
+/// The loop calls `begin_episode` once, then `observe` after every step with
+/// the transition `(obs, action, step, next_obs)`; `observe` learns from it
+/// and returns the action for `next_obs` (ignored when the step ended the
+/// episode). `end_episode` runs after the last step (processing phase of a
+/// U-Tree, exploration decay).
+pub trait Agent {
+    /// Choose the first action of an episode.
+    fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize;
+    /// Learn from one transition and choose the next action.
+    fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize;
+    /// Close an episode.
+    fn end_episode(&mut self, rng: &mut Rng) -> Result<()>;
+    /// The greedy action for `obs` (no exploration, no learning).
+    fn greedy_action(&self, obs: &[f64]) -> usize;
+    /// Size of the learned abstraction: leaves of a tree, visited states of a table.
+    fn size(&self) -> usize;
+    /// Current exploration rate.
+    fn epsilon(&self) -> f64;
+}
+
+/// What one episode did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeStats {
+    /// Number of actions taken ("moves").
+    pub moves: u32,
+    /// Undiscounted return.
+    pub ret: f64,
+    /// How it ended.
+    pub status: Status,
+    /// Reward of the last step (e.g. +1 for a goal).
+    pub last_reward: f64,
+}
+
+/// Reusable observation buffers for [`run_episode`].
+#[derive(Debug, Default, Clone)]
+pub struct Buffers {
+    obs: Vec<f64>,
+    next: Vec<f64>,
+}
+
+/// Run one learning episode of `agent` on `env`.
+pub fn run_episode<E: Env + ?Sized, A: Agent + ?Sized>(
+    env: &mut E,
+    agent: &mut A,
+    env_rng: &mut Rng,
+    agent_rng: &mut Rng,
+    buf: &mut Buffers,
+) -> Result<EpisodeStats> {
+    checked_reset(env, env_rng, &mut buf.obs)?;
+    let mut action = agent.begin_episode(&buf.obs, agent_rng);
+    let mut moves = 0u32;
+    let mut ret = 0.0;
+    loop {
+        let step = checked_step(env, action, env_rng, &mut buf.next, moves as usize)?;
+        moves += 1;
+        ret += step.reward;
+        let next_action = agent.observe(&buf.obs, action, step, &buf.next, agent_rng);
+        if step.status.is_done() {
+            agent.end_episode(agent_rng)?;
+            return Ok(EpisodeStats {
+                moves,
+                ret,
+                status: step.status,
+                last_reward: step.reward,
+            });
+        }
+        std::mem::swap(&mut buf.obs, &mut buf.next);
+        action = next_action;
+    }
+}
+
+/// Run one episode of the agent's greedy policy without learning. Stops at
+/// `max_steps` if the environment has not ended it by then.
+pub fn run_greedy_episode<E: Env + ?Sized, A: Agent + ?Sized>(
+    env: &mut E,
+    agent: &A,
+    env_rng: &mut Rng,
+    buf: &mut Buffers,
+    max_steps: u32,
+) -> Result<EpisodeStats> {
+    checked_reset(env, env_rng, &mut buf.obs)?;
+    let mut moves = 0u32;
+    let mut ret = 0.0;
+    loop {
+        let action = agent.greedy_action(&buf.obs);
+        let step = checked_step(env, action, env_rng, &mut buf.next, moves as usize)?;
+        moves += 1;
+        ret += step.reward;
+        if step.status.is_done() || moves >= max_steps {
+            return Ok(EpisodeStats {
+                moves,
+                ret,
+                status: step.status,
+                last_reward: step.reward,
+            });
+        }
+        std::mem::swap(&mut buf.obs, &mut buf.next);
+    }
+}
+
+/// The record of a training run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrainLog {
+    /// Moves of every episode.
+    pub moves: Vec<u32>,
+    /// Return of every episode.
+    pub returns: Vec<f64>,
+    /// Status of every episode.
+    pub status: Vec<Status>,
+    /// Agent size (leaves / states) after every `size_every` episodes.
+    pub sizes: Vec<usize>,
+    /// Interval of `sizes`.
+    pub size_every: usize,
+}
+
+impl TrainLog {
+    /// Mean moves over the last `fraction` of the episodes (0.1 = the paper's
+    /// last 10,000 of 100,000).
+    pub fn mean_moves_last(&self, fraction: f64) -> f64 {
+        let n = self.moves.len();
+        let k = ((n as f64 * fraction).round() as usize).clamp(1, n.max(1));
+        if n == 0 {
+            return f64::NAN;
+        }
+        self.moves[n - k..].iter().map(|&m| m as f64).sum::<f64>() / k as f64
+    }
+
+    /// Mean moves per block of `block` episodes (figure 3's curve).
+    pub fn moves_curve(&self, block: usize) -> Vec<f64> {
+        self.moves
+            .chunks(block)
+            .map(|c| c.iter().map(|&m| m as f64).sum::<f64>() / c.len() as f64)
+            .collect()
+    }
+}
+
+/// Train `agent` on `env` for `episodes` episodes from `seed`. `progress` is
+/// called after every episode with the episode index and its stats.
+pub fn train<E: Env + ?Sized, A: Agent + ?Sized>(
+    env: &mut E,
+    agent: &mut A,
+    episodes: usize,
+    seed: u64,
+    size_every: usize,
+    mut progress: impl FnMut(usize, &EpisodeStats, &A),
+) -> Result<TrainLog> {
+    let (mut env_rng, mut agent_rng) = run_rngs(seed);
+    let mut buf = Buffers::default();
+    let size_every = size_every.max(1);
+    let mut log = TrainLog {
+        moves: Vec::with_capacity(episodes),
+        returns: Vec::with_capacity(episodes),
+        status: Vec::with_capacity(episodes),
+        sizes: Vec::with_capacity(episodes / size_every + 1),
+        size_every,
+    };
+    for ep in 0..episodes {
+        let st = run_episode(env, agent, &mut env_rng, &mut agent_rng, &mut buf)?;
+        log.moves.push(st.moves);
+        log.returns.push(st.ret);
+        log.status.push(st.status);
+        if (ep + 1) % size_every == 0 {
+            log.sizes.push(agent.size());
+        }
+        progress(ep, &st, agent);
+    }
+    Ok(log)
+}

@@ -1,0 +1,404 @@
+//! Observation -> tree lookup -> leaf: the arena tree of a U-Tree. Internal
+//! nodes test one feature against a threshold (`s_f <= t` goes left); every
+//! leaf is an abstract state with its own Q-values and sample store.
+
+use crate::env::EnvSpec;
+use crate::error::{Error, Result};
+use crate::policy::max_value;
+use crate::rng::Rng;
+use crate::sample::{SampleArena, SampleId};
+use crate::store::{Admit, SampleStore};
+use serde::{Deserialize, Serialize};
+
+/// Index of a node in the arena (the root is 0).
+pub type NodeId = u32;
+/// Index of a leaf (abstract state).
+pub type LeafId = u32;
+
+/// A tree node.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Node {
+    /// Internal node: `obs[feature] <= threshold` goes to `left`.
+    Split {
+        /// Feature index.
+        feature: u32,
+        /// Threshold.
+        threshold: f64,
+        /// Child for `obs[feature] <= threshold`.
+        left: NodeId,
+        /// Child for `obs[feature] > threshold`.
+        right: NodeId,
+        /// Criterion score that made the split.
+        score: f64,
+    },
+    /// A leaf.
+    Leaf {
+        /// The leaf's index.
+        leaf: LeafId,
+    },
+}
+
+/// An abstract state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Leaf<S> {
+    /// The node that holds this leaf.
+    pub node: NodeId,
+    /// Depth of that node (the root is 0).
+    pub depth: u32,
+    /// Samples of transitions that start in this leaf.
+    pub store: S,
+    /// Whether the leaf received samples since it was last evaluated.
+    pub dirty: bool,
+}
+
+/// How the children of a split start their Q-values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum ChildQ {
+    /// Copy the parent's Q-values (**default**; best in the spec's measurements).
+    #[default]
+    CopyParent,
+    /// Start at zero.
+    Zero,
+}
+
+/// Size figures of a tree.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TreeStats {
+    /// Number of leaves.
+    pub leaves: usize,
+    /// Number of nodes (`2 * leaves - 1`).
+    pub nodes: usize,
+    /// Depth of the deepest leaf.
+    pub max_depth: u32,
+    /// Mean leaf depth.
+    pub mean_depth: f64,
+    /// Samples held by all leaves.
+    pub samples: usize,
+}
+
+/// The tree: nodes, leaves, Q-values (`leaves x actions`, row-major) and samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Tree<S> {
+    spec: EnvSpec,
+    nodes: Vec<Node>,
+    leaves: Vec<Leaf<S>>,
+    q: Vec<f64>,
+    samples: SampleArena,
+    capacity: usize,
+}
+
+impl<S: SampleStore> Tree<S> {
+    /// A one-leaf tree for `spec`, leaves holding `capacity` samples, Q = 0.
+    pub fn new(spec: &EnvSpec, capacity: usize) -> Result<Self> {
+        spec.validate()?;
+        let n_actions = spec.n_actions();
+        Ok(Tree {
+            spec: spec.clone(),
+            nodes: vec![Node::Leaf { leaf: 0 }],
+            leaves: vec![Leaf {
+                node: 0,
+                depth: 0,
+                store: S::new(capacity, n_actions),
+                dirty: false,
+            }],
+            q: vec![0.0; n_actions],
+            samples: SampleArena::new(spec.n_features()),
+            capacity,
+        })
+    }
+
+    /// The environment spec the tree was built for.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    /// Number of actions.
+    #[inline]
+    pub fn n_actions(&self) -> usize {
+        self.spec.actions.len()
+    }
+    /// Number of leaves.
+    #[inline]
+    pub fn n_leaves(&self) -> usize {
+        self.leaves.len()
+    }
+    /// All nodes (index = [`NodeId`]).
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+    /// All leaves (index = [`LeafId`]).
+    pub fn leaves(&self) -> &[Leaf<S>] {
+        &self.leaves
+    }
+    /// One leaf.
+    pub fn leaf(&self, leaf: LeafId) -> &Leaf<S> {
+        &self.leaves[leaf as usize]
+    }
+    /// The sample arena.
+    pub fn samples(&self) -> &SampleArena {
+        &self.samples
+    }
+    /// Store capacity of every leaf.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// The leaf-holding node reached from `from` by following `obs`.
+    #[inline]
+    pub fn descend(&self, mut from: NodeId, obs: &[f64]) -> NodeId {
+        loop {
+            match self.nodes[from as usize] {
+                Node::Split {
+                    feature,
+                    threshold,
+                    left,
+                    right,
+                    ..
+                } => {
+                    from = if obs[feature as usize] <= threshold { left } else { right };
+                }
+                Node::Leaf { .. } => return from,
+            }
+        }
+    }
+
+    /// The leaf of a node returned by [`Tree::descend`].
+    #[inline]
+    pub fn leaf_of_node(&self, node: NodeId) -> LeafId {
+        match self.nodes[node as usize] {
+            Node::Leaf { leaf } => leaf,
+            Node::Split { .. } => panic!("node {node} is not a leaf"),
+        }
+    }
+
+    /// The leaf (abstract state) of an observation.
+    #[inline]
+    pub fn lookup(&self, obs: &[f64]) -> LeafId {
+        self.leaf_of_node(self.descend(0, obs))
+    }
+
+    /// Q-values of a leaf.
+    #[inline]
+    pub fn q(&self, leaf: LeafId) -> &[f64] {
+        let a = self.n_actions();
+        &self.q[leaf as usize * a..(leaf as usize + 1) * a]
+    }
+
+    /// Mutable Q-values of a leaf.
+    #[inline]
+    pub fn q_mut(&mut self, leaf: LeafId) -> &mut [f64] {
+        let a = self.n_actions();
+        &mut self.q[leaf as usize * a..(leaf as usize + 1) * a]
+    }
+
+    /// Store a transition in `leaf` (the leaf of `obs`). `next_node` is a
+    /// node on the path to the leaf of `next_obs` (the root will do).
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_sample(
+        &mut self,
+        leaf: LeafId,
+        obs: &[f64],
+        action: usize,
+        reward: f64,
+        next_obs: &[f64],
+        done: bool,
+        next_node: NodeId,
+        rng: &mut Rng,
+    ) -> SampleId {
+        let l = &mut self.leaves[leaf as usize];
+        l.dirty = true;
+        match l.store.admit(action, rng) {
+            Admit::Push => {
+                let id = self.samples.push(obs, action, reward, next_obs, done, next_node);
+                l.store.push(id, action);
+                id
+            }
+            Admit::Replace(id) => {
+                self.samples.overwrite(id, obs, action, reward, next_obs, done, next_node);
+                id
+            }
+        }
+    }
+
+    /// `V(T)` of a sample (eq. 1): `r` when `s'` is terminal, else
+    /// `r + gamma * max_a Q(leaf(s'), a)`. Refreshes the sample's node hint.
+    #[inline]
+    pub fn sample_value(&mut self, id: SampleId, gamma: f64) -> f64 {
+        let r = self.samples.reward(id);
+        if self.samples.done(id) {
+            return r;
+        }
+        let node = self.descend(self.samples.hint(id), self.samples.next_obs(id));
+        self.samples.set_hint(id, node);
+        r + gamma * max_value(self.q(self.leaf_of_node(node)))
+    }
+
+    /// Replace `leaf` by an internal node testing `feature <= threshold`.
+    /// The left child keeps the leaf's id, the right child gets a new one;
+    /// each takes the parent's samples on its side. Returns `(left, right)`.
+    pub fn split(&mut self, leaf: LeafId, feature: usize, threshold: f64, score: f64, child_q: ChildQ) -> Result<(LeafId, LeafId)> {
+        if feature >= self.spec.n_features() || !threshold.is_finite() {
+            return Err(Error::param(
+                "split",
+                format!("feature {feature} threshold {threshold}"),
+                "feature must be an observation index and the threshold finite",
+            ));
+        }
+        let a = self.n_actions();
+        let parent = self.leaves[leaf as usize].clone();
+        let samples = &self.samples;
+        let (ls, rs) = parent
+            .store
+            .split(|id, _| samples.obs(id)[feature] <= threshold, |id| samples.action(id));
+        let left_node = self.nodes.len() as NodeId;
+        let right_node = left_node + 1;
+        let right_leaf = self.leaves.len() as LeafId;
+        self.nodes[parent.node as usize] = Node::Split {
+            feature: feature as u32,
+            threshold,
+            left: left_node,
+            right: right_node,
+            score,
+        };
+        self.nodes.push(Node::Leaf { leaf });
+        self.nodes.push(Node::Leaf { leaf: right_leaf });
+        let depth = parent.depth + 1;
+        self.leaves[leaf as usize] = Leaf {
+            node: left_node,
+            depth,
+            store: ls,
+            dirty: false,
+        };
+        self.leaves.push(Leaf {
+            node: right_node,
+            depth,
+            store: rs,
+            dirty: false,
+        });
+        match child_q {
+            ChildQ::CopyParent => {
+                let row: Vec<f64> = self.q(leaf).to_vec();
+                self.q.extend_from_slice(&row);
+            }
+            ChildQ::Zero => {
+                self.q_mut(leaf).fill(0.0);
+                self.q.extend(std::iter::repeat_n(0.0, a));
+            }
+        }
+        Ok((leaf, right_leaf))
+    }
+
+    /// Mark a leaf as evaluated.
+    pub fn clear_dirty(&mut self, leaf: LeafId) {
+        self.leaves[leaf as usize].dirty = false;
+    }
+
+    /// Size figures.
+    pub fn stats(&self) -> TreeStats {
+        let max_depth = self.leaves.iter().map(|l| l.depth).max().unwrap_or(0);
+        let mean_depth = self.leaves.iter().map(|l| l.depth as f64).sum::<f64>() / self.leaves.len() as f64;
+        TreeStats {
+            leaves: self.leaves.len(),
+            nodes: self.nodes.len(),
+            max_depth,
+            mean_depth,
+            samples: self.leaves.iter().map(|l| l.store.len()).sum(),
+        }
+    }
+
+    /// How many splits test each feature (index = feature).
+    pub fn split_counts(&self) -> Vec<usize> {
+        let mut c = vec![0; self.spec.n_features()];
+        for n in &self.nodes {
+            if let Node::Split { feature, .. } = n {
+                c[*feature as usize] += 1;
+            }
+        }
+        c
+    }
+
+    /// The axis-aligned box `[low, high]` per feature of a node's region
+    /// (bounds `-inf/+inf` where no split constrains it). A leaf's region is
+    /// `low < x <= high` on every feature.
+    pub fn region(&self, target: NodeId) -> Vec<(f64, f64)> {
+        let mut b = vec![(f64::NEG_INFINITY, f64::INFINITY); self.spec.n_features()];
+        let mut path = Vec::new();
+        if !self.path_to(0, target, &mut path) {
+            return b;
+        }
+        for w in path.windows(2) {
+            if let Node::Split {
+                feature, threshold, left, ..
+            } = self.nodes[w[0] as usize]
+            {
+                let f = feature as usize;
+                if w[1] == left {
+                    b[f].1 = b[f].1.min(threshold);
+                } else {
+                    b[f].0 = b[f].0.max(threshold);
+                }
+            }
+        }
+        b
+    }
+
+    fn path_to(&self, from: NodeId, target: NodeId, path: &mut Vec<NodeId>) -> bool {
+        path.push(from);
+        if from == target {
+            return true;
+        }
+        if let Node::Split { left, right, .. } = self.nodes[from as usize] {
+            if self.path_to(left, target, path) || self.path_to(right, target, path) {
+                return true;
+            }
+        }
+        path.pop();
+        false
+    }
+
+    /// Check the structural invariants: every node is reached exactly once,
+    /// leaf records point at their nodes, every sample id is in exactly one
+    /// leaf and lies in that leaf's region, stores respect their capacity.
+    pub fn check_invariants(&self) -> std::result::Result<(), String> {
+        let mut seen = vec![0u32; self.nodes.len()];
+        let mut stack = vec![0u32];
+        while let Some(n) = stack.pop() {
+            seen[n as usize] += 1;
+            match self.nodes[n as usize] {
+                Node::Split { left, right, .. } => {
+                    stack.push(left);
+                    stack.push(right);
+                }
+                Node::Leaf { leaf } => {
+                    if self.leaves.get(leaf as usize).map(|l| l.node) != Some(n) {
+                        return Err(format!("node {n} holds leaf {leaf}, whose record points elsewhere"));
+                    }
+                }
+            }
+        }
+        if let Some(i) = seen.iter().position(|&s| s != 1) {
+            return Err(format!("node {i} is reached {} times", seen[i]));
+        }
+        let mut owner = vec![u32::MAX; self.samples.len()];
+        let mut ids = Vec::new();
+        for (li, l) in self.leaves.iter().enumerate() {
+            if l.store.len() > l.store.capacity() {
+                return Err(format!("leaf {li} holds {} samples over capacity {}", l.store.len(), l.store.capacity()));
+            }
+            ids.clear();
+            l.store.collect_ids(&mut ids);
+            for &id in &ids {
+                if owner[id as usize] != u32::MAX {
+                    return Err(format!("sample {id} is in leaves {} and {li}", owner[id as usize]));
+                }
+                owner[id as usize] = li as u32;
+                if self.lookup(self.samples.obs(id)) != li as LeafId {
+                    return Err(format!("sample {id} is stored in leaf {li} but its observation falls elsewhere"));
+                }
+            }
+        }
+        if let Some(id) = owner.iter().position(|&o| o == u32::MAX) {
+            return Err(format!("sample {id} is in no leaf"));
+        }
+        Ok(())
+    }
+}
