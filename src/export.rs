@@ -49,7 +49,7 @@ pub fn to_dot<S: SampleStore>(tree: &Tree<S>) -> String {
                     "  n{i} [shape=ellipse, style=filled, fillcolor=\"#e8f0fe\", label=\"L{leaf}: {}\\nQ={} n={}\"];",
                     tree.spec().actions[a],
                     fmt_num(q[a]),
-                    tree.leaf(leaf).store.len()
+                    tree.leaf(leaf).samples.len()
                 );
             }
         }

@@ -9,7 +9,6 @@ use crate::env::{EnvSpec, Status, Step};
 use crate::error::{Error, Result};
 use crate::policy::{argmax, epsilon_greedy, EpsilonSchedule};
 use crate::rng::Rng;
-use crate::sample::SampleId;
 use crate::split::{Candidate, SplitParams, Splitter};
 use crate::store::SampleStore;
 use crate::train::Agent;
@@ -124,8 +123,8 @@ impl UTreeParams {
     pub fn check(self) -> Result<Checked<Self>> {
         check_td(self.alpha, self.gamma)?;
         self.epsilon.validate()?;
-        if self.capacity < 2 {
-            return Err(Error::param("capacity", self.capacity, "a leaf must hold at least 2 samples (paper: 360)"));
+        if !(2..=u16::MAX as usize).contains(&self.capacity) {
+            return Err(Error::param("capacity", self.capacity, "a leaf holds between 2 and 65535 samples (paper: 360)"));
         }
         if self.min_leaf_samples > self.capacity {
             return Err(Error::param(
@@ -175,7 +174,7 @@ pub struct UTree<C, S> {
     #[serde(skip)]
     splitter: Splitter,
     #[serde(skip)]
-    ids: Vec<SampleId>,
+    values: Vec<f64>,
 }
 
 impl<C: Criterion, S: SampleStore> UTree<C, S> {
@@ -199,7 +198,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             dirty: Vec::new(),
             stats: ProcessStats::default(),
             splitter: Splitter::new(),
-            ids: Vec::new(),
+            values: Vec::new(),
         })
     }
 
@@ -231,19 +230,12 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// Evaluate one leaf now: re-value its samples and find its best
     /// candidate (no split is made).
     pub fn evaluate_leaf(&mut self, leaf: LeafId) -> Option<Candidate> {
-        self.ids.clear();
-        self.tree.leaf(leaf).store.collect_ids(&mut self.ids);
-        let dim = self.tree.spec().n_features();
-        self.splitter.clear(dim);
-        let gamma = self.params.gamma;
-        for &id in &self.ids {
-            let v = self.tree.sample_value(id, gamma);
-            let s = self.tree.samples();
-            self.splitter.push(s.obs(id), s.action(id), v);
-        }
+        self.tree.sample_values(leaf, self.params.gamma, &mut self.values);
         self.stats.evaluations += 1;
-        self.stats.values += self.ids.len() as u64;
-        self.splitter.best_split(self.tree.spec(), &self.params.split, &mut self.criterion)
+        self.stats.values += self.values.len() as u64;
+        let block = &self.tree.leaf(leaf).samples;
+        self.splitter
+            .best_split(self.tree.spec(), self.tree.coder(), &self.params.split, &mut self.criterion, block, &self.values)
     }
 
     /// The processing phase: evaluate every leaf that received samples since
@@ -254,7 +246,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         pending.sort_unstable();
         let mut splits = 0;
         for &leaf in &pending {
-            if self.tree.leaf(leaf).store.len() < self.params.min_leaf_samples {
+            if self.tree.leaf(leaf).samples.len() < self.params.min_leaf_samples {
                 self.dirty.push(leaf);
                 continue;
             }

@@ -79,7 +79,13 @@ pub fn argmax(q: &[f64]) -> usize {
 /// Largest value of a non-empty slice.
 #[inline]
 pub fn max_value(q: &[f64]) -> f64 {
-    q.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    let mut m = f64::NEG_INFINITY;
+    for &v in q {
+        if v > m {
+            m = v;
+        }
+    }
+    m
 }
 
 /// Greedy action with ties broken uniformly at random.

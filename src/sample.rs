@@ -1,22 +1,79 @@
 //! Samples: the transitions `T = (s, a, r, s', done)` a U-Tree keeps in its
-//! leaves (criteria spec, "Samples"). They live in one arena, addressed by
-//! [`SampleId`]; leaves hold ids through their [`SampleStore`](crate::store::SampleStore).
+//! leaves (criteria spec, "Samples"). Each leaf holds its samples in one
+//! contiguous [`SampleBlock`] (structure of arrays), so that re-valuing and
+//! splitting a leaf streams through its own memory.
 
+use crate::env::{EnvSpec, FeatureKind};
 use serde::{Deserialize, Serialize};
 
-/// Index of a sample in the [`SampleArena`].
-pub type SampleId = u32;
+/// Largest discrete range (values) that is bucketed by code.
+pub const MAX_CODED_RANGE: i64 = 4096;
 
-/// Structure-of-arrays storage of all samples of a tree.
+/// Integer codes of small discrete features: `code = value - min`, so that
+/// split search buckets samples without float conversions. Continuous
+/// features (and discrete ones with more than [`MAX_CODED_RANGE`] values)
+/// have no code.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Coder {
+    base: Vec<f64>,
+    range: Vec<u16>,
+}
+
+impl Coder {
+    /// The coder of a spec.
+    pub fn new(spec: &EnvSpec) -> Self {
+        let mut base = Vec::new();
+        let mut range = Vec::new();
+        for f in &spec.features {
+            match f.kind {
+                FeatureKind::Discrete { min, max } if max - min < MAX_CODED_RANGE => {
+                    base.push(min as f64);
+                    range.push((max - min + 1) as u16);
+                }
+                _ => {
+                    base.push(0.0);
+                    range.push(0);
+                }
+            }
+        }
+        Coder { base, range }
+    }
+
+    /// Number of codes of feature `f` (0 when the feature is not coded).
+    #[inline]
+    pub fn range(&self, f: usize) -> usize {
+        self.range[f] as usize
+    }
+
+    /// Code of value `v` of feature `f` (0 when the feature is not coded).
+    #[inline]
+    pub fn code(&self, f: usize, v: f64) -> u16 {
+        let r = self.range[f];
+        if r == 0 {
+            0
+        } else {
+            ((v - self.base[f]).max(0.0) as u16).min(r - 1)
+        }
+    }
+
+    /// Value of code `c` of feature `f`.
+    #[inline]
+    pub fn value(&self, f: usize, c: usize) -> f64 {
+        self.base[f] + c as f64
+    }
+}
+
+/// Structure-of-arrays storage of one leaf's samples. Slot `i` holds one
+/// transition.
 ///
-/// Besides the transition itself each sample keeps `hint`, the deepest node
-/// known to lie on the path from the root to the leaf of `s'`. Trees only
-/// grow, so the lookup of `leaf(s')` for `V(T)` resumes from there instead
-/// of the root.
+/// Besides the transition each sample keeps `hint`, the deepest node known
+/// to lie on the path from the root to the leaf of `s'`. Trees only grow, so
+/// the lookup of `leaf(s')` for `V(T)` resumes from there instead of the root.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct SampleArena {
+pub struct SampleBlock {
     dim: usize,
     obs: Vec<f64>,
+    codes: Vec<u16>,
     next_obs: Vec<f64>,
     action: Vec<u16>,
     reward: Vec<f64>,
@@ -24,48 +81,53 @@ pub struct SampleArena {
     hint: Vec<u32>,
 }
 
-impl SampleArena {
-    /// An empty arena for observations of `dim` features.
+impl SampleBlock {
+    /// An empty block for observations of `dim` features.
     pub fn new(dim: usize) -> Self {
-        SampleArena {
+        SampleBlock {
             dim,
             ..Default::default()
         }
     }
 
-    /// Number of samples ever stored (slots; evicted samples are overwritten in place).
+    /// Number of samples.
+    #[inline]
     pub fn len(&self) -> usize {
         self.action.len()
     }
 
-    /// Whether no sample was stored.
+    /// Whether the block is empty.
+    #[inline]
     pub fn is_empty(&self) -> bool {
         self.action.is_empty()
     }
 
     /// Observation dimension.
+    #[inline]
     pub fn dim(&self) -> usize {
         self.dim
     }
 
-    /// Append a sample, returning its id.
-    pub fn push(&mut self, obs: &[f64], action: usize, reward: f64, next_obs: &[f64], done: bool, hint: u32) -> SampleId {
-        let id = self.action.len() as SampleId;
+    /// Append a sample.
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(&mut self, coder: &Coder, obs: &[f64], action: usize, reward: f64, next_obs: &[f64], done: bool, hint: u32) {
         self.obs.extend_from_slice(obs);
+        self.codes.extend(obs.iter().enumerate().map(|(f, &v)| coder.code(f, v)));
         self.next_obs.extend_from_slice(next_obs);
         self.action.push(action as u16);
         self.reward.push(reward);
         self.done.push(done);
         self.hint.push(hint);
-        id
     }
 
-    /// Overwrite sample `id` with a new transition (sample replacement).
+    /// Overwrite slot `i` with a new transition (sample replacement).
     #[allow(clippy::too_many_arguments)]
-    pub fn overwrite(&mut self, id: SampleId, obs: &[f64], action: usize, reward: f64, next_obs: &[f64], done: bool, hint: u32) {
-        let i = id as usize;
+    pub fn overwrite(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize, reward: f64, next_obs: &[f64], done: bool, hint: u32) {
         let d = self.dim;
         self.obs[i * d..(i + 1) * d].copy_from_slice(obs);
+        for (f, &v) in obs.iter().enumerate() {
+            self.codes[i * d + f] = coder.code(f, v);
+        }
         self.next_obs[i * d..(i + 1) * d].copy_from_slice(next_obs);
         self.action[i] = action as u16;
         self.reward[i] = reward;
@@ -73,47 +135,75 @@ impl SampleArena {
         self.hint[i] = hint;
     }
 
-    /// Observation `s` of sample `id`.
+    /// Copy slot `i` of `other` to the end of this block.
+    pub fn push_from(&mut self, other: &SampleBlock, i: usize) {
+        let d = self.dim;
+        self.obs.extend_from_slice(&other.obs[i * d..(i + 1) * d]);
+        self.codes.extend_from_slice(&other.codes[i * d..(i + 1) * d]);
+        self.next_obs.extend_from_slice(&other.next_obs[i * d..(i + 1) * d]);
+        self.action.push(other.action[i]);
+        self.reward.push(other.reward[i]);
+        self.done.push(other.done[i]);
+        self.hint.push(other.hint[i]);
+    }
+
+    /// Observation `s` of slot `i`.
     #[inline]
-    pub fn obs(&self, id: SampleId) -> &[f64] {
-        let i = id as usize;
+    pub fn obs(&self, i: usize) -> &[f64] {
         &self.obs[i * self.dim..(i + 1) * self.dim]
     }
 
-    /// Next observation `s'` of sample `id`.
+    /// Feature `f` of the observation of slot `i`.
     #[inline]
-    pub fn next_obs(&self, id: SampleId) -> &[f64] {
-        let i = id as usize;
+    pub fn feature(&self, i: usize, f: usize) -> f64 {
+        self.obs[i * self.dim + f]
+    }
+
+    /// Codes of the observation of slot `i` (see [`Coder`]).
+    #[inline]
+    pub fn codes(&self, i: usize) -> &[u16] {
+        &self.codes[i * self.dim..(i + 1) * self.dim]
+    }
+
+    /// Next observation `s'` of slot `i`.
+    #[inline]
+    pub fn next_obs(&self, i: usize) -> &[f64] {
         &self.next_obs[i * self.dim..(i + 1) * self.dim]
     }
 
-    /// Action of sample `id`.
+    /// Actions of all slots.
     #[inline]
-    pub fn action(&self, id: SampleId) -> usize {
-        self.action[id as usize] as usize
+    pub fn actions(&self) -> &[u16] {
+        &self.action
     }
 
-    /// Reward of sample `id`.
+    /// Action of slot `i`.
     #[inline]
-    pub fn reward(&self, id: SampleId) -> f64 {
-        self.reward[id as usize]
+    pub fn action(&self, i: usize) -> usize {
+        self.action[i] as usize
     }
 
-    /// Whether `s'` of sample `id` is terminal.
+    /// Reward of slot `i`.
     #[inline]
-    pub fn done(&self, id: SampleId) -> bool {
-        self.done[id as usize]
+    pub fn reward(&self, i: usize) -> f64 {
+        self.reward[i]
     }
 
-    /// Node hint of sample `id`.
+    /// Whether `s'` of slot `i` is terminal.
     #[inline]
-    pub fn hint(&self, id: SampleId) -> u32 {
-        self.hint[id as usize]
+    pub fn done(&self, i: usize) -> bool {
+        self.done[i]
     }
 
-    /// Set the node hint of sample `id`.
+    /// Node hint of slot `i`.
     #[inline]
-    pub fn set_hint(&mut self, id: SampleId, node: u32) {
-        self.hint[id as usize] = node;
+    pub fn hint(&self, i: usize) -> u32 {
+        self.hint[i]
+    }
+
+    /// Set the node hint of slot `i`.
+    #[inline]
+    pub fn set_hint(&mut self, i: usize, node: u32) {
+        self.hint[i] = node;
     }
 }

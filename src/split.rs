@@ -9,7 +9,8 @@
 //! features, a sort for continuous ones; the sweep is then `O(m)`.
 
 use crate::criterion::{CandidateStats, Criterion, Score};
-use crate::env::{EnvSpec, FeatureKind};
+use crate::env::EnvSpec;
+use crate::sample::{Coder, SampleBlock};
 use serde::{Deserialize, Serialize};
 
 /// Splitter settings.
@@ -51,18 +52,47 @@ pub struct Candidate {
 /// once warm.
 #[derive(Debug, Clone, Default)]
 pub struct Splitter {
-    dim: usize,
-    x: Vec<f64>,
-    actions: Vec<u16>,
-    values: Vec<f64>,
     order: Vec<u32>,
     counts: Vec<u32>,
     pairs: Vec<(f64, u32)>,
+    hist_count: Vec<u32>,
+    hist_sum: Vec<f64>,
+    hist_off: Vec<usize>,
+    coded: Vec<usize>,
     left_count: Vec<u32>,
     total_count: Vec<u32>,
     left_sum: Vec<f64>,
     total_sum: Vec<f64>,
     supported: Vec<bool>,
+}
+
+/// Per-sweep state shared by the two sweep kinds.
+struct Sweep<'a> {
+    m: u32,
+    min_side: u32,
+    cap: Option<usize>,
+    next_target: usize,
+    feature: usize,
+    best: &'a mut Option<Candidate>,
+}
+
+impl Sweep<'_> {
+    /// Whether the candidate with `m_left` samples on the left is scored
+    /// under the threshold cap.
+    #[inline]
+    fn eligible(&mut self, m_left: u32) -> bool {
+        let Some(cap) = self.cap else { return true };
+        let pos = m_left as usize;
+        let target = |k: usize| (k * self.m as usize).div_ceil(cap + 1);
+        if self.next_target <= cap && pos >= target(self.next_target) {
+            while self.next_target <= cap && target(self.next_target) <= pos {
+                self.next_target += 1;
+            }
+            true
+        } else {
+            false
+        }
+    }
 }
 
 impl Splitter {
@@ -71,52 +101,79 @@ impl Splitter {
         Self::default()
     }
 
-    /// Start loading the samples of a leaf with `dim` features.
-    pub fn clear(&mut self, dim: usize) {
-        self.dim = dim;
-        self.x.clear();
-        self.actions.clear();
-        self.values.clear();
-    }
-
-    /// Add one sample: its observation, action and value `V(T)`.
+    /// Score one candidate and keep it when it beats the best so far.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
-    pub fn push(&mut self, obs: &[f64], action: usize, value: f64) {
-        debug_assert_eq!(obs.len(), self.dim);
-        self.x.extend_from_slice(obs);
-        self.actions.push(action as u16);
-        self.values.push(value);
+    fn consider<C: Criterion + ?Sized>(
+        sw: &mut Sweep,
+        crit: &mut C,
+        left_count: &[u32],
+        total_count: &[u32],
+        left_sum: &[f64],
+        total_sum: &[f64],
+        supported: &mut [bool],
+        m_left: u32,
+        threshold: impl FnOnce() -> f64,
+    ) {
+        if m_left < sw.min_side || sw.m - m_left < sw.min_side || !sw.eligible(m_left) {
+            return;
+        }
+        let mut any = false;
+        for a in 0..total_count.len() {
+            let l = left_count[a];
+            let s = l >= sw.min_side && total_count[a] - l >= sw.min_side;
+            supported[a] = s;
+            any |= s;
+        }
+        if !any {
+            return;
+        }
+        let stats = CandidateStats {
+            left_count,
+            total_count,
+            left_sum,
+            total_sum,
+            m_left,
+            m: sw.m,
+            supported,
+        };
+        if let Some(score) = crit.score(&stats) {
+            if score.value.is_finite() && sw.best.is_none_or(|b| score.value > b.score.value) {
+                *sw.best = Some(Candidate {
+                    feature: sw.feature,
+                    threshold: threshold(),
+                    score,
+                    m_left,
+                });
+            }
+        }
     }
 
-    /// Number of loaded samples.
-    pub fn len(&self) -> usize {
-        self.actions.len()
-    }
-
-    /// Whether no sample is loaded.
-    pub fn is_empty(&self) -> bool {
-        self.actions.is_empty()
-    }
-
-    /// Values `V(T)` of the loaded samples.
-    pub fn values(&self) -> &[f64] {
-        &self.values
-    }
-
-    /// The best candidate over all features, or `None` when no candidate is
-    /// a valid split. Ties keep the first (lowest feature, lowest threshold).
-    pub fn best_split<C: Criterion + ?Sized>(&mut self, spec: &EnvSpec, params: &SplitParams, crit: &mut C) -> Option<Candidate> {
-        let m = self.len();
+    /// The best candidate over all features of the samples in `block` with
+    /// values `values` (eq. 1), or `None` when no candidate is a valid split.
+    /// Ties keep the first (lowest feature, lowest threshold).
+    pub fn best_split<C: Criterion + ?Sized>(
+        &mut self,
+        spec: &EnvSpec,
+        coder: &Coder,
+        params: &SplitParams,
+        crit: &mut C,
+        block: &SampleBlock,
+        values: &[f64],
+    ) -> Option<Candidate> {
+        let m = block.len();
+        debug_assert_eq!(values.len(), m);
         let n_actions = spec.n_actions();
         let min_side = params.min_side.max(1) as u32;
         if m < 2 * min_side as usize {
             return None;
         }
+        let actions = block.actions();
         self.total_count.clear();
         self.total_count.resize(n_actions, 0);
         self.total_sum.clear();
         self.total_sum.resize(n_actions, 0.0);
-        for (&a, &v) in self.actions.iter().zip(&self.values) {
+        for (&a, &v) in actions.iter().zip(values) {
             self.total_count[a as usize] += 1;
             self.total_sum[a as usize] += v;
         }
@@ -127,82 +184,129 @@ impl Splitter {
         self.left_count.resize(n_actions, 0);
         self.left_sum.resize(n_actions, 0.0);
         self.supported.resize(n_actions, false);
-        crit.init(n_actions, &self.actions, &self.values);
+        let per_sample = crit.needs_updates();
+        crit.init(n_actions, actions, values);
+        // One pass over the samples fills the (feature, code, action)
+        // histograms of all coded features.
+        self.coded.clear();
+        self.hist_off.clear();
+        let mut total = 0;
+        for f in 0..spec.n_features() {
+            self.hist_off.push(total);
+            if coder.range(f) > 0 {
+                self.coded.push(f);
+                total += coder.range(f) * n_actions;
+            }
+        }
+        if !per_sample && !self.coded.is_empty() {
+            self.hist_count.clear();
+            self.hist_count.resize(total, 0);
+            self.hist_sum.clear();
+            self.hist_sum.resize(total, 0.0);
+            let (cnt, sum) = (&mut self.hist_count[..], &mut self.hist_sum[..]);
+            let (coded, off) = (&self.coded[..], &self.hist_off[..]);
+            for j in 0..m {
+                let a = actions[j] as usize;
+                let v = values[j];
+                let codes = block.codes(j);
+                for &f in coded {
+                    let k = off[f] + codes[f] as usize * n_actions + a;
+                    cnt[k] += 1;
+                    sum[k] += v;
+                }
+            }
+        }
         let mut best: Option<Candidate> = None;
         for (f, feat) in spec.features.iter().enumerate() {
-            if !self.order_by(f, feat.kind) {
-                continue;
+            let coded = coder.range(f) > 0;
+            if !coded {
+                self.sort_by_feature(block, f);
+                if block.feature(self.order[0] as usize, f) == block.feature(self.order[m - 1] as usize, f) {
+                    continue;
+                }
             }
-            let discrete = feat.is_discrete();
-            crit.reset();
+            let mut sw = Sweep {
+                m: m as u32,
+                min_side,
+                cap: params.max_thresholds,
+                next_target: 1,
+                feature: f,
+                best: &mut best,
+            };
             self.left_count.fill(0);
             self.left_sum.fill(0.0);
-            let dim = self.dim;
+            if coded && !per_sample {
+                // Histogram sweep over the feature's codes.
+                let r = coder.range(f);
+                let base = self.hist_off[f];
+                let mut m_left = 0u32;
+                for c in 0..r - 1 {
+                    let row = base + c * n_actions..base + (c + 1) * n_actions;
+                    let n_c: u32 = self.hist_count[row.clone()].iter().sum();
+                    if n_c == 0 {
+                        continue;
+                    }
+                    if m_left + n_c == m as u32 {
+                        break;
+                    }
+                    for a in 0..n_actions {
+                        self.left_count[a] += self.hist_count[row.start + a];
+                        self.left_sum[a] += self.hist_sum[row.start + a];
+                    }
+                    m_left += n_c;
+                    let t = coder.value(f, c) + 0.5;
+                    Self::consider(
+                        &mut sw,
+                        crit,
+                        &self.left_count,
+                        &self.total_count,
+                        &self.left_sum,
+                        &self.total_sum,
+                        &mut self.supported,
+                        m_left,
+                        || t,
+                    );
+                }
+                continue;
+            }
+            // Ordered sweep: samples sorted by the feature, one at a time.
+            if coded {
+                self.bucket_by_feature(block, f, coder.range(f));
+            }
+            crit.reset();
+            let discrete = feat.is_discrete();
             let mut m_left = 0u32;
             let mut prev = f64::NAN;
-            let mut next_target = 1usize;
             for pos in 0..m {
                 let j = self.order[pos] as usize;
-                let v = self.x[j * dim + f];
+                let v = block.feature(j, f);
                 if pos > 0 && v != prev {
-                    let eligible = match params.max_thresholds {
-                        None => true,
-                        Some(cap) => {
-                            let target = |k: usize| (k * m).div_ceil(cap + 1);
-                            if next_target <= cap && pos >= target(next_target) {
-                                while next_target <= cap && target(next_target) <= pos {
-                                    next_target += 1;
-                                }
-                                true
+                    Self::consider(
+                        &mut sw,
+                        crit,
+                        &self.left_count,
+                        &self.total_count,
+                        &self.left_sum,
+                        &self.total_sum,
+                        &mut self.supported,
+                        m_left,
+                        || {
+                            if discrete {
+                                prev + 0.5
                             } else {
-                                false
-                            }
-                        }
-                    };
-                    if eligible && m_left >= min_side && (m as u32 - m_left) >= min_side {
-                        let mut any = false;
-                        for a in 0..n_actions {
-                            let l = self.left_count[a];
-                            let s = l >= min_side && self.total_count[a] - l >= min_side;
-                            self.supported[a] = s;
-                            any |= s;
-                        }
-                        if any {
-                            let stats = CandidateStats {
-                                left_count: &self.left_count,
-                                total_count: &self.total_count,
-                                left_sum: &self.left_sum,
-                                total_sum: &self.total_sum,
-                                m_left,
-                                m: m as u32,
-                                supported: &self.supported,
-                            };
-                            if let Some(score) = crit.score(&stats) {
-                                if score.value.is_finite() && best.is_none_or(|b| score.value > b.score.value) {
-                                    let threshold = if discrete {
-                                        prev + 0.5
-                                    } else {
-                                        let t = prev + (v - prev) / 2.0;
-                                        if t >= v {
-                                            prev
-                                        } else {
-                                            t
-                                        }
-                                    };
-                                    best = Some(Candidate {
-                                        feature: f,
-                                        threshold,
-                                        score,
-                                        m_left,
-                                    });
+                                let t = prev + (v - prev) / 2.0;
+                                if t >= v {
+                                    prev
+                                } else {
+                                    t
                                 }
                             }
-                        }
-                    }
+                        },
+                    );
                 }
-                let a = self.actions[j] as usize;
+                let a = actions[j] as usize;
                 self.left_count[a] += 1;
-                self.left_sum[a] += self.values[j];
+                self.left_sum[a] += values[j];
                 m_left += 1;
                 crit.update(j);
                 prev = v;
@@ -211,45 +315,34 @@ impl Splitter {
         best
     }
 
-    /// Fill `order` with the sample indices sorted by feature `f`. Returns
-    /// false when the feature has a single value (no candidate).
-    fn order_by(&mut self, f: usize, kind: FeatureKind) -> bool {
-        let m = self.len();
-        let dim = self.dim;
-        let x = &self.x;
-        let (lo, hi) = (0..m).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), j| {
-            let v = x[j * dim + f];
-            (l.min(v), h.max(v))
-        });
-        if lo >= hi {
-            return false;
+    /// Fill `order` with the sample indices sorted by coded feature `f`
+    /// with `r` codes (counting sort).
+    fn bucket_by_feature(&mut self, block: &SampleBlock, f: usize, r: usize) {
+        let m = block.len();
+        self.counts.clear();
+        self.counts.resize(r + 1, 0);
+        for j in 0..m {
+            self.counts[block.codes(j)[f] as usize + 1] += 1;
+        }
+        for k in 1..=r {
+            self.counts[k] += self.counts[k - 1];
         }
         self.order.clear();
-        match kind {
-            FeatureKind::Discrete { .. } if hi - lo < 4096.0 => {
-                let r = (hi - lo) as usize + 1;
-                self.counts.clear();
-                self.counts.resize(r + 1, 0);
-                for j in 0..m {
-                    self.counts[(x[j * dim + f] - lo) as usize + 1] += 1;
-                }
-                for k in 1..=r {
-                    self.counts[k] += self.counts[k - 1];
-                }
-                self.order.resize(m, 0);
-                for j in 0..m {
-                    let b = (x[j * dim + f] - lo) as usize;
-                    self.order[self.counts[b] as usize] = j as u32;
-                    self.counts[b] += 1;
-                }
-            }
-            _ => {
-                self.pairs.clear();
-                self.pairs.extend((0..m).map(|j| (x[j * dim + f], j as u32)));
-                self.pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                self.order.extend(self.pairs.iter().map(|p| p.1));
-            }
+        self.order.resize(m, 0);
+        for j in 0..m {
+            let b = block.codes(j)[f] as usize;
+            self.order[self.counts[b] as usize] = j as u32;
+            self.counts[b] += 1;
         }
-        true
+    }
+
+    /// Fill `order` with the sample indices sorted by feature `f`.
+    fn sort_by_feature(&mut self, block: &SampleBlock, f: usize) {
+        let m = block.len();
+        self.pairs.clear();
+        self.pairs.extend((0..m).map(|j| (block.feature(j, f), j as u32)));
+        self.pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        self.order.clear();
+        self.order.extend(self.pairs.iter().map(|p| p.1));
     }
 }

@@ -1,9 +1,8 @@
-//! Leaf -> samples: the per-leaf sample stores of section 3.3. A store only
-//! decides which sample ids a leaf keeps; the data is in the
-//! [`SampleArena`](crate::sample::SampleArena).
+//! Leaf -> samples: the sample stores of section 3.3. A store is the
+//! replacement policy of a leaf's bounded [`SampleBlock`](crate::sample::SampleBlock):
+//! it decides whether a new sample is appended or which old one it replaces.
 
 use crate::rng::Rng;
-use crate::sample::SampleId;
 use rand::RngExt;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -12,42 +11,42 @@ use std::fmt::Debug;
 /// Where a new sample goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Admit {
-    /// There is room: append a new sample and [`SampleStore::push`] its id.
-    Push,
-    /// The store is full: overwrite this sample, which stays in the store.
-    Replace(SampleId),
+    /// There is room: append it (then call [`SampleStore::appended`]).
+    Append,
+    /// The store is full: overwrite this slot.
+    Replace(usize),
 }
 
-/// A leaf's bounded list of samples.
+/// The replacement policy of a leaf's samples.
 pub trait SampleStore: Clone + Debug + Send + Sync + Serialize + DeserializeOwned {
     /// Short name for reports ("biased", "unbiased").
     const NAME: &'static str;
-    /// An empty store of total capacity `capacity` for `n_actions` actions.
+    /// A policy for an empty leaf of total capacity `capacity` and `n_actions` actions.
     fn new(capacity: usize, n_actions: usize) -> Self;
     /// Total capacity.
     fn capacity(&self) -> usize;
-    /// Number of samples held.
-    fn len(&self) -> usize;
-    /// Whether the store is empty.
-    fn is_empty(&self) -> bool {
-        self.len() == 0
+    /// Decide where a new sample of `action` goes, the leaf holding `len`
+    /// samples (uniform replacement when full).
+    fn admit(&mut self, len: usize, action: usize, rng: &mut Rng) -> Admit;
+    /// A sample of `action` was appended at slot `slot`.
+    fn appended(&mut self, slot: usize, action: usize);
+    /// A policy for a leaf that holds samples with these actions, in slot
+    /// order (after a split). Same capacity as `self`.
+    fn rebuilt(&self, actions: &[u16]) -> Self;
+    /// Check that a leaf holding samples with these actions respects the
+    /// policy's capacity and bookkeeping.
+    fn check(&self, actions: &[u16]) -> Result<(), String> {
+        if actions.len() > self.capacity() {
+            return Err(format!("{} samples over capacity {}", actions.len(), self.capacity()));
+        }
+        Ok(())
     }
-    /// Decide where a new sample of `action` goes (uniform replacement when full).
-    fn admit(&mut self, action: usize, rng: &mut Rng) -> Admit;
-    /// Record a new id after [`Admit::Push`].
-    fn push(&mut self, id: SampleId, action: usize);
-    /// Append all ids to `out`.
-    fn collect_ids(&self, out: &mut Vec<SampleId>);
-    /// Split into two stores of the same capacity: `goes_left(id, action)`
-    /// tells each sample's side. No sample is lost.
-    fn split(&self, goes_left: impl FnMut(SampleId, usize) -> bool, action_of: impl Fn(SampleId) -> usize) -> (Self, Self);
 }
 
 /// The original U-Tree store: one list of capacity `k`; when full a
 /// uniformly chosen old sample is replaced.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BiasedStore {
-    ids: Vec<SampleId>,
     capacity: usize,
 }
 
@@ -55,42 +54,22 @@ impl SampleStore for BiasedStore {
     const NAME: &'static str = "biased";
 
     fn new(capacity: usize, _n_actions: usize) -> Self {
-        BiasedStore {
-            ids: Vec::with_capacity(capacity),
-            capacity,
-        }
+        BiasedStore { capacity }
     }
     fn capacity(&self) -> usize {
         self.capacity
     }
-    fn len(&self) -> usize {
-        self.ids.len()
-    }
-    fn admit(&mut self, _action: usize, rng: &mut Rng) -> Admit {
-        if self.ids.len() < self.capacity {
-            Admit::Push
+    #[inline]
+    fn admit(&mut self, len: usize, _action: usize, rng: &mut Rng) -> Admit {
+        if len < self.capacity {
+            Admit::Append
         } else {
-            Admit::Replace(self.ids[rng.random_range(0..self.ids.len())])
+            Admit::Replace(rng.random_range(0..len))
         }
     }
-    fn push(&mut self, id: SampleId, _action: usize) {
-        debug_assert!(self.ids.len() < self.capacity);
-        self.ids.push(id);
-    }
-    fn collect_ids(&self, out: &mut Vec<SampleId>) {
-        out.extend_from_slice(&self.ids);
-    }
-    fn split(&self, mut goes_left: impl FnMut(SampleId, usize) -> bool, action_of: impl Fn(SampleId) -> usize) -> (Self, Self) {
-        let mut l = BiasedStore::new(self.capacity, 0);
-        let mut r = BiasedStore::new(self.capacity, 0);
-        for &id in &self.ids {
-            if goes_left(id, action_of(id)) {
-                l.ids.push(id)
-            } else {
-                r.ids.push(id)
-            }
-        }
-        (l, r)
+    fn appended(&mut self, _slot: usize, _action: usize) {}
+    fn rebuilt(&self, _actions: &[u16]) -> Self {
+        self.clone()
     }
 }
 
@@ -99,7 +78,7 @@ impl SampleStore for BiasedStore {
 /// of action `a`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UnbiasedStore {
-    lists: Vec<Vec<SampleId>>,
+    slots: Vec<Vec<u16>>,
     per_action: usize,
 }
 
@@ -110,7 +89,7 @@ impl UnbiasedStore {
     }
     /// Samples held for `action`.
     pub fn len_of(&self, action: usize) -> usize {
-        self.lists[action].len()
+        self.slots[action].len()
     }
 }
 
@@ -119,51 +98,43 @@ impl SampleStore for UnbiasedStore {
 
     fn new(capacity: usize, n_actions: usize) -> Self {
         let n = n_actions.max(1);
-        let per_action = (capacity / n).max(1);
         UnbiasedStore {
-            lists: vec![Vec::new(); n],
-            per_action,
+            slots: vec![Vec::new(); n],
+            per_action: (capacity / n).max(1),
         }
     }
     fn capacity(&self) -> usize {
-        self.per_action * self.lists.len()
+        self.per_action * self.slots.len()
     }
-    fn len(&self) -> usize {
-        self.lists.iter().map(Vec::len).sum()
-    }
-    fn admit(&mut self, action: usize, rng: &mut Rng) -> Admit {
-        let l = &self.lists[action];
+    #[inline]
+    fn admit(&mut self, _len: usize, action: usize, rng: &mut Rng) -> Admit {
+        let l = &self.slots[action];
         if l.len() < self.per_action {
-            Admit::Push
+            Admit::Append
         } else {
-            Admit::Replace(l[rng.random_range(0..l.len())])
+            Admit::Replace(l[rng.random_range(0..l.len())] as usize)
         }
     }
-    fn push(&mut self, id: SampleId, action: usize) {
-        debug_assert!(self.lists[action].len() < self.per_action);
-        self.lists[action].push(id);
+    fn appended(&mut self, slot: usize, action: usize) {
+        self.slots[action].push(slot as u16);
     }
-    fn collect_ids(&self, out: &mut Vec<SampleId>) {
-        for l in &self.lists {
-            out.extend_from_slice(l);
-        }
-    }
-    fn split(&self, mut goes_left: impl FnMut(SampleId, usize) -> bool, _action_of: impl Fn(SampleId) -> usize) -> (Self, Self) {
-        let n = self.lists.len();
-        let mut l = UnbiasedStore {
-            lists: vec![Vec::new(); n],
+    fn rebuilt(&self, actions: &[u16]) -> Self {
+        let mut s = UnbiasedStore {
+            slots: vec![Vec::new(); self.slots.len()],
             per_action: self.per_action,
         };
-        let mut r = l.clone();
-        for (a, list) in self.lists.iter().enumerate() {
-            for &id in list {
-                if goes_left(id, a) {
-                    l.lists[a].push(id)
-                } else {
-                    r.lists[a].push(id)
-                }
-            }
+        for (i, &a) in actions.iter().enumerate() {
+            s.slots[a as usize].push(i as u16);
         }
-        (l, r)
+        s
+    }
+    fn check(&self, actions: &[u16]) -> Result<(), String> {
+        if *self != self.rebuilt(actions) {
+            return Err("per-action slot lists do not match the samples".into());
+        }
+        if let Some(a) = self.slots.iter().position(|l| l.len() > self.per_action) {
+            return Err(format!("action {a} holds {} samples over {}", self.slots[a].len(), self.per_action));
+        }
+        Ok(())
     }
 }

@@ -6,7 +6,7 @@ use crate::env::EnvSpec;
 use crate::error::{Error, Result};
 use crate::policy::max_value;
 use crate::rng::Rng;
-use crate::sample::{SampleArena, SampleId};
+use crate::sample::{Coder, SampleBlock};
 use crate::store::{Admit, SampleStore};
 use serde::{Deserialize, Serialize};
 
@@ -46,6 +46,8 @@ pub struct Leaf<S> {
     /// Depth of that node (the root is 0).
     pub depth: u32,
     /// Samples of transitions that start in this leaf.
+    pub samples: SampleBlock,
+    /// Replacement policy of `samples`.
     pub store: S,
     /// Whether the leaf received samples since it was last evaluated.
     pub dirty: bool,
@@ -83,8 +85,8 @@ pub struct Tree<S> {
     nodes: Vec<Node>,
     leaves: Vec<Leaf<S>>,
     q: Vec<f64>,
-    samples: SampleArena,
     capacity: usize,
+    coder: Coder,
 }
 
 impl<S: SampleStore> Tree<S> {
@@ -98,12 +100,13 @@ impl<S: SampleStore> Tree<S> {
             leaves: vec![Leaf {
                 node: 0,
                 depth: 0,
+                samples: SampleBlock::new(spec.n_features()),
                 store: S::new(capacity, n_actions),
                 dirty: false,
             }],
             q: vec![0.0; n_actions],
-            samples: SampleArena::new(spec.n_features()),
             capacity,
+            coder: Coder::new(spec),
         })
     }
 
@@ -133,9 +136,9 @@ impl<S: SampleStore> Tree<S> {
     pub fn leaf(&self, leaf: LeafId) -> &Leaf<S> {
         &self.leaves[leaf as usize]
     }
-    /// The sample arena.
-    pub fn samples(&self) -> &SampleArena {
-        &self.samples
+    /// Feature codes of the samples.
+    pub fn coder(&self) -> &Coder {
+        &self.coder
     }
     /// Store capacity of every leaf.
     pub fn capacity(&self) -> usize {
@@ -144,21 +147,8 @@ impl<S: SampleStore> Tree<S> {
 
     /// The leaf-holding node reached from `from` by following `obs`.
     #[inline]
-    pub fn descend(&self, mut from: NodeId, obs: &[f64]) -> NodeId {
-        loop {
-            match self.nodes[from as usize] {
-                Node::Split {
-                    feature,
-                    threshold,
-                    left,
-                    right,
-                    ..
-                } => {
-                    from = if obs[feature as usize] <= threshold { left } else { right };
-                }
-                Node::Leaf { .. } => return from,
-            }
-        }
+    pub fn descend(&self, from: NodeId, obs: &[f64]) -> NodeId {
+        descend(&self.nodes, from, obs)
     }
 
     /// The leaf of a node returned by [`Tree::descend`].
@@ -193,6 +183,7 @@ impl<S: SampleStore> Tree<S> {
     /// Store a transition in `leaf` (the leaf of `obs`). `next_node` is a
     /// node on the path to the leaf of `next_obs` (the root will do).
     #[allow(clippy::too_many_arguments)]
+    #[inline]
     pub fn add_sample(
         &mut self,
         leaf: LeafId,
@@ -203,33 +194,42 @@ impl<S: SampleStore> Tree<S> {
         done: bool,
         next_node: NodeId,
         rng: &mut Rng,
-    ) -> SampleId {
+    ) {
         let l = &mut self.leaves[leaf as usize];
         l.dirty = true;
-        match l.store.admit(action, rng) {
-            Admit::Push => {
-                let id = self.samples.push(obs, action, reward, next_obs, done, next_node);
-                l.store.push(id, action);
-                id
+        match l.store.admit(l.samples.len(), action, rng) {
+            Admit::Append => {
+                l.store.appended(l.samples.len(), action);
+                l.samples.push(&self.coder, obs, action, reward, next_obs, done, next_node);
             }
-            Admit::Replace(id) => {
-                self.samples.overwrite(id, obs, action, reward, next_obs, done, next_node);
-                id
-            }
+            Admit::Replace(i) => l.samples.overwrite(&self.coder, i, obs, action, reward, next_obs, done, next_node),
         }
     }
 
-    /// `V(T)` of a sample (eq. 1): `r` when `s'` is terminal, else
-    /// `r + gamma * max_a Q(leaf(s'), a)`. Refreshes the sample's node hint.
-    #[inline]
-    pub fn sample_value(&mut self, id: SampleId, gamma: f64) -> f64 {
-        let r = self.samples.reward(id);
-        if self.samples.done(id) {
-            return r;
+    /// `V(T)` (eq. 1) of every sample of `leaf`, into `out`: `r` when `s'`
+    /// is terminal, else `r + gamma * max_a Q(leaf(s'), a)`. Refreshes the
+    /// samples' node hints.
+    pub fn sample_values(&mut self, leaf: LeafId, gamma: f64, out: &mut Vec<f64>) {
+        let a = self.n_actions();
+        let nodes = &self.nodes;
+        let q = &self.q;
+        let block = &mut self.leaves[leaf as usize].samples;
+        out.clear();
+        for i in 0..block.len() {
+            let r = block.reward(i);
+            let v = if block.done(i) {
+                r
+            } else {
+                let node = descend(nodes, block.hint(i), block.next_obs(i));
+                block.set_hint(i, node);
+                let l = match nodes[node as usize] {
+                    Node::Leaf { leaf } => leaf as usize,
+                    Node::Split { .. } => unreachable!(),
+                };
+                r + gamma * max_value(&q[l * a..(l + 1) * a])
+            };
+            out.push(v);
         }
-        let node = self.descend(self.samples.hint(id), self.samples.next_obs(id));
-        self.samples.set_hint(id, node);
-        r + gamma * max_value(self.q(self.leaf_of_node(node)))
     }
 
     /// Replace `leaf` by an internal node testing `feature <= threshold`.
@@ -244,15 +244,24 @@ impl<S: SampleStore> Tree<S> {
             ));
         }
         let a = self.n_actions();
-        let parent = self.leaves[leaf as usize].clone();
-        let samples = &self.samples;
-        let (ls, rs) = parent
-            .store
-            .split(|id, _| samples.obs(id)[feature] <= threshold, |id| samples.action(id));
+        let dim = self.spec.n_features();
+        let parent = std::mem::replace(&mut self.leaves[leaf as usize].samples, SampleBlock::new(dim));
+        let (node, pdepth) = (self.leaves[leaf as usize].node, self.leaves[leaf as usize].depth);
+        let mut lb = SampleBlock::new(dim);
+        let mut rb = SampleBlock::new(dim);
+        for i in 0..parent.len() {
+            if parent.feature(i, feature) <= threshold {
+                lb.push_from(&parent, i)
+            } else {
+                rb.push_from(&parent, i)
+            }
+        }
+        let ls = self.leaves[leaf as usize].store.rebuilt(lb.actions());
+        let rs = self.leaves[leaf as usize].store.rebuilt(rb.actions());
         let left_node = self.nodes.len() as NodeId;
         let right_node = left_node + 1;
         let right_leaf = self.leaves.len() as LeafId;
-        self.nodes[parent.node as usize] = Node::Split {
+        self.nodes[node as usize] = Node::Split {
             feature: feature as u32,
             threshold,
             left: left_node,
@@ -261,16 +270,18 @@ impl<S: SampleStore> Tree<S> {
         };
         self.nodes.push(Node::Leaf { leaf });
         self.nodes.push(Node::Leaf { leaf: right_leaf });
-        let depth = parent.depth + 1;
+        let depth = pdepth + 1;
         self.leaves[leaf as usize] = Leaf {
             node: left_node,
             depth,
+            samples: lb,
             store: ls,
             dirty: false,
         };
         self.leaves.push(Leaf {
             node: right_node,
             depth,
+            samples: rb,
             store: rs,
             dirty: false,
         });
@@ -301,7 +312,7 @@ impl<S: SampleStore> Tree<S> {
             nodes: self.nodes.len(),
             max_depth,
             mean_depth,
-            samples: self.leaves.iter().map(|l| l.store.len()).sum(),
+            samples: self.leaves.iter().map(|l| l.samples.len()).sum(),
         }
     }
 
@@ -356,8 +367,8 @@ impl<S: SampleStore> Tree<S> {
     }
 
     /// Check the structural invariants: every node is reached exactly once,
-    /// leaf records point at their nodes, every sample id is in exactly one
-    /// leaf and lies in that leaf's region, stores respect their capacity.
+    /// leaf records point at their nodes, every sample lies in the region of
+    /// the leaf that holds it, stores respect their capacity.
     pub fn check_invariants(&self) -> std::result::Result<(), String> {
         let mut seen = vec![0u32; self.nodes.len()];
         let mut stack = vec![0u32];
@@ -378,27 +389,33 @@ impl<S: SampleStore> Tree<S> {
         if let Some(i) = seen.iter().position(|&s| s != 1) {
             return Err(format!("node {i} is reached {} times", seen[i]));
         }
-        let mut owner = vec![u32::MAX; self.samples.len()];
-        let mut ids = Vec::new();
         for (li, l) in self.leaves.iter().enumerate() {
-            if l.store.len() > l.store.capacity() {
-                return Err(format!("leaf {li} holds {} samples over capacity {}", l.store.len(), l.store.capacity()));
-            }
-            ids.clear();
-            l.store.collect_ids(&mut ids);
-            for &id in &ids {
-                if owner[id as usize] != u32::MAX {
-                    return Err(format!("sample {id} is in leaves {} and {li}", owner[id as usize]));
-                }
-                owner[id as usize] = li as u32;
-                if self.lookup(self.samples.obs(id)) != li as LeafId {
-                    return Err(format!("sample {id} is stored in leaf {li} but its observation falls elsewhere"));
+            l.store.check(l.samples.actions()).map_err(|e| format!("leaf {li}: {e}"))?;
+            for i in 0..l.samples.len() {
+                if self.lookup(l.samples.obs(i)) != li as LeafId {
+                    return Err(format!("sample {i} of leaf {li} has an observation that falls in another leaf"));
                 }
             }
-        }
-        if let Some(id) = owner.iter().position(|&o| o == u32::MAX) {
-            return Err(format!("sample {id} is in no leaf"));
         }
         Ok(())
+    }
+}
+
+/// The leaf-holding node reached from `from` by following `obs`.
+#[inline]
+pub fn descend(nodes: &[Node], mut from: NodeId, obs: &[f64]) -> NodeId {
+    loop {
+        match nodes[from as usize] {
+            Node::Split {
+                feature,
+                threshold,
+                left,
+                right,
+                ..
+            } => {
+                from = if obs[feature as usize] <= threshold { left } else { right };
+            }
+            Node::Leaf { .. } => return from,
+        }
     }
 }

@@ -106,6 +106,12 @@ pub struct Score {
 pub trait Criterion: Send {
     /// Short name for reports.
     fn name(&self) -> &'static str;
+    /// Whether the criterion needs [`Criterion::update`] per sample. When
+    /// false (SANDS, SMGR: [`CandidateStats`] is all they read), discrete
+    /// features are swept per value from a histogram, without sorting.
+    fn needs_updates(&self) -> bool {
+        true
+    }
     /// Prepare for one leaf evaluation: sample `j` has action `actions[j]`
     /// and value `values[j]` (eq. 1).
     fn init(&mut self, _n_actions: usize, _actions: &[u16], _values: &[f64]) {}
@@ -120,22 +126,24 @@ pub trait Criterion: Send {
 }
 
 /// Softmax with temperature over the supported actions:
-/// `out[a] = exp(q(a)/tau) / sum_b exp(q(b)/tau)`, 0 for unsupported `a`.
+/// `out[a] = exp(q[a]/tau) / sum_b exp(q[b]/tau)`, 0 for unsupported `a`.
 #[inline]
-pub(crate) fn softmax_supported(q: impl Fn(usize) -> f64, supported: &[bool], tau: f64, out: &mut [f64]) {
+pub(crate) fn softmax_supported(q: &[f64], supported: &[bool], tau: f64, out: &mut [f64]) {
     let mut mx = f64::NEG_INFINITY;
-    for (a, &s) in supported.iter().enumerate() {
-        if s {
-            mx = mx.max(q(a));
+    for (&v, &s) in q.iter().zip(supported) {
+        if s && v > mx {
+            mx = v;
         }
     }
+    let inv_tau = 1.0 / tau;
     let mut z = 0.0;
-    for (a, &s) in supported.iter().enumerate() {
-        out[a] = if s { ((q(a) - mx) / tau).exp() } else { 0.0 };
-        z += out[a];
+    for ((o, &v), &s) in out.iter_mut().zip(q).zip(supported) {
+        *o = if s { ((v - mx) * inv_tau).exp() } else { 0.0 };
+        z += *o;
     }
+    let inv_z = 1.0 / z;
     for o in out.iter_mut() {
-        *o /= z;
+        *o *= inv_z;
     }
 }
 
@@ -262,6 +270,9 @@ macro_rules! dispatch {
 impl Criterion for AnyCriterion {
     fn name(&self) -> &'static str {
         dispatch!(self, c => c.name())
+    }
+    fn needs_updates(&self) -> bool {
+        dispatch!(self, c => c.needs_updates())
     }
     fn init(&mut self, n_actions: usize, actions: &[u16], values: &[f64]) {
         dispatch!(self, c => c.init(n_actions, actions, values))

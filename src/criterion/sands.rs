@@ -20,26 +20,53 @@ pub struct Sands {
     buf: Buf,
 }
 
+/// Per-candidate scratch of SANDS and SMGR: the side means and the three
+/// softmaxes.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub(crate) struct Buf {
+    pub q: Vec<f64>,
+    pub q1: Vec<f64>,
+    pub q2: Vec<f64>,
     pub pi: Vec<f64>,
     pub pi1: Vec<f64>,
     pub pi2: Vec<f64>,
+    /// Supported set `pi` was computed for (the parent's softmax only
+    /// changes with it within one leaf evaluation).
+    parent_for: Vec<bool>,
 }
 
 impl Buf {
-    /// Fill the three softmaxes of a candidate.
+    /// Forget the cached parent softmax (new leaf).
+    pub fn invalidate(&mut self) {
+        self.parent_for.clear();
+    }
+
+    /// Fill the side means and the three softmaxes of a candidate.
     #[inline]
     pub fn fill(&mut self, c: &CandidateStats, tau: f64) {
         let n = c.n_actions();
         if self.pi.len() != n {
-            self.pi = vec![0.0; n];
-            self.pi1 = vec![0.0; n];
-            self.pi2 = vec![0.0; n];
+            for v in [&mut self.q, &mut self.q1, &mut self.q2, &mut self.pi, &mut self.pi1, &mut self.pi2] {
+                *v = vec![0.0; n];
+            }
+            self.parent_for.clear();
         }
-        softmax_supported(|a| c.q_parent(a), c.supported, tau, &mut self.pi);
-        softmax_supported(|a| c.q_left(a), c.supported, tau, &mut self.pi1);
-        softmax_supported(|a| c.q_right(a), c.supported, tau, &mut self.pi2);
+        for a in 0..n {
+            if c.supported[a] {
+                self.q1[a] = c.q_left(a);
+                self.q2[a] = c.q_right(a);
+            }
+        }
+        if self.parent_for != c.supported {
+            for a in 0..n {
+                self.q[a] = c.q_parent(a);
+            }
+            softmax_supported(&self.q, c.supported, tau, &mut self.pi);
+            self.parent_for.clear();
+            self.parent_for.extend_from_slice(c.supported);
+        }
+        softmax_supported(&self.q1, c.supported, tau, &mut self.pi1);
+        softmax_supported(&self.q2, c.supported, tau, &mut self.pi2);
     }
 }
 
@@ -61,6 +88,7 @@ impl Sands {
     /// The per-action SANDS term `sum_i rho_i^a (pi_i(a) - pi(a)) Qhat(S_i, a)`
     /// of every action (NaN for unsupported ones).
     pub fn terms(&mut self, c: &CandidateStats) -> Vec<f64> {
+        self.buf.invalidate();
         self.buf.fill(c, self.tau);
         (0..c.n_actions()).map(|a| self.term(c, a)).collect()
     }
@@ -72,13 +100,21 @@ impl Sands {
         }
         let r1 = c.rho_left(a);
         let b = &self.buf;
-        r1 * (b.pi1[a] - b.pi[a]) * c.q_left(a) + (1.0 - r1) * (b.pi2[a] - b.pi[a]) * c.q_right(a)
+        r1 * (b.pi1[a] - b.pi[a]) * b.q1[a] + (1.0 - r1) * (b.pi2[a] - b.pi[a]) * b.q2[a]
     }
 }
 
 impl Criterion for Sands {
     fn name(&self) -> &'static str {
         "sands"
+    }
+
+    fn needs_updates(&self) -> bool {
+        false
+    }
+
+    fn init(&mut self, _n_actions: usize, _actions: &[u16], _values: &[f64]) {
+        self.buf.invalidate();
     }
 
     fn score(&mut self, c: &CandidateStats) -> Option<Score> {

@@ -43,6 +43,7 @@ impl Smgr {
 
     /// Numerator of eq. 18 for every action (NaN for unsupported ones).
     pub fn numerators(&mut self, c: &CandidateStats) -> Vec<f64> {
+        self.buf.invalidate();
         self.buf.fill(c, self.tau);
         (0..c.n_actions()).map(|a| self.numerator(c, a)).collect()
     }
@@ -67,6 +68,14 @@ impl Smgr {
 impl Criterion for Smgr {
     fn name(&self) -> &'static str {
         "smgr"
+    }
+
+    fn needs_updates(&self) -> bool {
+        false
+    }
+
+    fn init(&mut self, _n_actions: usize, _actions: &[u16], _values: &[f64]) {
+        self.buf.invalidate();
     }
 
     fn score(&mut self, c: &CandidateStats) -> Option<Score> {
