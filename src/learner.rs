@@ -169,7 +169,10 @@ pub struct UTree<C, S> {
     eps: f64,
     episodes: u64,
     cur_leaf: LeafId,
+    /// Leaves that received samples since the last processing phase.
     dirty: Vec<LeafId>,
+    /// Whether a leaf is in `dirty`.
+    queued: Vec<bool>,
     stats: ProcessStats,
     #[serde(skip)]
     splitter: Splitter,
@@ -196,6 +199,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             episodes: 0,
             cur_leaf: 0,
             dirty: Vec::new(),
+            queued: vec![false],
             stats: ProcessStats::default(),
             splitter: Splitter::new(),
             values: Vec::new(),
@@ -246,8 +250,11 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         pending.sort_unstable();
         let mut splits = 0;
         for &leaf in &pending {
-            if self.tree.leaf(leaf).samples.len() < self.params.min_leaf_samples {
-                self.dirty.push(leaf);
+            self.queued[leaf as usize] = false;
+            // A leaf below min_leaf_samples stays dirty and is queued again
+            // by its next sample.
+            let l = self.tree.leaf(leaf);
+            if !l.dirty || l.samples.len() < self.params.min_leaf_samples {
                 continue;
             }
             self.tree.clear_dirty(leaf);
@@ -256,6 +263,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 let room = self.params.max_leaves.is_none_or(|m| self.tree.n_leaves() < m);
                 if c.score.value > self.params.threshold && room {
                     self.tree.split(leaf, c.feature, c.threshold, c.score.value, self.params.child_q)?;
+                    self.queued.push(false);
                     splits += 1;
                 }
             }
@@ -321,7 +329,8 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
             self.cur_leaf = nl;
             (step.reward + self.params.gamma * self.tree.q(nl)[na], node, na)
         };
-        if !self.tree.leaf(leaf).dirty {
+        if !self.queued[leaf as usize] {
+            self.queued[leaf as usize] = true;
             self.dirty.push(leaf);
         }
         self.tree

@@ -10,13 +10,15 @@ use serde::{Deserialize, Serialize};
 pub const MAX_CODED_RANGE: i64 = 4096;
 
 /// Integer codes of small discrete features: `code = value - min`, so that
-/// split search buckets samples without float conversions. Continuous
-/// features (and discrete ones with more than [`MAX_CODED_RANGE`] values)
-/// have no code.
+/// split search buckets samples without float conversions. Each sample keeps
+/// per coded feature the histogram key `code * n_actions + action`.
+/// Continuous features (and discrete ones with more than
+/// [`MAX_CODED_RANGE`] values, or too many for a 16-bit key) have no code.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Coder {
     base: Vec<f64>,
     range: Vec<u16>,
+    n_actions: usize,
 }
 
 impl Coder {
@@ -24,9 +26,10 @@ impl Coder {
     pub fn new(spec: &EnvSpec) -> Self {
         let mut base = Vec::new();
         let mut range = Vec::new();
+        let n_actions = spec.n_actions().max(1);
         for f in &spec.features {
             match f.kind {
-                FeatureKind::Discrete { min, max } if max - min < MAX_CODED_RANGE => {
+                FeatureKind::Discrete { min, max } if max - min < MAX_CODED_RANGE && ((max - min + 1) as usize) * n_actions <= u16::MAX as usize => {
                     base.push(min as f64);
                     range.push((max - min + 1) as u16);
                 }
@@ -36,7 +39,13 @@ impl Coder {
                 }
             }
         }
-        Coder { base, range }
+        Coder { base, range, n_actions }
+    }
+
+    /// Number of actions (the key stride).
+    #[inline]
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
     }
 
     /// Number of codes of feature `f` (0 when the feature is not coded).
@@ -72,8 +81,11 @@ impl Coder {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SampleBlock {
     dim: usize,
+    cap: usize,
     obs: Vec<f64>,
-    codes: Vec<u16>,
+    /// Histogram keys `code * n_actions + action`, column-major: feature
+    /// `f` of slot `i` at `f * cap + i`.
+    keys: Vec<u16>,
     next_obs: Vec<f64>,
     action: Vec<u16>,
     reward: Vec<f64>,
@@ -82,11 +94,26 @@ pub struct SampleBlock {
 }
 
 impl SampleBlock {
-    /// An empty block for observations of `dim` features.
-    pub fn new(dim: usize) -> Self {
+    /// An empty block for at most `cap` observations of `dim` features.
+    pub fn new(dim: usize, cap: usize) -> Self {
         SampleBlock {
             dim,
+            cap,
+            keys: vec![0; dim * cap],
             ..Default::default()
+        }
+    }
+
+    /// Capacity.
+    #[inline]
+    pub fn capacity(&self) -> usize {
+        self.cap
+    }
+
+    #[inline]
+    fn set_keys(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize) {
+        for (f, &v) in obs.iter().enumerate() {
+            self.keys[f * self.cap + i] = coder.code(f, v) * coder.n_actions as u16 + action as u16;
         }
     }
 
@@ -111,8 +138,10 @@ impl SampleBlock {
     /// Append a sample.
     #[allow(clippy::too_many_arguments)]
     pub fn push(&mut self, coder: &Coder, obs: &[f64], action: usize, reward: f64, next_obs: &[f64], done: bool, hint: u32) {
+        assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
+        let i = self.len();
+        self.set_keys(coder, i, obs, action);
         self.obs.extend_from_slice(obs);
-        self.codes.extend(obs.iter().enumerate().map(|(f, &v)| coder.code(f, v)));
         self.next_obs.extend_from_slice(next_obs);
         self.action.push(action as u16);
         self.reward.push(reward);
@@ -125,9 +154,7 @@ impl SampleBlock {
     pub fn overwrite(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize, reward: f64, next_obs: &[f64], done: bool, hint: u32) {
         let d = self.dim;
         self.obs[i * d..(i + 1) * d].copy_from_slice(obs);
-        for (f, &v) in obs.iter().enumerate() {
-            self.codes[i * d + f] = coder.code(f, v);
-        }
+        self.set_keys(coder, i, obs, action);
         self.next_obs[i * d..(i + 1) * d].copy_from_slice(next_obs);
         self.action[i] = action as u16;
         self.reward[i] = reward;
@@ -138,8 +165,12 @@ impl SampleBlock {
     /// Copy slot `i` of `other` to the end of this block.
     pub fn push_from(&mut self, other: &SampleBlock, i: usize) {
         let d = self.dim;
+        let j = self.len();
+        assert!(j < self.cap, "sample block is full ({} samples)", self.cap);
+        for f in 0..d {
+            self.keys[f * self.cap + j] = other.keys[f * other.cap + i];
+        }
         self.obs.extend_from_slice(&other.obs[i * d..(i + 1) * d]);
-        self.codes.extend_from_slice(&other.codes[i * d..(i + 1) * d]);
         self.next_obs.extend_from_slice(&other.next_obs[i * d..(i + 1) * d]);
         self.action.push(other.action[i]);
         self.reward.push(other.reward[i]);
@@ -159,10 +190,11 @@ impl SampleBlock {
         self.obs[i * self.dim + f]
     }
 
-    /// Codes of the observation of slot `i` (see [`Coder`]).
+    /// Histogram keys `code * n_actions + action` of feature `f` for all
+    /// slots (see [`Coder`]).
     #[inline]
-    pub fn codes(&self, i: usize) -> &[u16] {
-        &self.codes[i * self.dim..(i + 1) * self.dim]
+    pub fn keys(&self, f: usize) -> &[u16] {
+        &self.keys[f * self.cap..f * self.cap + self.len()]
     }
 
     /// Next observation `s'` of slot `i`.

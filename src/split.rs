@@ -59,6 +59,8 @@ pub struct Splitter {
     hist_sum: Vec<f64>,
     hist_off: Vec<usize>,
     coded: Vec<usize>,
+    lanes_count: Vec<u32>,
+    lanes_sum: Vec<f64>,
     left_count: Vec<u32>,
     total_count: Vec<u32>,
     left_sum: Vec<f64>,
@@ -193,7 +195,8 @@ impl Splitter {
         let mut total = 0;
         for f in 0..spec.n_features() {
             self.hist_off.push(total);
-            if coder.range(f) > 0 {
+            // A feature with a single declared value is never split.
+            if coder.range(f) > 1 {
                 self.coded.push(f);
                 total += coder.range(f) * n_actions;
             }
@@ -203,22 +206,43 @@ impl Splitter {
             self.hist_count.resize(total, 0);
             self.hist_sum.clear();
             self.hist_sum.resize(total, 0.0);
-            let (cnt, sum) = (&mut self.hist_count[..], &mut self.hist_sum[..]);
-            let (coded, off) = (&self.coded[..], &self.hist_off[..]);
-            for j in 0..m {
-                let a = actions[j] as usize;
-                let v = values[j];
-                let codes = block.codes(j);
-                for &f in coded {
-                    let k = off[f] + codes[f] as usize * n_actions + a;
-                    cnt[k] += 1;
-                    sum[k] += v;
+            // Consecutive samples often share a key; four interleaved
+            // accumulators keep the adds from waiting on each other.
+            for &f in &self.coded {
+                let off = self.hist_off[f];
+                let width = coder.range(f) * n_actions;
+                self.lanes_count.clear();
+                self.lanes_count.resize(4 * width, 0);
+                self.lanes_sum.clear();
+                self.lanes_sum.resize(4 * width, 0.0);
+                let (lc, ls) = (&mut self.lanes_count[..], &mut self.lanes_sum[..]);
+                let keys = block.keys(f);
+                let mut kc = keys.chunks_exact(4);
+                let mut vc = values.chunks_exact(4);
+                for (k, v) in (&mut kc).zip(&mut vc) {
+                    for l in 0..4 {
+                        let i = l * width + k[l] as usize;
+                        lc[i] += 1;
+                        ls[i] += v[l];
+                    }
+                }
+                for (&k, &v) in kc.remainder().iter().zip(vc.remainder()) {
+                    lc[k as usize] += 1;
+                    ls[k as usize] += v;
+                }
+                let (cnt, sum) = (&mut self.hist_count[off..off + width], &mut self.hist_sum[off..off + width]);
+                for k in 0..width {
+                    cnt[k] = lc[k] + lc[width + k] + lc[2 * width + k] + lc[3 * width + k];
+                    sum[k] = (ls[k] + ls[width + k]) + (ls[2 * width + k] + ls[3 * width + k]);
                 }
             }
         }
         let mut best: Option<Candidate> = None;
         for (f, feat) in spec.features.iter().enumerate() {
             let coded = coder.range(f) > 0;
+            if coded && coder.range(f) == 1 {
+                continue;
+            }
             if !coded {
                 self.sort_by_feature(block, f);
                 if block.feature(self.order[0] as usize, f) == block.feature(self.order[m - 1] as usize, f) {
@@ -271,7 +295,7 @@ impl Splitter {
             }
             // Ordered sweep: samples sorted by the feature, one at a time.
             if coded {
-                self.bucket_by_feature(block, f, coder.range(f));
+                self.bucket_by_feature(block, f, coder.range(f), n_actions);
             }
             crit.reset();
             let discrete = feat.is_discrete();
@@ -317,12 +341,13 @@ impl Splitter {
 
     /// Fill `order` with the sample indices sorted by coded feature `f`
     /// with `r` codes (counting sort).
-    fn bucket_by_feature(&mut self, block: &SampleBlock, f: usize, r: usize) {
+    fn bucket_by_feature(&mut self, block: &SampleBlock, f: usize, r: usize, n_actions: usize) {
         let m = block.len();
+        let keys = block.keys(f);
         self.counts.clear();
         self.counts.resize(r + 1, 0);
         for j in 0..m {
-            self.counts[block.codes(j)[f] as usize + 1] += 1;
+            self.counts[keys[j] as usize / n_actions + 1] += 1;
         }
         for k in 1..=r {
             self.counts[k] += self.counts[k - 1];
@@ -330,7 +355,7 @@ impl Splitter {
         self.order.clear();
         self.order.resize(m, 0);
         for j in 0..m {
-            let b = block.codes(j)[f] as usize;
+            let b = keys[j] as usize / n_actions;
             self.order[self.counts[b] as usize] = j as u32;
             self.counts[b] += 1;
         }

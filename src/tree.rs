@@ -100,7 +100,7 @@ impl<S: SampleStore> Tree<S> {
             leaves: vec![Leaf {
                 node: 0,
                 depth: 0,
-                samples: SampleBlock::new(spec.n_features()),
+                samples: SampleBlock::new(spec.n_features(), capacity),
                 store: S::new(capacity, n_actions),
                 dirty: false,
             }],
@@ -245,10 +245,11 @@ impl<S: SampleStore> Tree<S> {
         }
         let a = self.n_actions();
         let dim = self.spec.n_features();
-        let parent = std::mem::replace(&mut self.leaves[leaf as usize].samples, SampleBlock::new(dim));
+        let cap = self.capacity;
+        let parent = std::mem::replace(&mut self.leaves[leaf as usize].samples, SampleBlock::new(dim, 0));
         let (node, pdepth) = (self.leaves[leaf as usize].node, self.leaves[leaf as usize].depth);
-        let mut lb = SampleBlock::new(dim);
-        let mut rb = SampleBlock::new(dim);
+        let mut lb = SampleBlock::new(dim, cap);
+        let mut rb = SampleBlock::new(dim, cap);
         for i in 0..parent.len() {
             if parent.feature(i, feature) <= threshold {
                 lb.push_from(&parent, i)

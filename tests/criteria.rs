@@ -49,7 +49,7 @@ fn block(feature: Feature, n_actions: usize, left: &[(usize, f64)], right: &[(us
         actions: (0..n_actions).map(|a| format!("a{a}")).collect(),
     };
     let coder = Coder::new(&spec);
-    let mut b = SampleBlock::new(1);
+    let mut b = SampleBlock::new(1, 1000);
     let mut values = Vec::new();
     for (x, side) in [(xs.0, left), (xs.1, right)] {
         for &(a, v) in side {
@@ -178,7 +178,7 @@ fn histogram_and_sorted_sweeps_agree() {
     let mut spec_c = spec_d.clone();
     spec_c.features = vec![Feature::continuous("x", 0.0, 6.0), Feature::continuous("y", 0.0, 3.0)];
     let (cd, cc) = (Coder::new(&spec_d), Coder::new(&spec_c));
-    let (mut bd, mut bc) = (SampleBlock::new(2), SampleBlock::new(2));
+    let (mut bd, mut bc) = (SampleBlock::new(2, 300), SampleBlock::new(2, 300));
     let mut values = Vec::new();
     for _ in 0..300 {
         let x = (next() % 7) as f64;

@@ -1,0 +1,149 @@
+//! Property tests of the tree's invariants: leaves partition the space,
+//! every sample is in exactly one leaf, stores never exceed capacity.
+
+use proptest::prelude::*;
+use utree::env::{EnvSpec, Feature};
+use utree::rng::rng_from_seed;
+use utree::store::{BiasedStore, SampleStore, UnbiasedStore};
+use utree::tree::{ChildQ, Node, Tree};
+
+fn spec() -> EnvSpec {
+    EnvSpec {
+        name: "prop".into(),
+        features: vec![
+            Feature::discrete("d", 0, 9),
+            Feature::continuous("c", -1.0, 1.0),
+            Feature::discrete("b", 0, 1),
+        ],
+        actions: (0..3).map(|a| format!("a{a}")).collect(),
+    }
+}
+
+fn obs_strategy() -> impl Strategy<Value = Vec<f64>> {
+    (0i64..10, -1.0f64..1.0, 0i64..2).prop_map(|(d, c, b)| vec![d as f64, c, b as f64])
+}
+
+fn grow<S: SampleStore>(samples: &[(Vec<f64>, usize)], splits: &[(usize, usize)], capacity: usize, seed: u64) -> Tree<S> {
+    let spec = spec();
+    let mut tree: Tree<S> = Tree::new(&spec, capacity).unwrap();
+    let mut rng = rng_from_seed(seed);
+    let mut si = 0;
+    for (k, (o, a)) in samples.iter().enumerate() {
+        let leaf = tree.lookup(o);
+        tree.add_sample(leaf, o, *a, -0.01, o, false, 0, &mut rng);
+        // Interleave splits with insertions.
+        if k % 7 == 6 && si < splits.len() {
+            let (f, pick) = splits[si];
+            si += 1;
+            let leaf = tree.lookup(o);
+            let block = &tree.leaf(leaf).samples;
+            if !block.is_empty() {
+                let v = block.feature(pick % block.len(), f);
+                let t = if f == 1 { v } else { v + 0.5 };
+                tree.split(leaf, f, t, 1.0, ChildQ::CopyParent).unwrap();
+            }
+        }
+    }
+    tree
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn leaves_partition_the_space_and_hold_their_samples(
+        samples in prop::collection::vec((obs_strategy(), 0usize..3), 1..400),
+        splits in prop::collection::vec((0usize..3, 0usize..1000), 0..40),
+        probes in prop::collection::vec(obs_strategy(), 1..50),
+        seed in 0u64..1000,
+    ) {
+        let tree = grow::<UnbiasedStore>(&samples, &splits, 30, seed);
+        prop_assert_eq!(tree.check_invariants(), Ok(()));
+        prop_assert_eq!(tree.nodes().len(), 2 * tree.n_leaves() - 1);
+        // Every probe lies in the region of exactly one leaf, the one lookup finds.
+        for p in &probes {
+            let inside: Vec<usize> = (0..tree.n_leaves())
+                .filter(|&l| {
+                    let r = tree.region(tree.leaf(l as u32).node);
+                    p.iter().zip(&r).all(|(&x, &(lo, hi))| x > lo && x <= hi)
+                })
+                .collect();
+            prop_assert_eq!(inside, vec![tree.lookup(p) as usize]);
+        }
+        let tree = grow::<BiasedStore>(&samples, &splits, 30, seed);
+        prop_assert_eq!(tree.check_invariants(), Ok(()));
+    }
+
+    #[test]
+    fn splits_conserve_samples(
+        samples in prop::collection::vec((obs_strategy(), 0usize..3), 1..200),
+        f in 0usize..3,
+        pick in 0usize..1000,
+    ) {
+        let spec = spec();
+        let mut tree: Tree<UnbiasedStore> = Tree::new(&spec, 3000).unwrap();
+        let mut rng = rng_from_seed(1);
+        for (o, a) in &samples {
+            tree.add_sample(0, o, *a, 0.0, o, true, 0, &mut rng);
+        }
+        let before = tree.stats().samples;
+        let v = tree.leaf(0).samples.feature(pick % before, f);
+        let (l, r) = tree.split(0, f, v, 0.5, ChildQ::CopyParent).unwrap();
+        prop_assert_eq!(tree.leaf(l).samples.len() + tree.leaf(r).samples.len(), before);
+        prop_assert_eq!(tree.check_invariants(), Ok(()));
+        let root_split = matches!(tree.nodes()[0], Node::Split { .. });
+        prop_assert!(root_split);
+        prop_assert_eq!(tree.q(l), tree.q(r));
+    }
+
+    #[test]
+    fn stores_never_exceed_capacity(
+        actions in prop::collection::vec(0usize..3, 1..2000),
+        capacity in 3usize..100,
+        seed in 0u64..100,
+    ) {
+        let spec = spec();
+        let mut rng = rng_from_seed(seed);
+        let mut b: Tree<BiasedStore> = Tree::new(&spec, capacity).unwrap();
+        let mut u: Tree<UnbiasedStore> = Tree::new(&spec, capacity).unwrap();
+        let o = [1.0, 0.0, 0.0];
+        for &a in &actions {
+            b.add_sample(0, &o, a, 0.0, &o, false, 0, &mut rng);
+            u.add_sample(0, &o, a, 0.0, &o, false, 0, &mut rng);
+            prop_assert!(b.leaf(0).samples.len() <= capacity);
+            prop_assert!(u.leaf(0).samples.len() <= capacity);
+        }
+        prop_assert_eq!(b.leaf(0).samples.len(), actions.len().min(capacity));
+        let per = capacity / 3;
+        for a in 0..3 {
+            let n = actions.iter().filter(|&&x| x == a).count();
+            prop_assert_eq!(u.leaf(0).store.len_of(a), n.min(per));
+        }
+        prop_assert_eq!(u.check_invariants(), Ok(()));
+    }
+}
+
+#[test]
+fn replacement_is_uniform_over_old_samples_of_the_same_action() {
+    // Unbiased store, 2 slots per action: after many inserts of action 0 the
+    // action-1 samples are untouched and both action-0 slots get replaced.
+    let spec = spec();
+    let mut t: Tree<UnbiasedStore> = Tree::new(&spec, 6).unwrap();
+    let mut rng = rng_from_seed(3);
+    t.add_sample(0, &[9.0, 0.0, 1.0], 1, 7.0, &[0.0, 0.0, 0.0], true, 0, &mut rng);
+    let mut hits = [0usize; 2];
+    for k in 0..2000 {
+        t.add_sample(0, &[k as f64 % 10.0, 0.0, 0.0], 0, k as f64, &[0.0, 0.0, 0.0], true, 0, &mut rng);
+        let b = &t.leaf(0).samples;
+        if k >= 2 {
+            for (slot, h) in [(1usize, 0usize), (2, 1)] {
+                if b.reward(slot) == k as f64 {
+                    hits[h] += 1;
+                }
+            }
+        }
+    }
+    let b = &t.leaf(0).samples;
+    assert_eq!((b.action(0), b.reward(0)), (1, 7.0));
+    assert!(hits.iter().all(|&h| h > 850 && h < 1150), "{hits:?}");
+}
