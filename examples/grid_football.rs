@@ -81,14 +81,20 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         recent += st.moves as u64;
         if (ep + 1) % 1000 == 0 {
             pb.set_position(ep as u64 + 1);
-            pb.set_message(format!("{method} vs {opponents}: {:.1} moves", recent as f64 / 1000.0));
+            pb.set_message(format!(
+                "{method} vs {opponents}: {:.1} moves",
+                recent as f64 / 1000.0
+            ));
             recent = 0;
         }
     })?;
     pb.finish_and_clear();
 
     let paper_states = GridFootball::with_opponents(opponents).paper_state_count();
-    println!("grid football, {} opponents, {} episodes, seed {}", opponents, res.episodes, res.seed);
+    println!(
+        "grid football, {} opponents, {} episodes, seed {}",
+        opponents, res.episodes, res.seed
+    );
     println!("  method               {}", method);
     if let Some(t) = res.threshold {
         println!("  threshold            {t}");
@@ -100,7 +106,12 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     println!("  goal rate (last 10%) {:.4}", res.goal_rate_last);
     match &trained {
         Trained::Sarsa(s) => {
-            println!("  table states         {} (paper count {}), {} visited", s.table_cells(), paper_states, s.visited());
+            println!(
+                "  table states         {} (paper count {}), {} visited",
+                s.table_cells(),
+                paper_states,
+                s.visited()
+            );
         }
         _ => {
             println!("  leaves               {}", res.leaves);
@@ -108,7 +119,11 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             println!("  leaf evaluations     {}", res.evaluations);
         }
     }
-    println!("  env steps            {} ({:.2} M steps/s)", res.steps, res.steps as f64 / res.wall_s / 1e6);
+    println!(
+        "  env steps            {} ({:.2} M steps/s)",
+        res.steps,
+        res.steps as f64 / res.wall_s / 1e6
+    );
     println!("  wall time            {:.2} s", res.wall_s);
     if let Some(path) = &args.dot {
         let dot = match &trained {

@@ -238,7 +238,11 @@ impl<E: Env + ?Sized> Env for Box<E> {
 }
 
 /// Reset `env` and check the observation it wrote.
-pub fn checked_reset<E: Env + ?Sized>(env: &mut E, rng: &mut Rng, obs: &mut Vec<f64>) -> Result<()> {
+pub fn checked_reset<E: Env + ?Sized>(
+    env: &mut E,
+    rng: &mut Rng,
+    obs: &mut Vec<f64>,
+) -> Result<()> {
     obs.clear();
     env.reset(rng, obs);
     env.spec().check_observation(obs)
@@ -284,7 +288,11 @@ pub struct TimeLimit<E> {
 impl<E: Env> TimeLimit<E> {
     /// Wrap `env` with a limit of `max_steps` steps per episode.
     pub fn new(env: E, max_steps: usize) -> Self {
-        TimeLimit { env, max_steps, steps: 0 }
+        TimeLimit {
+            env,
+            max_steps,
+            steps: 0,
+        }
     }
 }
 

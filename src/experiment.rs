@@ -122,7 +122,13 @@ impl Trained {
     }
 }
 
-fn finish<A: Agent>(log: &TrainLog, cfg: &RunConfig, env: String, agent: &A, wall_s: f64) -> RunResult {
+fn finish<A: Agent>(
+    log: &TrainLog,
+    cfg: &RunConfig,
+    env: String,
+    agent: &A,
+    wall_s: f64,
+) -> RunResult {
     let n = log.moves.len();
     RunResult {
         method: cfg.method,
@@ -146,7 +152,11 @@ fn finish<A: Agent>(log: &TrainLog, cfg: &RunConfig, env: String, agent: &A, wal
 }
 
 /// Run `cfg` on `env`. `progress(episode, stats)` is called after every episode.
-pub fn run<E: Env + ?Sized>(env: &mut E, cfg: &RunConfig, mut progress: impl FnMut(usize, &EpisodeStats)) -> Result<(RunResult, Trained)> {
+pub fn run<E: Env + ?Sized>(
+    env: &mut E,
+    cfg: &RunConfig,
+    mut progress: impl FnMut(usize, &EpisodeStats),
+) -> Result<(RunResult, Trained)> {
     if cfg.episodes == 0 {
         return Err(Error::param("episodes", 0, "run at least one episode"));
     }
@@ -164,7 +174,9 @@ pub fn run<E: Env + ?Sized>(env: &mut E, cfg: &RunConfig, mut progress: impl FnM
     let (mut res, trained) = match cfg.method {
         Method::Sarsa => {
             let mut a = Sarsa::new(&spec, cfg.sarsa.clone().check()?)?;
-            let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| cb(e, s))?;
+            let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| {
+                cb(e, s)
+            })?;
             let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
             r.table_cells = Some(a.table_cells());
             (r, Trained::Sarsa(a))
@@ -174,14 +186,18 @@ pub fn run<E: Env + ?Sized>(env: &mut E, cfg: &RunConfig, mut progress: impl FnM
             let params = cfg.utree.clone().threshold(cfg.threshold()).check()?;
             if m.unbiased() {
                 let mut a: UTree<AnyCriterion, UnbiasedStore> = UTree::new(&spec, params, crit)?;
-                let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| cb(e, s))?;
+                let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| {
+                    cb(e, s)
+                })?;
                 let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
                 r.depth = a.stats().max_depth;
                 r.evaluations = a.process_stats().evaluations;
                 (r, Trained::Unbiased(a))
             } else {
                 let mut a: UTree<AnyCriterion, BiasedStore> = UTree::new(&spec, params, crit)?;
-                let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| cb(e, s))?;
+                let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| {
+                    cb(e, s)
+                })?;
                 let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
                 r.depth = a.stats().max_depth;
                 r.evaluations = a.process_stats().evaluations;

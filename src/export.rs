@@ -66,7 +66,12 @@ pub fn to_rules<S: SampleStore>(tree: &Tree<S>) -> String {
     out
 }
 
-fn rules_rec<S: SampleStore>(tree: &Tree<S>, node: NodeId, path: &mut Vec<(usize, bool, f64)>, out: &mut String) {
+fn rules_rec<S: SampleStore>(
+    tree: &Tree<S>,
+    node: NodeId,
+    path: &mut Vec<(usize, bool, f64)>,
+    out: &mut String,
+) {
     match tree.nodes()[node as usize] {
         Node::Split {
             feature,
@@ -89,11 +94,23 @@ fn rules_rec<S: SampleStore>(tree: &Tree<S>, node: NodeId, path: &mut Vec<(usize
                 "always".to_string()
             } else {
                 path.iter()
-                    .map(|&(f, le, t)| format!("{} {} {}", feature_label(tree, f), if le { "<=" } else { ">" }, fmt_num(t)))
+                    .map(|&(f, le, t)| {
+                        format!(
+                            "{} {} {}",
+                            feature_label(tree, f),
+                            if le { "<=" } else { ">" },
+                            fmt_num(t)
+                        )
+                    })
                     .collect::<Vec<_>>()
                     .join(" and ")
             };
-            let _ = writeln!(out, "L{leaf}: if {cond} then {} (Q={})", tree.spec().actions[a], fmt_num(q[a]));
+            let _ = writeln!(
+                out,
+                "L{leaf}: if {cond} then {} (Q={})",
+                tree.spec().actions[a],
+                fmt_num(q[a])
+            );
         }
     }
 }

@@ -29,7 +29,10 @@ impl Coder {
         let n_actions = spec.n_actions().max(1);
         for f in &spec.features {
             match f.kind {
-                FeatureKind::Discrete { min, max } if max - min < MAX_CODED_RANGE && ((max - min + 1) as usize) * n_actions <= u16::MAX as usize => {
+                FeatureKind::Discrete { min, max }
+                    if max - min < MAX_CODED_RANGE
+                        && ((max - min + 1) as usize) * n_actions <= u16::MAX as usize =>
+                {
                     base.push(min as f64);
                     range.push((max - min + 1) as u16);
                 }
@@ -39,7 +42,11 @@ impl Coder {
                 }
             }
         }
-        Coder { base, range, n_actions }
+        Coder {
+            base,
+            range,
+            n_actions,
+        }
     }
 
     /// Number of actions (the key stride).
@@ -137,8 +144,21 @@ impl SampleBlock {
 
     /// Append a sample.
     #[allow(clippy::too_many_arguments)]
-    pub fn push(&mut self, coder: &Coder, obs: &[f64], action: usize, reward: f64, next_obs: &[f64], done: bool, hint: u32) {
-        assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
+    pub fn push(
+        &mut self,
+        coder: &Coder,
+        obs: &[f64],
+        action: usize,
+        reward: f64,
+        next_obs: &[f64],
+        done: bool,
+        hint: u32,
+    ) {
+        assert!(
+            self.len() < self.cap,
+            "sample block is full ({} samples)",
+            self.cap
+        );
         let i = self.len();
         self.set_keys(coder, i, obs, action);
         self.obs.extend_from_slice(obs);
@@ -151,7 +171,17 @@ impl SampleBlock {
 
     /// Overwrite slot `i` with a new transition (sample replacement).
     #[allow(clippy::too_many_arguments)]
-    pub fn overwrite(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize, reward: f64, next_obs: &[f64], done: bool, hint: u32) {
+    pub fn overwrite(
+        &mut self,
+        coder: &Coder,
+        i: usize,
+        obs: &[f64],
+        action: usize,
+        reward: f64,
+        next_obs: &[f64],
+        done: bool,
+        hint: u32,
+    ) {
         let d = self.dim;
         self.obs[i * d..(i + 1) * d].copy_from_slice(obs);
         self.set_keys(coder, i, obs, action);
@@ -171,7 +201,8 @@ impl SampleBlock {
             self.keys[f * self.cap + j] = other.keys[f * other.cap + i];
         }
         self.obs.extend_from_slice(&other.obs[i * d..(i + 1) * d]);
-        self.next_obs.extend_from_slice(&other.next_obs[i * d..(i + 1) * d]);
+        self.next_obs
+            .extend_from_slice(&other.next_obs[i * d..(i + 1) * d]);
         self.action.push(other.action[i]);
         self.reward.push(other.reward[i]);
         self.done.push(other.done[i]);

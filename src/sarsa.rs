@@ -76,7 +76,11 @@ impl SarsaParams {
         check_td(self.alpha, self.gamma)?;
         self.epsilon.validate()?;
         if self.bins == 0 {
-            return Err(Error::param("bins", self.bins, "use at least one bin per continuous feature"));
+            return Err(Error::param(
+                "bins",
+                self.bins,
+                "use at least one bin per continuous feature",
+            ));
         }
         Ok(Checked(self))
     }
@@ -117,7 +121,10 @@ impl Discretizer {
                 Axis::Discrete { n, .. } | Axis::Continuous { n, .. } => n,
             };
             cells = cells.checked_mul(n).ok_or_else(|| {
-                Error::InvalidSpec("the flat table would have more than 2^64 cells; use fewer bins or features".into())
+                Error::InvalidSpec(
+                    "the flat table would have more than 2^64 cells; use fewer bins or features"
+                        .into(),
+                )
             })?;
             axes.push(axis);
         }
@@ -149,8 +156,15 @@ impl Discretizer {
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 enum Table {
-    Dense { q: Vec<f64>, visited: Vec<bool>, n_visited: usize },
-    Sparse { rows: HashMap<u64, u32>, q: Vec<f64> },
+    Dense {
+        q: Vec<f64>,
+        visited: Vec<bool>,
+        n_visited: usize,
+    },
+    Sparse {
+        rows: HashMap<u64, u32>,
+        q: Vec<f64>,
+    },
 }
 
 /// Tabular SARSA (the paper's flat baseline).
@@ -227,7 +241,9 @@ impl Sarsa {
     fn row_of(&mut self, obs: &[f64]) -> usize {
         let cell = self.disc.index(obs);
         match &mut self.table {
-            Table::Dense { visited, n_visited, .. } => {
+            Table::Dense {
+                visited, n_visited, ..
+            } => {
                 let c = cell as usize;
                 if !visited[c] {
                     visited[c] = true;
@@ -269,7 +285,14 @@ impl Agent for Sarsa {
         epsilon_greedy(self.q_row(self.row), self.eps, rng)
     }
 
-    fn observe(&mut self, _obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
+    fn observe(
+        &mut self,
+        _obs: &[f64],
+        action: usize,
+        step: Step,
+        next_obs: &[f64],
+        rng: &mut Rng,
+    ) -> usize {
         let (target, next_row, next_action) = if step.status == Status::Terminated {
             (step.reward, self.row, 0)
         } else {
@@ -302,4 +325,3 @@ impl Agent for Sarsa {
         self.eps
     }
 }
-

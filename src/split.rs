@@ -230,7 +230,10 @@ impl Splitter {
                     lc[k as usize] += 1;
                     ls[k as usize] += v;
                 }
-                let (cnt, sum) = (&mut self.hist_count[off..off + width], &mut self.hist_sum[off..off + width]);
+                let (cnt, sum) = (
+                    &mut self.hist_count[off..off + width],
+                    &mut self.hist_sum[off..off + width],
+                );
                 for k in 0..width {
                     cnt[k] = lc[k] + lc[width + k] + lc[2 * width + k] + lc[3 * width + k];
                     sum[k] = (ls[k] + ls[width + k]) + (ls[2 * width + k] + ls[3 * width + k]);
@@ -245,7 +248,9 @@ impl Splitter {
             }
             if !coded {
                 self.sort_by_feature(block, f);
-                if block.feature(self.order[0] as usize, f) == block.feature(self.order[m - 1] as usize, f) {
+                if block.feature(self.order[0] as usize, f)
+                    == block.feature(self.order[m - 1] as usize, f)
+                {
                     continue;
                 }
             }
@@ -299,9 +304,9 @@ impl Splitter {
             }
             crit.reset();
             let discrete = feat.is_discrete();
-            let mut m_left = 0u32;
             let mut prev = f64::NAN;
             for pos in 0..m {
+                let m_left = pos as u32;
                 let j = self.order[pos] as usize;
                 let v = block.feature(j, f);
                 if pos > 0 && v != prev {
@@ -331,7 +336,6 @@ impl Splitter {
                 let a = actions[j] as usize;
                 self.left_count[a] += 1;
                 self.left_sum[a] += values[j];
-                m_left += 1;
                 crit.update(j);
                 prev = v;
             }
@@ -346,16 +350,16 @@ impl Splitter {
         let keys = block.keys(f);
         self.counts.clear();
         self.counts.resize(r + 1, 0);
-        for j in 0..m {
-            self.counts[keys[j] as usize / n_actions + 1] += 1;
+        for &k in keys {
+            self.counts[k as usize / n_actions + 1] += 1;
         }
         for k in 1..=r {
             self.counts[k] += self.counts[k - 1];
         }
         self.order.clear();
         self.order.resize(m, 0);
-        for j in 0..m {
-            let b = keys[j] as usize / n_actions;
+        for (j, &k) in keys.iter().enumerate() {
+            let b = k as usize / n_actions;
             self.order[self.counts[b] as usize] = j as u32;
             self.counts[b] += 1;
         }
@@ -365,8 +369,10 @@ impl Splitter {
     fn sort_by_feature(&mut self, block: &SampleBlock, f: usize) {
         let m = block.len();
         self.pairs.clear();
-        self.pairs.extend((0..m).map(|j| (block.feature(j, f), j as u32)));
-        self.pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        self.pairs
+            .extend((0..m).map(|j| (block.feature(j, f), j as u32)));
+        self.pairs
+            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         self.order.clear();
         self.order.extend(self.pairs.iter().map(|p| p.1));
     }

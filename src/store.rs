@@ -37,7 +37,11 @@ pub trait SampleStore: Clone + Debug + Send + Sync + Serialize + DeserializeOwne
     /// policy's capacity and bookkeeping.
     fn check(&self, actions: &[u16]) -> Result<(), String> {
         if actions.len() > self.capacity() {
-            return Err(format!("{} samples over capacity {}", actions.len(), self.capacity()));
+            return Err(format!(
+                "{} samples over capacity {}",
+                actions.len(),
+                self.capacity()
+            ));
         }
         Ok(())
     }
@@ -133,7 +137,11 @@ impl SampleStore for UnbiasedStore {
             return Err("per-action slot lists do not match the samples".into());
         }
         if let Some(a) = self.slots.iter().position(|l| l.len() > self.per_action) {
-            return Err(format!("action {a} holds {} samples over {}", self.slots[a].len(), self.per_action));
+            return Err(format!(
+                "action {a} holds {} samples over {}",
+                self.slots[a].len(),
+                self.per_action
+            ));
         }
         Ok(())
     }

@@ -200,9 +200,19 @@ impl<S: SampleStore> Tree<S> {
         match l.store.admit(l.samples.len(), action, rng) {
             Admit::Append => {
                 l.store.appended(l.samples.len(), action);
-                l.samples.push(&self.coder, obs, action, reward, next_obs, done, next_node);
+                l.samples
+                    .push(&self.coder, obs, action, reward, next_obs, done, next_node);
             }
-            Admit::Replace(i) => l.samples.overwrite(&self.coder, i, obs, action, reward, next_obs, done, next_node),
+            Admit::Replace(i) => l.samples.overwrite(
+                &self.coder,
+                i,
+                obs,
+                action,
+                reward,
+                next_obs,
+                done,
+                next_node,
+            ),
         }
     }
 
@@ -235,7 +245,14 @@ impl<S: SampleStore> Tree<S> {
     /// Replace `leaf` by an internal node testing `feature <= threshold`.
     /// The left child keeps the leaf's id, the right child gets a new one;
     /// each takes the parent's samples on its side. Returns `(left, right)`.
-    pub fn split(&mut self, leaf: LeafId, feature: usize, threshold: f64, score: f64, child_q: ChildQ) -> Result<(LeafId, LeafId)> {
+    pub fn split(
+        &mut self,
+        leaf: LeafId,
+        feature: usize,
+        threshold: f64,
+        score: f64,
+        child_q: ChildQ,
+    ) -> Result<(LeafId, LeafId)> {
         if feature >= self.spec.n_features() || !threshold.is_finite() {
             return Err(Error::param(
                 "split",
@@ -246,8 +263,14 @@ impl<S: SampleStore> Tree<S> {
         let a = self.n_actions();
         let dim = self.spec.n_features();
         let cap = self.capacity;
-        let parent = std::mem::replace(&mut self.leaves[leaf as usize].samples, SampleBlock::new(dim, 0));
-        let (node, pdepth) = (self.leaves[leaf as usize].node, self.leaves[leaf as usize].depth);
+        let parent = std::mem::replace(
+            &mut self.leaves[leaf as usize].samples,
+            SampleBlock::new(dim, 0),
+        );
+        let (node, pdepth) = (
+            self.leaves[leaf as usize].node,
+            self.leaves[leaf as usize].depth,
+        );
         let mut lb = SampleBlock::new(dim, cap);
         let mut rb = SampleBlock::new(dim, cap);
         for i in 0..parent.len() {
@@ -307,7 +330,8 @@ impl<S: SampleStore> Tree<S> {
     /// Size figures.
     pub fn stats(&self) -> TreeStats {
         let max_depth = self.leaves.iter().map(|l| l.depth).max().unwrap_or(0);
-        let mean_depth = self.leaves.iter().map(|l| l.depth as f64).sum::<f64>() / self.leaves.len() as f64;
+        let mean_depth =
+            self.leaves.iter().map(|l| l.depth as f64).sum::<f64>() / self.leaves.len() as f64;
         TreeStats {
             leaves: self.leaves.len(),
             nodes: self.nodes.len(),
@@ -339,7 +363,10 @@ impl<S: SampleStore> Tree<S> {
         }
         for w in path.windows(2) {
             if let Node::Split {
-                feature, threshold, left, ..
+                feature,
+                threshold,
+                left,
+                ..
             } = self.nodes[w[0] as usize]
             {
                 let f = feature as usize;
@@ -382,7 +409,9 @@ impl<S: SampleStore> Tree<S> {
                 }
                 Node::Leaf { leaf } => {
                     if self.leaves.get(leaf as usize).map(|l| l.node) != Some(n) {
-                        return Err(format!("node {n} holds leaf {leaf}, whose record points elsewhere"));
+                        return Err(format!(
+                            "node {n} holds leaf {leaf}, whose record points elsewhere"
+                        ));
                     }
                 }
             }
@@ -391,10 +420,14 @@ impl<S: SampleStore> Tree<S> {
             return Err(format!("node {i} is reached {} times", seen[i]));
         }
         for (li, l) in self.leaves.iter().enumerate() {
-            l.store.check(l.samples.actions()).map_err(|e| format!("leaf {li}: {e}"))?;
+            l.store
+                .check(l.samples.actions())
+                .map_err(|e| format!("leaf {li}: {e}"))?;
             for i in 0..l.samples.len() {
                 if self.lookup(l.samples.obs(i)) != li as LeafId {
-                    return Err(format!("sample {i} of leaf {li} has an observation that falls in another leaf"));
+                    return Err(format!(
+                        "sample {i} of leaf {li} has an observation that falls in another leaf"
+                    ));
                 }
             }
         }
@@ -414,7 +447,11 @@ pub fn descend(nodes: &[Node], mut from: NodeId, obs: &[f64]) -> NodeId {
                 right,
                 ..
             } => {
-                from = if obs[feature as usize] <= threshold { left } else { right };
+                from = if obs[feature as usize] <= threshold {
+                    left
+                } else {
+                    right
+                };
             }
             Node::Leaf { .. } => return from,
         }

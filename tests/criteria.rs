@@ -26,7 +26,11 @@ fn kolmogorov_survival_matches_scipy() {
         (3.0, 3.045995948942526e-08),
     ];
     for (l, p) in reference {
-        assert!(close(kolmogorov_sf(l), p, 1e-10), "lambda {l}: {} vs {p}", kolmogorov_sf(l));
+        assert!(
+            close(kolmogorov_sf(l), p, 1e-10),
+            "lambda {l}: {} vs {p}",
+            kolmogorov_sf(l)
+        );
     }
 }
 
@@ -42,7 +46,15 @@ fn two_sample_ks_matches_scipy() {
 
 /// A one-feature block: `left` values at x = 0, `right` values at x = 1,
 /// each `(action, value)`.
-fn block(feature: Feature, n_actions: usize, left: &[(usize, f64)], right: &[(usize, f64)], xs: (f64, f64)) -> (EnvSpec, Coder, SampleBlock, Vec<f64>) {
+type Fixture = (EnvSpec, Coder, SampleBlock, Vec<f64>);
+
+fn block(
+    feature: Feature,
+    n_actions: usize,
+    left: &[(usize, f64)],
+    right: &[(usize, f64)],
+    xs: (f64, f64),
+) -> Fixture {
     let spec = EnvSpec {
         name: "t".into(),
         features: vec![feature],
@@ -60,11 +72,19 @@ fn block(feature: Feature, n_actions: usize, left: &[(usize, f64)], right: &[(us
     (spec, coder, b, values)
 }
 
-fn best<C: Criterion>(c: &mut C, spec: &EnvSpec, coder: &Coder, b: &SampleBlock, v: &[f64]) -> Option<utree::split::Candidate> {
+fn best<C: Criterion>(
+    c: &mut C,
+    spec: &EnvSpec,
+    coder: &Coder,
+    b: &SampleBlock,
+    v: &[f64],
+) -> Option<utree::split::Candidate> {
     Splitter::new().best_split(spec, coder, &SplitParams::default(), c, b, v)
 }
 
-fn mirrored() -> (Vec<(usize, f64)>, Vec<(usize, f64)>) {
+type Side = Vec<(usize, f64)>;
+
+fn mirrored() -> (Side, Side) {
     let left = vec![(0, 1.0), (0, 1.0), (0, 1.0), (1, 0.0), (1, 0.0), (1, 0.0)];
     let right = vec![(0, 0.0), (0, 0.0), (0, 0.0), (1, 1.0), (1, 1.0), (1, 1.0)];
     (left, right)
@@ -80,7 +100,11 @@ fn sands_by_hand() {
     let e = std::f64::consts::E;
     let expect = 0.5 * (e / (e + 1.0) - 0.5);
     let c = best(&mut Sands::new(1.0).unwrap(), &spec, &coder, &b, &v).unwrap();
-    assert!(close(c.score.value, expect, 1e-12), "{} vs {expect}", c.score.value);
+    assert!(
+        close(c.score.value, expect, 1e-12),
+        "{} vs {expect}",
+        c.score.value
+    );
     assert_eq!(c.threshold, 0.5);
     assert_eq!(c.m_left, 6);
 }
@@ -95,7 +119,11 @@ fn smgr_by_hand() {
     let num = -0.5 * 0.5f64.ln() + 0.5 * p1 * p1.ln() + 0.5 * p2 * p2.ln();
     let expect = num / 2f64.ln();
     let c = best(&mut Smgr::new(1.0).unwrap(), &spec, &coder, &b, &v).unwrap();
-    assert!(close(c.score.value, expect, 1e-12), "{} vs {expect}", c.score.value);
+    assert!(
+        close(c.score.value, expect, 1e-12),
+        "{} vs {expect}",
+        c.score.value
+    );
 }
 
 #[test]
@@ -108,7 +136,12 @@ fn igr_by_hand() {
     let (spec, coder, b, v) = block(Feature::discrete("x", 0, 1), 1, &left, &right, (0.0, 1.0));
     let h = -(1.0 / 3.0 * (1.0f64 / 3.0).log2() + 2.0 / 3.0 * (2.0f64 / 3.0).log2());
     let c = best(&mut Igr::new(10).unwrap(), &spec, &coder, &b, &v).unwrap();
-    assert!(close(c.score.value, h / 2.0, 1e-12), "{} vs {}", c.score.value, h / 2.0);
+    assert!(
+        close(c.score.value, h / 2.0, 1e-12),
+        "{} vs {}",
+        c.score.value,
+        h / 2.0
+    );
     assert!(close(c.score.statistic, h / 2.0, 1e-12));
 }
 
@@ -119,7 +152,13 @@ fn ks_criterion_matches_the_reference_test() {
     let left: Vec<_> = a.iter().map(|&v| (0, v)).collect();
     let right: Vec<_> = bv.iter().map(|&v| (0, v)).collect();
     // Continuous feature: the threshold is the midpoint 0.4 of 0.2 and 0.6.
-    let (spec, coder, b, v) = block(Feature::continuous("x", 0.0, 1.0), 1, &left, &right, (0.2, 0.6));
+    let (spec, coder, b, v) = block(
+        Feature::continuous("x", 0.0, 1.0),
+        1,
+        &left,
+        &right,
+        (0.2, 0.6),
+    );
     let c = best(&mut Ks::new(), &spec, &coder, &b, &v).unwrap();
     assert!(close(c.score.statistic, 0.5, 1e-15));
     assert!(close(c.score.value, 1.0 - 0.3081329677736096, 1e-10));
@@ -131,7 +170,14 @@ fn min_side_and_supported_actions() {
     // Action 1 has only 2 samples on the left: unsupported, so only action 0
     // counts; with min_side 7 no side is big enough.
     let left = [(0, 1.0), (0, 1.0), (0, 1.0), (1, 5.0), (1, 5.0)];
-    let right = [(0, 0.0), (0, 0.0), (0, 0.0), (1, -5.0), (1, -5.0), (1, -5.0)];
+    let right = [
+        (0, 0.0),
+        (0, 0.0),
+        (0, 0.0),
+        (1, -5.0),
+        (1, -5.0),
+        (1, -5.0),
+    ];
     let (spec, coder, b, v) = block(Feature::discrete("x", 0, 1), 2, &left, &right, (0.0, 1.0));
     let c = best(&mut Sands::new(0.5).unwrap(), &spec, &coder, &b, &v).unwrap();
     assert_eq!(c.score.action, Some(0));
@@ -139,7 +185,9 @@ fn min_side_and_supported_actions() {
         min_side: 7,
         ..SplitParams::default()
     };
-    assert!(Splitter::new().best_split(&spec, &coder, &p, &mut Sands::new(0.5).unwrap(), &b, &v).is_none());
+    assert!(Splitter::new()
+        .best_split(&spec, &coder, &p, &mut Sands::new(0.5).unwrap(), &b, &v)
+        .is_none());
     // No action with min_side samples on both sides: no split.
     let left = [(0, 1.0), (1, 1.0), (0, 1.0)];
     let right = [(1, 0.0), (0, 0.0), (1, 0.0), (0, 0.0)];
@@ -176,7 +224,10 @@ fn histogram_and_sorted_sweeps_agree() {
         actions: (0..4).map(|a| a.to_string()).collect(),
     };
     let mut spec_c = spec_d.clone();
-    spec_c.features = vec![Feature::continuous("x", 0.0, 6.0), Feature::continuous("y", 0.0, 3.0)];
+    spec_c.features = vec![
+        Feature::continuous("x", 0.0, 6.0),
+        Feature::continuous("y", 0.0, 3.0),
+    ];
     let (cd, cc) = (Coder::new(&spec_d), Coder::new(&spec_c));
     let (mut bd, mut bc) = (SampleBlock::new(2, 300), SampleBlock::new(2, 300));
     let mut values = Vec::new();
@@ -191,7 +242,10 @@ fn histogram_and_sorted_sweeps_agree() {
     for tau in [0.05, 0.3] {
         let d = best(&mut Sands::new(tau).unwrap(), &spec_d, &cd, &bd, &values).unwrap();
         let c = best(&mut Sands::new(tau).unwrap(), &spec_c, &cc, &bc, &values).unwrap();
-        assert_eq!((d.feature, d.threshold, d.m_left), (c.feature, c.threshold, c.m_left));
+        assert_eq!(
+            (d.feature, d.threshold, d.m_left),
+            (c.feature, c.threshold, c.m_left)
+        );
         assert!(close(d.score.value, c.score.value, 1e-12));
         let d = best(&mut Smgr::new(tau).unwrap(), &spec_d, &cd, &bd, &values).unwrap();
         let c = best(&mut Smgr::new(tau).unwrap(), &spec_c, &cc, &bc, &values).unwrap();
@@ -200,7 +254,13 @@ fn histogram_and_sorted_sweeps_agree() {
     }
 }
 
-fn stats<'a>(lc: &'a [u32], tc: &'a [u32], ls: &'a [f64], ts: &'a [f64], sup: &'a [bool]) -> CandidateStats<'a> {
+fn stats<'a>(
+    lc: &'a [u32],
+    tc: &'a [u32],
+    ls: &'a [f64],
+    ts: &'a [f64],
+    sup: &'a [bool],
+) -> CandidateStats<'a> {
     CandidateStats {
         left_count: lc,
         total_count: tc,
@@ -222,7 +282,9 @@ fn equation_19_identity_holds() {
     let q1 = [0.3, -0.2, 0.9, 0.1];
     let q2 = [-0.5, 0.4, 0.2, 0.6];
     let ls: Vec<f64> = (0..4).map(|a| q1[a] * lc[a] as f64).collect();
-    let ts: Vec<f64> = (0..4).map(|a| ls[a] + q2[a] * (tc[a] - lc[a]) as f64).collect();
+    let ts: Vec<f64> = (0..4)
+        .map(|a| ls[a] + q2[a] * (tc[a] - lc[a]) as f64)
+        .collect();
     let sup = [true; 4];
     let c = stats(&lc, &tc, &ls, &ts, &sup);
     let sands: f64 = Sands::new(tau).unwrap().terms(&c).iter().sum();
@@ -233,8 +295,15 @@ fn equation_19_identity_holds() {
     };
     let (p1, p2) = (softmax(&q1), softmax(&q2));
     let rho = 1.0 / 3.0;
-    let penalty = (0..4).map(|a| p1[a].powf(rho) * p2[a].powf(1.0 - rho)).sum::<f64>().ln();
-    assert!(close(smgr, sands / tau + penalty, 1e-12), "{smgr} vs {}", sands / tau + penalty);
+    let penalty = (0..4)
+        .map(|a| p1[a].powf(rho) * p2[a].powf(1.0 - rho))
+        .sum::<f64>()
+        .ln();
+    assert!(
+        close(smgr, sands / tau + penalty, 1e-12),
+        "{smgr} vs {}",
+        sands / tau + penalty
+    );
 }
 
 #[test]
@@ -250,15 +319,29 @@ fn smgr_numerator_decomposes_per_action() {
     let c = stats(&lc, &tc, &ls, &ts, &sup);
     let sands = Sands::new(tau).unwrap().terms(&c);
     let smgr = Smgr::new(tau).unwrap().numerators(&c);
-    let logz = |q: &dyn Fn(usize) -> f64| (0..5).filter(|&a| sup[a]).map(|a| (q(a) / tau).exp()).sum::<f64>().ln();
-    let (lz, lz1, lz2) = (logz(&|a| c.q_parent(a)), logz(&|a| c.q_left(a)), logz(&|a| c.q_right(a)));
+    let logz = |q: &dyn Fn(usize) -> f64| {
+        (0..5)
+            .filter(|&a| sup[a])
+            .map(|a| (q(a) / tau).exp())
+            .sum::<f64>()
+            .ln()
+    };
+    let (lz, lz1, lz2) = (
+        logz(&|a| c.q_parent(a)),
+        logz(&|a| c.q_left(a)),
+        logz(&|a| c.q_right(a)),
+    );
     for a in 0..4 {
         let pi = ((c.q_parent(a) / tau) - lz).exp();
         let pi1 = ((c.q_left(a) / tau) - lz1).exp();
         let pi2 = ((c.q_right(a) / tau) - lz2).exp();
         let r1 = c.rho_left(a);
         let expect = sands[a] / tau + pi * lz - r1 * pi1 * lz1 - (1.0 - r1) * pi2 * lz2;
-        assert!(close(smgr[a], expect, 1e-10), "action {a}: {} vs {expect}", smgr[a]);
+        assert!(
+            close(smgr[a], expect, 1e-10),
+            "action {a}: {} vs {expect}",
+            smgr[a]
+        );
     }
     assert!(smgr[4].is_nan() && sands[4].is_nan());
 }
@@ -273,7 +356,11 @@ fn parent_estimate_is_the_weighted_mean_of_the_children() {
     let c = stats(&lc, &tc, &ls, &ts, &sup);
     for a in 0..2 {
         let r = c.rho_left(a);
-        assert!(close(c.q_parent(a), r * c.q_left(a) + (1.0 - r) * c.q_right(a), 1e-14));
+        assert!(close(
+            c.q_parent(a),
+            r * c.q_left(a) + (1.0 - r) * c.q_right(a),
+            1e-14
+        ));
     }
 }
 

@@ -23,7 +23,12 @@ fn obs_strategy() -> impl Strategy<Value = Vec<f64>> {
     (0i64..10, -1.0f64..1.0, 0i64..2).prop_map(|(d, c, b)| vec![d as f64, c, b as f64])
 }
 
-fn grow<S: SampleStore>(samples: &[(Vec<f64>, usize)], splits: &[(usize, usize)], capacity: usize, seed: u64) -> Tree<S> {
+fn grow<S: SampleStore>(
+    samples: &[(Vec<f64>, usize)],
+    splits: &[(usize, usize)],
+    capacity: usize,
+    seed: u64,
+) -> Tree<S> {
     let spec = spec();
     let mut tree: Tree<S> = Tree::new(&spec, capacity).unwrap();
     let mut rng = rng_from_seed(seed);
@@ -130,10 +135,28 @@ fn replacement_is_uniform_over_old_samples_of_the_same_action() {
     let spec = spec();
     let mut t: Tree<UnbiasedStore> = Tree::new(&spec, 6).unwrap();
     let mut rng = rng_from_seed(3);
-    t.add_sample(0, &[9.0, 0.0, 1.0], 1, 7.0, &[0.0, 0.0, 0.0], true, 0, &mut rng);
+    t.add_sample(
+        0,
+        &[9.0, 0.0, 1.0],
+        1,
+        7.0,
+        &[0.0, 0.0, 0.0],
+        true,
+        0,
+        &mut rng,
+    );
     let mut hits = [0usize; 2];
     for k in 0..2000 {
-        t.add_sample(0, &[k as f64 % 10.0, 0.0, 0.0], 0, k as f64, &[0.0, 0.0, 0.0], true, 0, &mut rng);
+        t.add_sample(
+            0,
+            &[k as f64 % 10.0, 0.0, 0.0],
+            0,
+            k as f64,
+            &[0.0, 0.0, 0.0],
+            true,
+            0,
+            &mut rng,
+        );
         let b = &t.leaf(0).samples;
         if k >= 2 {
             for (slot, h) in [(1usize, 0usize), (2, 1)] {

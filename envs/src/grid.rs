@@ -52,7 +52,10 @@ impl Cell {
     /// The field cell of index `i`.
     #[inline]
     pub fn from_index(i: usize) -> Self {
-        Cell::new((i % WIDTH as usize) as i8 + 1, (i / WIDTH as usize) as i8 + 1)
+        Cell::new(
+            (i % WIDTH as usize) as i8 + 1,
+            (i / WIDTH as usize) as i8 + 1,
+        )
     }
     #[inline]
     fn shifted(self, d: Dir) -> Self {
@@ -106,7 +109,14 @@ pub enum Action {
 
 impl Action {
     /// All actions in index order.
-    pub const ALL: [Action; 6] = [Action::Left, Action::Right, Action::Up, Action::Down, Action::Pick, Action::Put];
+    pub const ALL: [Action; 6] = [
+        Action::Left,
+        Action::Right,
+        Action::Up,
+        Action::Down,
+        Action::Pick,
+        Action::Put,
+    ];
     /// Names, in index order.
     pub const NAMES: [&'static str; 6] = ["Left", "Right", "Up", "Down", "Pick", "Put"];
 }
@@ -125,7 +135,11 @@ pub enum Opponents {
 
 impl Opponents {
     /// All kinds.
-    pub const ALL: [Opponents; 3] = [Opponents::Static, Opponents::Offender, Opponents::Midfielder];
+    pub const ALL: [Opponents; 3] = [
+        Opponents::Static,
+        Opponents::Offender,
+        Opponents::Midfielder,
+    ];
     /// Number of random choices per opponent per step.
     pub fn choices(self) -> usize {
         match self {
@@ -203,10 +217,18 @@ impl GridConfig {
             }
         }
         if self.homes[0] == self.homes[1] {
-            return Err(Error::param("homes", format!("({}, {})", self.homes[0].x, self.homes[0].y), "the two homes must differ"));
+            return Err(Error::param(
+                "homes",
+                format!("({}, {})", self.homes[0].x, self.homes[0].y),
+                "the two homes must differ",
+            ));
         }
         if self.max_steps == 0 {
-            return Err(Error::param("max_steps", 0, "episodes need at least one step (paper: 1000)"));
+            return Err(Error::param(
+                "max_steps",
+                0,
+                "episodes need at least one step (paper: 1000)",
+            ));
         }
         Ok(())
     }
@@ -406,7 +428,12 @@ impl GridFootball {
     /// The state count as the paper gives it: the flat table's cells plus
     /// the two goal states (2,452 / 120,052 / 3,001,252).
     pub fn paper_state_count(&self) -> u64 {
-        let cells: u64 = self.spec.features.iter().map(|f| f.cardinality().unwrap()).product();
+        let cells: u64 = self
+            .spec
+            .features
+            .iter()
+            .map(|f| f.cardinality().unwrap())
+            .product();
         cells + 2
     }
 

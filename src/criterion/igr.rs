@@ -49,7 +49,11 @@ impl Igr {
     /// IGR with `bins` value bins.
     pub fn new(bins: usize) -> Result<Self> {
         if !(2..=u16::MAX as usize).contains(&bins) {
-            return Err(Error::param("igr_bins", bins, "use between 2 and 65535 value bins (default 10)"));
+            return Err(Error::param(
+                "igr_bins",
+                bins,
+                "use between 2 and 65535 value bins (default 10)",
+            ));
         }
         Ok(Igr {
             bins,
@@ -67,7 +71,9 @@ impl Criterion for Igr {
         let st = &mut self.st;
         let (lo, hi) = values
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
         let width = hi - lo;
         st.bin.clear();
         st.bin.extend(values.iter().map(|&v| {
@@ -106,7 +112,7 @@ impl Criterion for Igr {
         let r2 = 1.0 - r1;
         let gain = st.h_parent - r1 * h1 - r2 * h2;
         let split_info = -(r1 * r1.log2() + r2 * r2.log2());
-        if !(split_info > 0.0) {
+        if split_info.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
         Some(Score {

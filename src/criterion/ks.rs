@@ -117,7 +117,8 @@ impl Criterion for Ks {
                     .filter(|(_, (&b, _))| b as usize == a)
                     .map(|(j, (_, &v))| (v, j as u32)),
             );
-            st.scratch.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            st.scratch
+                .sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             let base = *st.offset.last().unwrap();
             let mut rank = 0u32;
             for (k, &(v, j)) in st.scratch.iter().enumerate() {

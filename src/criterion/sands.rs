@@ -46,7 +46,14 @@ impl Buf {
     pub fn fill(&mut self, c: &CandidateStats, tau: f64) {
         let n = c.n_actions();
         if self.pi.len() != n {
-            for v in [&mut self.q, &mut self.q1, &mut self.q2, &mut self.pi, &mut self.pi1, &mut self.pi2] {
+            for v in [
+                &mut self.q,
+                &mut self.q1,
+                &mut self.q2,
+                &mut self.pi,
+                &mut self.pi1,
+                &mut self.pi2,
+            ] {
                 *v = vec![0.0; n];
             }
             self.parent_for.clear();
@@ -74,7 +81,11 @@ pub(crate) fn check_tau(tau: f64) -> Result<()> {
     if tau > 0.0 && tau.is_finite() {
         Ok(())
     } else {
-        Err(Error::param("tau", tau, "the softmax temperature must be a finite number > 0 (e.g. 0.1)"))
+        Err(Error::param(
+            "tau",
+            tau,
+            "the softmax temperature must be a finite number > 0 (e.g. 0.1)",
+        ))
     }
 }
 
@@ -82,7 +93,10 @@ impl Sands {
     /// SANDS with temperature `tau`.
     pub fn new(tau: f64) -> Result<Self> {
         check_tau(tau)?;
-        Ok(Sands { tau, buf: Buf::default() })
+        Ok(Sands {
+            tau,
+            buf: Buf::default(),
+        })
     }
 
     /// The per-action SANDS term `sum_i rho_i^a (pi_i(a) - pi(a)) Qhat(S_i, a)`

@@ -38,7 +38,10 @@ impl Smgr {
     /// SMGR with temperature `tau`.
     pub fn new(tau: f64) -> Result<Self> {
         check_tau(tau)?;
-        Ok(Smgr { tau, buf: Buf::default() })
+        Ok(Smgr {
+            tau,
+            buf: Buf::default(),
+        })
     }
 
     /// Numerator of eq. 18 for every action (NaN for unsupported ones).

@@ -1,0 +1,308 @@
+//! End-to-end learning behaviour: determinism, save/load, checks on what an
+//! environment returns, parameter validation, and the examples' quick modes.
+
+use utree::prelude::*;
+use utree::train::run_greedy_episode;
+use utree_envs::grid::{GridFootball, Opponents};
+
+fn sands_agent(env: &GridFootball, threshold: f64) -> UTree<Sands, UnbiasedStore> {
+    let p = UTreeParams::new().threshold(threshold).check().unwrap();
+    UTree::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap()
+}
+
+#[test]
+fn same_seed_gives_bit_identical_runs() {
+    let run = |seed| {
+        let mut env = GridFootball::with_opponents(Opponents::Midfielder);
+        let mut a = sands_agent(&env, 0.01);
+        let log = train(&mut env, &mut a, 1500, seed, 100, |_, _, _| {}).unwrap();
+        (log, a.to_json().unwrap())
+    };
+    let (l1, t1) = run(7);
+    let (l2, t2) = run(7);
+    assert_eq!(l1, l2);
+    assert_eq!(t1, t2);
+    let (l3, _) = run(8);
+    assert_ne!(l1.moves, l3.moves);
+}
+
+#[test]
+fn sands_learns_the_static_task_and_splits() {
+    let mut env = GridFootball::with_opponents(Opponents::Static);
+    let mut a = sands_agent(&env, 0.01);
+    let log = train(&mut env, &mut a, 6000, 3, 1000, |_, _, _| {}).unwrap();
+    assert!(a.tree().n_leaves() > 20, "{} leaves", a.tree().n_leaves());
+    assert!(
+        log.mean_moves_last(0.1) < 60.0,
+        "{}",
+        log.mean_moves_last(0.1)
+    );
+    a.tree().check_invariants().unwrap();
+}
+
+#[test]
+fn flat_sarsa_learns_the_static_task() {
+    let mut env = GridFootball::with_opponents(Opponents::Static);
+    let mut a = Sarsa::new(env.spec(), SarsaParams::new().check().unwrap()).unwrap();
+    let log = train(&mut env, &mut a, 20_000, 1, 1000, |_, _, _| {}).unwrap();
+    assert_eq!(a.table_cells(), 2450);
+    assert!(
+        log.mean_moves_last(0.1) < 20.0,
+        "{}",
+        log.mean_moves_last(0.1)
+    );
+    // The visited states are the reachable ones.
+    assert_eq!(a.visited(), 1122);
+}
+
+#[test]
+fn tree_survives_save_and_load() {
+    let mut env = GridFootball::with_opponents(Opponents::Offender);
+    let mut a = sands_agent(&env, 0.01);
+    train(&mut env, &mut a, 2000, 5, 100, |_, _, _| {}).unwrap();
+    let json = a.to_json().unwrap();
+    let b: UTree<Sands, UnbiasedStore> = UTree::from_json(&json).unwrap();
+    assert_eq!(a.stats(), b.stats());
+    // The loaded tree plays the same greedy episodes.
+    let play = |agent: &UTree<Sands, UnbiasedStore>| {
+        let mut rng = rng_from_seed(1);
+        let mut buf = utree::train::Buffers::default();
+        let mut env = GridFootball::with_opponents(Opponents::Offender);
+        (0..20)
+            .map(|_| {
+                run_greedy_episode(&mut env, agent, &mut rng, &mut buf, 200)
+                    .unwrap()
+                    .moves
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(play(&a), play(&b));
+    // Same greedy action everywhere the tree was trained.
+    for leaf in b.tree().leaves() {
+        for i in 0..leaf.samples.len() {
+            let o = leaf.samples.obs(i);
+            assert_eq!(a.greedy_action(o), b.greedy_action(o));
+        }
+    }
+    let bad = json.replacen("\"format\":1", "\"format\":99", 1);
+    let e = UTree::<Sands, UnbiasedStore>::from_json(&bad).unwrap_err();
+    assert!(e.to_string().contains("format 99"), "{e}");
+    assert!(UTree::<Sands, UnbiasedStore>::from_json("{}").is_err());
+}
+
+/// An environment that misbehaves in a chosen way.
+struct Faulty {
+    spec: EnvSpec,
+    fault: u8,
+    t: usize,
+}
+
+impl Env for Faulty {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    fn reset(&mut self, _rng: &mut Rng, obs: &mut Vec<f64>) {
+        self.t = 0;
+        obs.extend_from_slice(&[0.0, 0.5]);
+    }
+    fn step(&mut self, _a: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
+        self.t += 1;
+        let mut reward = -0.01;
+        match (self.fault, self.t) {
+            (1, 3) => obs.push(1.0),
+            (2, 3) => obs.extend_from_slice(&[1.0, f64::NAN]),
+            (3, 3) => obs.extend_from_slice(&[7.0, 0.0]),
+            (4, 3) => obs.extend_from_slice(&[0.5, 0.0]),
+            (5, 3) => {
+                obs.extend_from_slice(&[1.0, 0.0]);
+                reward = f64::INFINITY;
+            }
+            _ => obs.extend_from_slice(&[1.0, 0.25]),
+        }
+        Step {
+            reward,
+            status: if self.t >= 5 {
+                Status::Terminated
+            } else {
+                Status::Running
+            },
+        }
+    }
+}
+
+#[test]
+fn bad_environment_output_is_a_clear_error() {
+    let spec = EnvSpec {
+        name: "faulty".into(),
+        features: vec![
+            Feature::discrete("k", 0, 3),
+            Feature::continuous("x", 0.0, 1.0),
+        ],
+        actions: vec!["a".into(), "b".into()],
+    };
+    let expect = [
+        (1, "wrote 1 values but its spec declares 2"),
+        (2, "`x` is NaN"),
+        (3, "integer in 0..=3"),
+        (4, "integer in 0..=3"),
+        (5, "non-finite reward"),
+    ];
+    for (fault, msg) in expect {
+        let mut env = Faulty {
+            spec: spec.clone(),
+            fault,
+            t: 0,
+        };
+        let p = UTreeParams::new()
+            .capacity(20)
+            .min_leaf_samples(10)
+            .check()
+            .unwrap();
+        let mut a: UTree<Sands, UnbiasedStore> =
+            UTree::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();
+        let e = train(&mut env, &mut a, 3, 1, 1, |_, _, _| {}).unwrap_err();
+        assert!(e.to_string().contains(msg), "fault {fault}: {e}");
+    }
+    // A good run of the same env works.
+    let mut env = Faulty {
+        spec: spec.clone(),
+        fault: 0,
+        t: 0,
+    };
+    let mut a = Sarsa::new(&spec, SarsaParams::new().check().unwrap()).unwrap();
+    train(&mut env, &mut a, 3, 1, 1, |_, _, _| {}).unwrap();
+}
+
+#[test]
+fn bad_specs_and_params_are_clear_errors() {
+    let mut spec = EnvSpec {
+        name: "s".into(),
+        features: vec![],
+        actions: vec!["a".into()],
+    };
+    assert!(spec
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("no observation features"));
+    spec.features = vec![Feature::discrete("k", 3, 1)];
+    assert!(spec
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("empty range"));
+    spec.features = vec![Feature::continuous("x", 0.0, f64::INFINITY)];
+    assert!(spec
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("finite bounds"));
+    spec.features = vec![Feature::discrete("k", 0, 1), Feature::discrete("k", 0, 1)];
+    assert!(spec
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("used twice"));
+
+    let e = UTreeParams::new()
+        .min_leaf_samples(400)
+        .check()
+        .unwrap_err();
+    assert!(e.to_string().contains("min_leaf_samples"), "{e}");
+    assert!(UTreeParams::new().alpha(0.0).check().is_err());
+    assert!(UTreeParams::new().gamma(1.0).check().is_err());
+    assert!(UTreeParams::new().threshold(f64::NAN).check().is_err());
+    assert!(UTreeParams::new().min_side(0).check().is_err());
+    let mut eps = EpsilonSchedule::default();
+    eps.decay = 1.5;
+    assert!(UTreeParams::new()
+        .epsilon(eps)
+        .check()
+        .unwrap_err()
+        .to_string()
+        .contains("epsilon.decay"));
+    assert!(SarsaParams::new().bins(0).check().is_err());
+    assert!(Method::parse("ksx")
+        .unwrap_err()
+        .to_string()
+        .contains("sands"));
+}
+
+#[test]
+fn epsilon_schedule_follows_the_paper() {
+    let e = EpsilonSchedule::default();
+    assert_eq!(e.after(0), 0.2);
+    assert!((e.after(100_000) - 0.2 * 0.99999f64.powi(100_000)).abs() < 1e-12);
+    assert!((e.after(95_000) - 0.0774).abs() < 1e-3);
+}
+
+#[test]
+fn kss_start_up_barrier_is_visible() {
+    // At a confidence above the barrier the root never splits.
+    let mut env = GridFootball::with_opponents(Opponents::Static);
+    let p = UTreeParams::new().threshold(0.999).check().unwrap();
+    let mut a: UTree<Ks, UnbiasedStore> = UTree::new(env.spec(), p, Ks::new()).unwrap();
+    train(&mut env, &mut a, 300, 1, 100, |_, _, _| {}).unwrap();
+    assert_eq!(a.tree().n_leaves(), 1);
+    assert!(a.process_stats().evaluations > 0);
+}
+
+fn example(name: &str) -> std::path::PathBuf {
+    // target/<profile>/deps/<test> -> target/<profile>/examples/<name>
+    let exe = std::env::current_exe().unwrap();
+    exe.parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("examples")
+        .join(name)
+}
+
+#[test]
+fn grid_football_example_quick_mode() {
+    let run = || {
+        let out = std::process::Command::new(example("grid_football"))
+            .args([
+                "--opponents",
+                "offender",
+                "--method",
+                "sands",
+                "--episodes",
+                "300",
+                "--seed",
+                "4",
+                "--json",
+                "--quiet",
+            ])
+            .output()
+            .expect("the example is built by cargo test");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        let last = stdout.lines().last().unwrap().to_string();
+        let mut v: serde_json::Value = serde_json::from_str(&last).unwrap();
+        for k in [
+            "moves_last",
+            "leaves",
+            "episodes",
+            "seed",
+            "method",
+            "opponents",
+            "wall_s",
+        ] {
+            assert!(v.get(k).is_some(), "missing {k} in {last}");
+        }
+        v.as_object_mut().unwrap().remove("wall_s");
+        v
+    };
+    assert_eq!(run(), run());
+    let out = std::process::Command::new(example("grid_football"))
+        .args(["--method", "nope"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("use one of"));
+}
