@@ -14,6 +14,21 @@ use utree::store::UnbiasedStore;
 use utree::train::train;
 use utree_envs::grid::{GridFootball, Opponents};
 
+/// Scores nothing: measures the splitter's sweep alone.
+struct NullCriterion;
+
+impl utree::criterion::Criterion for NullCriterion {
+    fn name(&self) -> &'static str {
+        "null"
+    }
+    fn needs_updates(&self) -> bool {
+        false
+    }
+    fn score(&mut self, _c: &utree::criterion::CandidateStats) -> Option<utree::criterion::Score> {
+        None
+    }
+}
+
 fn trained_tree() -> UTree<Sands, UnbiasedStore> {
     let mut env = GridFootball::with_opponents(Opponents::Midfielder);
     let params = UTreeParams::new().threshold(0.01).check().unwrap();
@@ -96,6 +111,10 @@ fn bench_tree(c: &mut Criterion) {
     });
     let mut values = Vec::new();
     t.sample_values(leaf, 0.95, &mut values);
+    let mut null = NullCriterion;
+    g.bench_function("split_sweep_only", |b| {
+        b.iter(|| black_box(s.best_split(&spec, &coder, &p, &mut null, &block, &values)))
+    });
     let mut sands = Sands::new(0.1).unwrap();
     g.bench_function("split_search_sands", |b| {
         b.iter(|| black_box(s.best_split(&spec, &coder, &p, &mut sands, &block, &values)))

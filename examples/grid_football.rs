@@ -81,10 +81,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         recent += st.moves as u64;
         if (ep + 1) % 1000 == 0 {
             pb.set_position(ep as u64 + 1);
-            pb.set_message(format!(
-                "{method} vs {opponents}: {:.1} moves",
-                recent as f64 / 1000.0
-            ));
+            pb.set_message(format!("{method} vs {opponents}: {:.1} moves", recent as f64 / 1000.0));
             recent = 0;
         }
     })?;

@@ -34,11 +34,7 @@ pub(crate) fn check_td(alpha: f64, gamma: f64) -> crate::Result<()> {
         ));
     }
     if !(0.0..1.0).contains(&gamma) {
-        return Err(crate::Error::param(
-            "gamma",
-            gamma,
-            "the discount must be in [0, 1)",
-        ));
+        return Err(crate::Error::param("gamma", gamma, "the discount must be in [0, 1)"));
     }
     Ok(())
 }

@@ -238,11 +238,7 @@ impl<E: Env + ?Sized> Env for Box<E> {
 }
 
 /// Reset `env` and check the observation it wrote.
-pub fn checked_reset<E: Env + ?Sized>(
-    env: &mut E,
-    rng: &mut Rng,
-    obs: &mut Vec<f64>,
-) -> Result<()> {
+pub fn checked_reset<E: Env + ?Sized>(env: &mut E, rng: &mut Rng, obs: &mut Vec<f64>) -> Result<()> {
     obs.clear();
     env.reset(rng, obs);
     env.spec().check_observation(obs)

@@ -122,13 +122,7 @@ impl Trained {
     }
 }
 
-fn finish<A: Agent>(
-    log: &TrainLog,
-    cfg: &RunConfig,
-    env: String,
-    agent: &A,
-    wall_s: f64,
-) -> RunResult {
+fn finish<A: Agent>(log: &TrainLog, cfg: &RunConfig, env: String, agent: &A, wall_s: f64) -> RunResult {
     let n = log.moves.len();
     RunResult {
         method: cfg.method,
@@ -174,9 +168,7 @@ pub fn run<E: Env + ?Sized>(
     let (mut res, trained) = match cfg.method {
         Method::Sarsa => {
             let mut a = Sarsa::new(&spec, cfg.sarsa.clone().check()?)?;
-            let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| {
-                cb(e, s)
-            })?;
+            let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| cb(e, s))?;
             let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
             r.table_cells = Some(a.table_cells());
             (r, Trained::Sarsa(a))
@@ -186,18 +178,14 @@ pub fn run<E: Env + ?Sized>(
             let params = cfg.utree.clone().threshold(cfg.threshold()).check()?;
             if m.unbiased() {
                 let mut a: UTree<AnyCriterion, UnbiasedStore> = UTree::new(&spec, params, crit)?;
-                let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| {
-                    cb(e, s)
-                })?;
+                let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| cb(e, s))?;
                 let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
                 r.depth = a.stats().max_depth;
                 r.evaluations = a.process_stats().evaluations;
                 (r, Trained::Unbiased(a))
             } else {
                 let mut a: UTree<AnyCriterion, BiasedStore> = UTree::new(&spec, params, crit)?;
-                let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| {
-                    cb(e, s)
-                })?;
+                let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| cb(e, s))?;
                 let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
                 r.depth = a.stats().max_depth;
                 r.evaluations = a.process_stats().evaluations;

@@ -66,12 +66,7 @@ pub fn to_rules<S: SampleStore>(tree: &Tree<S>) -> String {
     out
 }
 
-fn rules_rec<S: SampleStore>(
-    tree: &Tree<S>,
-    node: NodeId,
-    path: &mut Vec<(usize, bool, f64)>,
-    out: &mut String,
-) {
+fn rules_rec<S: SampleStore>(tree: &Tree<S>, node: NodeId, path: &mut Vec<(usize, bool, f64)>, out: &mut String) {
     match tree.nodes()[node as usize] {
         Node::Split {
             feature,

@@ -155,11 +155,7 @@ impl UTreeParams {
             ));
         }
         if self.split.max_thresholds == Some(0) {
-            return Err(Error::param(
-                "max_thresholds",
-                0,
-                "use None for no cap, or at least 1",
-            ));
+            return Err(Error::param("max_thresholds", 0, "use None for no cap, or at least 1"));
         }
         if self.process_every == 0 {
             return Err(Error::param(
@@ -260,8 +256,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// Evaluate one leaf now: re-value its samples and find its best
     /// candidate (no split is made).
     pub fn evaluate_leaf(&mut self, leaf: LeafId) -> Option<Candidate> {
-        self.tree
-            .sample_values(leaf, self.params.gamma, &mut self.values);
+        self.tree.sample_values(leaf, self.params.gamma, &mut self.values);
         self.stats.evaluations += 1;
         self.stats.values += self.values.len() as u64;
         let block = &self.tree.leaf(leaf).samples;
@@ -293,18 +288,10 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             self.tree.clear_dirty(leaf);
             let best = self.evaluate_leaf(leaf);
             if let Some(c) = best {
-                let room = self
-                    .params
-                    .max_leaves
-                    .is_none_or(|m| self.tree.n_leaves() < m);
+                let room = self.params.max_leaves.is_none_or(|m| self.tree.n_leaves() < m);
                 if c.score.value > self.params.threshold && room {
-                    self.tree.split(
-                        leaf,
-                        c.feature,
-                        c.threshold,
-                        c.score.value,
-                        self.params.child_q,
-                    )?;
+                    self.tree
+                        .split(leaf, c.feature, c.threshold, c.score.value, self.params.child_q)?;
                     self.queued.push(false);
                     splits += 1;
                 }
@@ -331,8 +318,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     where
         C: for<'de> Deserialize<'de>,
     {
-        let v: Saved<Self> =
-            serde_json::from_str(s).map_err(|e| Error::Load(format!("not a saved U-Tree: {e}")))?;
+        let v: Saved<Self> = serde_json::from_str(s).map_err(|e| Error::Load(format!("not a saved U-Tree: {e}")))?;
         if v.format != FORMAT {
             return Err(Error::Load(format!(
                 "saved with format {} but this utree reads format {FORMAT}; re-save it with a matching utree version",
@@ -362,14 +348,7 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         epsilon_greedy(self.tree.q(self.cur_leaf), self.eps, rng)
     }
 
-    fn observe(
-        &mut self,
-        obs: &[f64],
-        action: usize,
-        step: Step,
-        next_obs: &[f64],
-        rng: &mut Rng,
-    ) -> usize {
+    fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
         let leaf = self.cur_leaf;
         let terminal = step.status == Status::Terminated;
         let (target, next_node, next_action) = if terminal {
@@ -379,29 +358,17 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
             let nl = self.tree.leaf_of_node(node);
             let na = epsilon_greedy(self.tree.q(nl), self.eps, rng);
             self.cur_leaf = nl;
-            (
-                step.reward + self.params.gamma * self.tree.q(nl)[na],
-                node,
-                na,
-            )
+            (step.reward + self.params.gamma * self.tree.q(nl)[na], node, na)
         };
         if !self.queued[leaf as usize] {
             self.queued[leaf as usize] = true;
             self.dirty.push(leaf);
         }
-        self.tree.add_sample(
-            leaf,
-            obs,
-            action,
-            step.reward,
-            next_obs,
-            terminal,
-            next_node,
-            rng,
-        );
+        self.tree
+            .add_sample(leaf, obs, action, step.reward, next_obs, terminal, next_node, rng);
         let alpha = self.params.alpha;
-        let q = &mut self.tree.q_mut(leaf)[action];
-        *q += alpha * (target - *q);
+        let q = self.tree.q(leaf)[action];
+        self.tree.set_q(leaf, action, q + alpha * (target - q));
         next_action
     }
 

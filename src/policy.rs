@@ -34,11 +34,7 @@ impl EpsilonSchedule {
     /// Check the ranges.
     pub fn validate(&self) -> Result<()> {
         if !(0.0..=1.0).contains(&self.start) {
-            return Err(Error::param(
-                "epsilon.start",
-                self.start,
-                "must be in [0, 1]",
-            ));
+            return Err(Error::param("epsilon.start", self.start, "must be in [0, 1]"));
         }
         if !(self.decay > 0.0 && self.decay <= 1.0) {
             return Err(Error::param(
@@ -48,11 +44,7 @@ impl EpsilonSchedule {
             ));
         }
         if !(0.0..=self.start).contains(&self.min) {
-            return Err(Error::param(
-                "epsilon.min",
-                self.min,
-                "must be in [0, epsilon.start]",
-            ));
+            return Err(Error::param("epsilon.min", self.min, "must be in [0, epsilon.start]"));
         }
         Ok(())
     }

@@ -19,6 +19,10 @@ pub struct Coder {
     base: Vec<f64>,
     range: Vec<u16>,
     n_actions: usize,
+    /// Offset of each feature's histogram in a block's count table.
+    offset: Vec<usize>,
+    /// Size of the count table.
+    table: usize,
 }
 
 impl Coder {
@@ -30,8 +34,7 @@ impl Coder {
         for f in &spec.features {
             match f.kind {
                 FeatureKind::Discrete { min, max }
-                    if max - min < MAX_CODED_RANGE
-                        && ((max - min + 1) as usize) * n_actions <= u16::MAX as usize =>
+                    if max - min < MAX_CODED_RANGE && ((max - min + 1) as usize) * n_actions <= u16::MAX as usize =>
                 {
                     base.push(min as f64);
                     range.push((max - min + 1) as u16);
@@ -42,11 +45,31 @@ impl Coder {
                 }
             }
         }
+        let mut offset = Vec::with_capacity(range.len());
+        let mut table = 0;
+        for &r in &range {
+            offset.push(table);
+            table += r as usize * n_actions;
+        }
         Coder {
             base,
             range,
             n_actions,
+            offset,
+            table,
         }
+    }
+
+    /// Offset of feature `f`'s `(code, action)` counts in a block's table.
+    #[inline]
+    pub fn offset(&self, f: usize) -> usize {
+        self.offset[f]
+    }
+
+    /// Number of observation features.
+    #[inline]
+    pub fn dim(&self) -> usize {
+        self.range.len()
     }
 
     /// Number of actions (the key stride).
@@ -93,6 +116,9 @@ pub struct SampleBlock {
     /// Histogram keys `code * n_actions + action`, column-major: feature
     /// `f` of slot `i` at `f * cap + i`.
     keys: Vec<u16>,
+    /// Samples per `(feature, code, action)`, kept up to date on every
+    /// insertion: feature `f`'s counts start at [`Coder::offset`].
+    counts: Vec<u16>,
     next_obs: Vec<f64>,
     action: Vec<u16>,
     reward: Vec<f64>,
@@ -101,12 +127,14 @@ pub struct SampleBlock {
 }
 
 impl SampleBlock {
-    /// An empty block for at most `cap` observations of `dim` features.
-    pub fn new(dim: usize, cap: usize) -> Self {
+    /// An empty block for at most `cap` samples of observations coded by `coder`.
+    pub fn new(coder: &Coder, cap: usize) -> Self {
+        let dim = coder.dim();
         SampleBlock {
             dim,
             cap,
             keys: vec![0; dim * cap],
+            counts: vec![0; coder.table],
             ..Default::default()
         }
     }
@@ -120,7 +148,21 @@ impl SampleBlock {
     #[inline]
     fn set_keys(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize) {
         for (f, &v) in obs.iter().enumerate() {
-            self.keys[f * self.cap + i] = coder.code(f, v) * coder.n_actions as u16 + action as u16;
+            let k = coder.code(f, v) * coder.n_actions as u16 + action as u16;
+            self.keys[f * self.cap + i] = k;
+            if coder.range[f] > 0 {
+                self.counts[coder.offset[f] + k as usize] += 1;
+            }
+        }
+    }
+
+    #[inline]
+    fn unset_keys(&mut self, coder: &Coder, i: usize) {
+        for f in 0..self.dim {
+            if coder.range[f] > 0 {
+                let k = self.keys[f * self.cap + i];
+                self.counts[coder.offset[f] + k as usize] -= 1;
+            }
         }
     }
 
@@ -154,11 +196,7 @@ impl SampleBlock {
         done: bool,
         hint: u32,
     ) {
-        assert!(
-            self.len() < self.cap,
-            "sample block is full ({} samples)",
-            self.cap
-        );
+        assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
         let i = self.len();
         self.set_keys(coder, i, obs, action);
         self.obs.extend_from_slice(obs);
@@ -184,6 +222,7 @@ impl SampleBlock {
     ) {
         let d = self.dim;
         self.obs[i * d..(i + 1) * d].copy_from_slice(obs);
+        self.unset_keys(coder, i);
         self.set_keys(coder, i, obs, action);
         self.next_obs[i * d..(i + 1) * d].copy_from_slice(next_obs);
         self.action[i] = action as u16;
@@ -192,17 +231,20 @@ impl SampleBlock {
         self.hint[i] = hint;
     }
 
-    /// Copy slot `i` of `other` to the end of this block.
-    pub fn push_from(&mut self, other: &SampleBlock, i: usize) {
+    /// Copy slot `i` of `other` (coded by the same `coder`) to the end of this block.
+    pub fn push_from(&mut self, coder: &Coder, other: &SampleBlock, i: usize) {
         let d = self.dim;
         let j = self.len();
         assert!(j < self.cap, "sample block is full ({} samples)", self.cap);
         for f in 0..d {
-            self.keys[f * self.cap + j] = other.keys[f * other.cap + i];
+            let k = other.keys[f * other.cap + i];
+            self.keys[f * self.cap + j] = k;
+            if coder.range[f] > 0 {
+                self.counts[coder.offset[f] + k as usize] += 1;
+            }
         }
         self.obs.extend_from_slice(&other.obs[i * d..(i + 1) * d]);
-        self.next_obs
-            .extend_from_slice(&other.next_obs[i * d..(i + 1) * d]);
+        self.next_obs.extend_from_slice(&other.next_obs[i * d..(i + 1) * d]);
         self.action.push(other.action[i]);
         self.reward.push(other.reward[i]);
         self.done.push(other.done[i]);
@@ -226,6 +268,13 @@ impl SampleBlock {
     #[inline]
     pub fn keys(&self, f: usize) -> &[u16] {
         &self.keys[f * self.cap..f * self.cap + self.len()]
+    }
+
+    /// The `(code, action)` sample counts of coded feature `f`
+    /// (`coder.range(f) * n_actions` entries, index `code * n_actions + action`).
+    #[inline]
+    pub fn key_counts(&self, coder: &Coder, f: usize) -> &[u16] {
+        &self.counts[coder.offset[f]..coder.offset[f] + coder.range[f] as usize * coder.n_actions]
     }
 
     /// Next observation `s'` of slot `i`.

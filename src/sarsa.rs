@@ -121,10 +121,7 @@ impl Discretizer {
                 Axis::Discrete { n, .. } | Axis::Continuous { n, .. } => n,
             };
             cells = cells.checked_mul(n).ok_or_else(|| {
-                Error::InvalidSpec(
-                    "the flat table would have more than 2^64 cells; use fewer bins or features"
-                        .into(),
-                )
+                Error::InvalidSpec("the flat table would have more than 2^64 cells; use fewer bins or features".into())
             })?;
             axes.push(axis);
         }
@@ -241,9 +238,7 @@ impl Sarsa {
     fn row_of(&mut self, obs: &[f64]) -> usize {
         let cell = self.disc.index(obs);
         match &mut self.table {
-            Table::Dense {
-                visited, n_visited, ..
-            } => {
+            Table::Dense { visited, n_visited, .. } => {
                 let c = cell as usize;
                 if !visited[c] {
                     visited[c] = true;
@@ -285,14 +280,7 @@ impl Agent for Sarsa {
         epsilon_greedy(self.q_row(self.row), self.eps, rng)
     }
 
-    fn observe(
-        &mut self,
-        _obs: &[f64],
-        action: usize,
-        step: Step,
-        next_obs: &[f64],
-        rng: &mut Rng,
-    ) -> usize {
+    fn observe(&mut self, _obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
         let (target, next_row, next_action) = if step.status == Status::Terminated {
             (step.reward, self.row, 0)
         } else {

@@ -59,8 +59,6 @@ pub struct Splitter {
     hist_sum: Vec<f64>,
     hist_off: Vec<usize>,
     coded: Vec<usize>,
-    lanes_count: Vec<u32>,
-    lanes_sum: Vec<f64>,
     left_count: Vec<u32>,
     total_count: Vec<u32>,
     left_sum: Vec<f64>,
@@ -206,51 +204,44 @@ impl Splitter {
             self.hist_count.resize(total, 0);
             self.hist_sum.clear();
             self.hist_sum.resize(total, 0.0);
-            // Consecutive samples often share a key; four interleaved
-            // accumulators keep the adds from waiting on each other.
-            for &f in &self.coded {
+            // Counts are kept by the block; only the value sums are summed,
+            // and only for features with two codes or more in the leaf.
+            let mut keep = 0;
+            for i in 0..self.coded.len() {
+                let f = self.coded[i];
                 let off = self.hist_off[f];
-                let width = coder.range(f) * n_actions;
-                self.lanes_count.clear();
-                self.lanes_count.resize(4 * width, 0);
-                self.lanes_sum.clear();
-                self.lanes_sum.resize(4 * width, 0.0);
-                let (lc, ls) = (&mut self.lanes_count[..], &mut self.lanes_sum[..]);
-                let keys = block.keys(f);
-                let mut kc = keys.chunks_exact(4);
-                let mut vc = values.chunks_exact(4);
-                for (k, v) in (&mut kc).zip(&mut vc) {
-                    for l in 0..4 {
-                        let i = l * width + k[l] as usize;
-                        lc[i] += 1;
-                        ls[i] += v[l];
+                let kc = block.key_counts(coder, f);
+                let cnt = &mut self.hist_count[off..off + kc.len()];
+                let mut present = 0;
+                for (c, row) in kc.chunks_exact(n_actions).enumerate() {
+                    let mut n = 0u32;
+                    for a in 0..n_actions {
+                        cnt[c * n_actions + a] = row[a] as u32;
+                        n += row[a] as u32;
                     }
+                    present += (n > 0) as u32;
                 }
-                for (&k, &v) in kc.remainder().iter().zip(vc.remainder()) {
-                    lc[k as usize] += 1;
-                    ls[k as usize] += v;
+                if present < 2 {
+                    continue;
                 }
-                let (cnt, sum) = (
-                    &mut self.hist_count[off..off + width],
-                    &mut self.hist_sum[off..off + width],
-                );
-                for k in 0..width {
-                    cnt[k] = lc[k] + lc[width + k] + lc[2 * width + k] + lc[3 * width + k];
-                    sum[k] = (ls[k] + ls[width + k]) + (ls[2 * width + k] + ls[3 * width + k]);
+                self.coded[keep] = f;
+                keep += 1;
+                let sum = &mut self.hist_sum[off..off + kc.len()];
+                for (&k, &v) in block.keys(f).iter().zip(values) {
+                    sum[k as usize] += v;
                 }
             }
+            self.coded.truncate(keep);
         }
         let mut best: Option<Candidate> = None;
         for (f, feat) in spec.features.iter().enumerate() {
             let coded = coder.range(f) > 0;
-            if coded && coder.range(f) == 1 {
+            if coded && (coder.range(f) == 1 || (!per_sample && !self.coded.contains(&f))) {
                 continue;
             }
             if !coded {
                 self.sort_by_feature(block, f);
-                if block.feature(self.order[0] as usize, f)
-                    == block.feature(self.order[m - 1] as usize, f)
-                {
+                if block.feature(self.order[0] as usize, f) == block.feature(self.order[m - 1] as usize, f) {
                     continue;
                 }
             }
@@ -369,8 +360,7 @@ impl Splitter {
     fn sort_by_feature(&mut self, block: &SampleBlock, f: usize) {
         let m = block.len();
         self.pairs.clear();
-        self.pairs
-            .extend((0..m).map(|j| (block.feature(j, f), j as u32)));
+        self.pairs.extend((0..m).map(|j| (block.feature(j, f), j as u32)));
         self.pairs
             .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         self.order.clear();

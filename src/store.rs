@@ -37,11 +37,7 @@ pub trait SampleStore: Clone + Debug + Send + Sync + Serialize + DeserializeOwne
     /// policy's capacity and bookkeeping.
     fn check(&self, actions: &[u16]) -> Result<(), String> {
         if actions.len() > self.capacity() {
-            return Err(format!(
-                "{} samples over capacity {}",
-                actions.len(),
-                self.capacity()
-            ));
+            return Err(format!("{} samples over capacity {}", actions.len(), self.capacity()));
         }
         Ok(())
     }

@@ -17,14 +17,7 @@ pub trait Agent {
     /// Choose the first action of an episode.
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize;
     /// Learn from one transition and choose the next action.
-    fn observe(
-        &mut self,
-        obs: &[f64],
-        action: usize,
-        step: Step,
-        next_obs: &[f64],
-        rng: &mut Rng,
-    ) -> usize;
+    fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize;
     /// Close an episode.
     fn end_episode(&mut self, rng: &mut Rng) -> Result<()>;
     /// The greedy action for `obs` (no exploration, no learning).

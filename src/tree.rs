@@ -85,6 +85,8 @@ pub struct Tree<S> {
     nodes: Vec<Node>,
     leaves: Vec<Leaf<S>>,
     q: Vec<f64>,
+    /// `max_a Q(leaf, a)` per leaf, kept in step with `q`.
+    vmax: Vec<f64>,
     capacity: usize,
     coder: Coder,
 }
@@ -100,11 +102,12 @@ impl<S: SampleStore> Tree<S> {
             leaves: vec![Leaf {
                 node: 0,
                 depth: 0,
-                samples: SampleBlock::new(spec.n_features(), capacity),
+                samples: SampleBlock::new(&Coder::new(spec), capacity),
                 store: S::new(capacity, n_actions),
                 dirty: false,
             }],
             q: vec![0.0; n_actions],
+            vmax: vec![0.0],
             capacity,
             coder: Coder::new(spec),
         })
@@ -173,11 +176,31 @@ impl<S: SampleStore> Tree<S> {
         &self.q[leaf as usize * a..(leaf as usize + 1) * a]
     }
 
-    /// Mutable Q-values of a leaf.
+    /// `max_a Q(leaf, a)`.
     #[inline]
-    pub fn q_mut(&mut self, leaf: LeafId) -> &mut [f64] {
+    pub fn max_q(&self, leaf: LeafId) -> f64 {
+        self.vmax[leaf as usize]
+    }
+
+    /// Set `Q(leaf, action)`.
+    #[inline]
+    pub fn set_q(&mut self, leaf: LeafId, action: usize, value: f64) {
         let a = self.n_actions();
-        &mut self.q[leaf as usize * a..(leaf as usize + 1) * a]
+        let l = leaf as usize;
+        let old = std::mem::replace(&mut self.q[l * a + action], value);
+        if value >= self.vmax[l] {
+            self.vmax[l] = value;
+        } else if old == self.vmax[l] {
+            self.vmax[l] = max_value(&self.q[l * a..(l + 1) * a]);
+        }
+    }
+
+    /// Set all Q-values of a leaf.
+    pub fn set_q_row(&mut self, leaf: LeafId, values: &[f64]) {
+        let a = self.n_actions();
+        let l = leaf as usize;
+        self.q[l * a..(l + 1) * a].copy_from_slice(values);
+        self.vmax[l] = max_value(values);
     }
 
     /// Store a transition in `leaf` (the leaf of `obs`). `next_node` is a
@@ -203,16 +226,9 @@ impl<S: SampleStore> Tree<S> {
                 l.samples
                     .push(&self.coder, obs, action, reward, next_obs, done, next_node);
             }
-            Admit::Replace(i) => l.samples.overwrite(
-                &self.coder,
-                i,
-                obs,
-                action,
-                reward,
-                next_obs,
-                done,
-                next_node,
-            ),
+            Admit::Replace(i) => l
+                .samples
+                .overwrite(&self.coder, i, obs, action, reward, next_obs, done, next_node),
         }
     }
 
@@ -220,9 +236,8 @@ impl<S: SampleStore> Tree<S> {
     /// is terminal, else `r + gamma * max_a Q(leaf(s'), a)`. Refreshes the
     /// samples' node hints.
     pub fn sample_values(&mut self, leaf: LeafId, gamma: f64, out: &mut Vec<f64>) {
-        let a = self.n_actions();
         let nodes = &self.nodes;
-        let q = &self.q;
+        let vmax = &self.vmax;
         let block = &mut self.leaves[leaf as usize].samples;
         out.clear();
         for i in 0..block.len() {
@@ -236,7 +251,7 @@ impl<S: SampleStore> Tree<S> {
                     Node::Leaf { leaf } => leaf as usize,
                     Node::Split { .. } => unreachable!(),
                 };
-                r + gamma * max_value(&q[l * a..(l + 1) * a])
+                r + gamma * vmax[l]
             };
             out.push(v);
         }
@@ -261,23 +276,16 @@ impl<S: SampleStore> Tree<S> {
             ));
         }
         let a = self.n_actions();
-        let dim = self.spec.n_features();
         let cap = self.capacity;
-        let parent = std::mem::replace(
-            &mut self.leaves[leaf as usize].samples,
-            SampleBlock::new(dim, 0),
-        );
-        let (node, pdepth) = (
-            self.leaves[leaf as usize].node,
-            self.leaves[leaf as usize].depth,
-        );
-        let mut lb = SampleBlock::new(dim, cap);
-        let mut rb = SampleBlock::new(dim, cap);
+        let parent = std::mem::take(&mut self.leaves[leaf as usize].samples);
+        let (node, pdepth) = (self.leaves[leaf as usize].node, self.leaves[leaf as usize].depth);
+        let mut lb = SampleBlock::new(&self.coder, cap);
+        let mut rb = SampleBlock::new(&self.coder, cap);
         for i in 0..parent.len() {
             if parent.feature(i, feature) <= threshold {
-                lb.push_from(&parent, i)
+                lb.push_from(&self.coder, &parent, i)
             } else {
-                rb.push_from(&parent, i)
+                rb.push_from(&self.coder, &parent, i)
             }
         }
         let ls = self.leaves[leaf as usize].store.rebuilt(lb.actions());
@@ -313,10 +321,12 @@ impl<S: SampleStore> Tree<S> {
             ChildQ::CopyParent => {
                 let row: Vec<f64> = self.q(leaf).to_vec();
                 self.q.extend_from_slice(&row);
+                self.vmax.push(self.vmax[leaf as usize]);
             }
             ChildQ::Zero => {
-                self.q_mut(leaf).fill(0.0);
                 self.q.extend(std::iter::repeat_n(0.0, a));
+                self.vmax.push(0.0);
+                self.set_q_row(leaf, &vec![0.0; a]);
             }
         }
         Ok((leaf, right_leaf))
@@ -330,8 +340,7 @@ impl<S: SampleStore> Tree<S> {
     /// Size figures.
     pub fn stats(&self) -> TreeStats {
         let max_depth = self.leaves.iter().map(|l| l.depth).max().unwrap_or(0);
-        let mean_depth =
-            self.leaves.iter().map(|l| l.depth as f64).sum::<f64>() / self.leaves.len() as f64;
+        let mean_depth = self.leaves.iter().map(|l| l.depth as f64).sum::<f64>() / self.leaves.len() as f64;
         TreeStats {
             leaves: self.leaves.len(),
             nodes: self.nodes.len(),
@@ -409,9 +418,7 @@ impl<S: SampleStore> Tree<S> {
                 }
                 Node::Leaf { leaf } => {
                     if self.leaves.get(leaf as usize).map(|l| l.node) != Some(n) {
-                        return Err(format!(
-                            "node {n} holds leaf {leaf}, whose record points elsewhere"
-                        ));
+                        return Err(format!("node {n} holds leaf {leaf}, whose record points elsewhere"));
                     }
                 }
             }
@@ -423,6 +430,18 @@ impl<S: SampleStore> Tree<S> {
             l.store
                 .check(l.samples.actions())
                 .map_err(|e| format!("leaf {li}: {e}"))?;
+            if self.vmax[li] != max_value(self.q(li as LeafId)) {
+                return Err(format!("leaf {li}: cached max Q is stale"));
+            }
+            let mut fresh = SampleBlock::new(&self.coder, l.samples.len().max(1));
+            for i in 0..l.samples.len() {
+                fresh.push_from(&self.coder, &l.samples, i);
+            }
+            for f in 0..self.spec.n_features() {
+                if self.coder.range(f) > 0 && fresh.key_counts(&self.coder, f) != l.samples.key_counts(&self.coder, f) {
+                    return Err(format!("leaf {li}: code counts of feature {f} are stale"));
+                }
+            }
             for i in 0..l.samples.len() {
                 if self.lookup(l.samples.obs(i)) != li as LeafId {
                     return Err(format!(

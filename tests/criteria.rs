@@ -48,20 +48,14 @@ fn two_sample_ks_matches_scipy() {
 /// each `(action, value)`.
 type Fixture = (EnvSpec, Coder, SampleBlock, Vec<f64>);
 
-fn block(
-    feature: Feature,
-    n_actions: usize,
-    left: &[(usize, f64)],
-    right: &[(usize, f64)],
-    xs: (f64, f64),
-) -> Fixture {
+fn block(feature: Feature, n_actions: usize, left: &[(usize, f64)], right: &[(usize, f64)], xs: (f64, f64)) -> Fixture {
     let spec = EnvSpec {
         name: "t".into(),
         features: vec![feature],
         actions: (0..n_actions).map(|a| format!("a{a}")).collect(),
     };
     let coder = Coder::new(&spec);
-    let mut b = SampleBlock::new(1, 1000);
+    let mut b = SampleBlock::new(&coder, 1000);
     let mut values = Vec::new();
     for (x, side) in [(xs.0, left), (xs.1, right)] {
         for &(a, v) in side {
@@ -100,11 +94,7 @@ fn sands_by_hand() {
     let e = std::f64::consts::E;
     let expect = 0.5 * (e / (e + 1.0) - 0.5);
     let c = best(&mut Sands::new(1.0).unwrap(), &spec, &coder, &b, &v).unwrap();
-    assert!(
-        close(c.score.value, expect, 1e-12),
-        "{} vs {expect}",
-        c.score.value
-    );
+    assert!(close(c.score.value, expect, 1e-12), "{} vs {expect}", c.score.value);
     assert_eq!(c.threshold, 0.5);
     assert_eq!(c.m_left, 6);
 }
@@ -119,11 +109,7 @@ fn smgr_by_hand() {
     let num = -0.5 * 0.5f64.ln() + 0.5 * p1 * p1.ln() + 0.5 * p2 * p2.ln();
     let expect = num / 2f64.ln();
     let c = best(&mut Smgr::new(1.0).unwrap(), &spec, &coder, &b, &v).unwrap();
-    assert!(
-        close(c.score.value, expect, 1e-12),
-        "{} vs {expect}",
-        c.score.value
-    );
+    assert!(close(c.score.value, expect, 1e-12), "{} vs {expect}", c.score.value);
 }
 
 #[test]
@@ -136,12 +122,7 @@ fn igr_by_hand() {
     let (spec, coder, b, v) = block(Feature::discrete("x", 0, 1), 1, &left, &right, (0.0, 1.0));
     let h = -(1.0 / 3.0 * (1.0f64 / 3.0).log2() + 2.0 / 3.0 * (2.0f64 / 3.0).log2());
     let c = best(&mut Igr::new(10).unwrap(), &spec, &coder, &b, &v).unwrap();
-    assert!(
-        close(c.score.value, h / 2.0, 1e-12),
-        "{} vs {}",
-        c.score.value,
-        h / 2.0
-    );
+    assert!(close(c.score.value, h / 2.0, 1e-12), "{} vs {}", c.score.value, h / 2.0);
     assert!(close(c.score.statistic, h / 2.0, 1e-12));
 }
 
@@ -152,13 +133,7 @@ fn ks_criterion_matches_the_reference_test() {
     let left: Vec<_> = a.iter().map(|&v| (0, v)).collect();
     let right: Vec<_> = bv.iter().map(|&v| (0, v)).collect();
     // Continuous feature: the threshold is the midpoint 0.4 of 0.2 and 0.6.
-    let (spec, coder, b, v) = block(
-        Feature::continuous("x", 0.0, 1.0),
-        1,
-        &left,
-        &right,
-        (0.2, 0.6),
-    );
+    let (spec, coder, b, v) = block(Feature::continuous("x", 0.0, 1.0), 1, &left, &right, (0.2, 0.6));
     let c = best(&mut Ks::new(), &spec, &coder, &b, &v).unwrap();
     assert!(close(c.score.statistic, 0.5, 1e-15));
     assert!(close(c.score.value, 1.0 - 0.3081329677736096, 1e-10));
@@ -170,14 +145,7 @@ fn min_side_and_supported_actions() {
     // Action 1 has only 2 samples on the left: unsupported, so only action 0
     // counts; with min_side 7 no side is big enough.
     let left = [(0, 1.0), (0, 1.0), (0, 1.0), (1, 5.0), (1, 5.0)];
-    let right = [
-        (0, 0.0),
-        (0, 0.0),
-        (0, 0.0),
-        (1, -5.0),
-        (1, -5.0),
-        (1, -5.0),
-    ];
+    let right = [(0, 0.0), (0, 0.0), (0, 0.0), (1, -5.0), (1, -5.0), (1, -5.0)];
     let (spec, coder, b, v) = block(Feature::discrete("x", 0, 1), 2, &left, &right, (0.0, 1.0));
     let c = best(&mut Sands::new(0.5).unwrap(), &spec, &coder, &b, &v).unwrap();
     assert_eq!(c.score.action, Some(0));
@@ -224,12 +192,9 @@ fn histogram_and_sorted_sweeps_agree() {
         actions: (0..4).map(|a| a.to_string()).collect(),
     };
     let mut spec_c = spec_d.clone();
-    spec_c.features = vec![
-        Feature::continuous("x", 0.0, 6.0),
-        Feature::continuous("y", 0.0, 3.0),
-    ];
+    spec_c.features = vec![Feature::continuous("x", 0.0, 6.0), Feature::continuous("y", 0.0, 3.0)];
     let (cd, cc) = (Coder::new(&spec_d), Coder::new(&spec_c));
-    let (mut bd, mut bc) = (SampleBlock::new(2, 300), SampleBlock::new(2, 300));
+    let (mut bd, mut bc) = (SampleBlock::new(&cd, 300), SampleBlock::new(&cc, 300));
     let mut values = Vec::new();
     for _ in 0..300 {
         let x = (next() % 7) as f64;
@@ -242,10 +207,7 @@ fn histogram_and_sorted_sweeps_agree() {
     for tau in [0.05, 0.3] {
         let d = best(&mut Sands::new(tau).unwrap(), &spec_d, &cd, &bd, &values).unwrap();
         let c = best(&mut Sands::new(tau).unwrap(), &spec_c, &cc, &bc, &values).unwrap();
-        assert_eq!(
-            (d.feature, d.threshold, d.m_left),
-            (c.feature, c.threshold, c.m_left)
-        );
+        assert_eq!((d.feature, d.threshold, d.m_left), (c.feature, c.threshold, c.m_left));
         assert!(close(d.score.value, c.score.value, 1e-12));
         let d = best(&mut Smgr::new(tau).unwrap(), &spec_d, &cd, &bd, &values).unwrap();
         let c = best(&mut Smgr::new(tau).unwrap(), &spec_c, &cc, &bc, &values).unwrap();
@@ -254,13 +216,7 @@ fn histogram_and_sorted_sweeps_agree() {
     }
 }
 
-fn stats<'a>(
-    lc: &'a [u32],
-    tc: &'a [u32],
-    ls: &'a [f64],
-    ts: &'a [f64],
-    sup: &'a [bool],
-) -> CandidateStats<'a> {
+fn stats<'a>(lc: &'a [u32], tc: &'a [u32], ls: &'a [f64], ts: &'a [f64], sup: &'a [bool]) -> CandidateStats<'a> {
     CandidateStats {
         left_count: lc,
         total_count: tc,
@@ -282,9 +238,7 @@ fn equation_19_identity_holds() {
     let q1 = [0.3, -0.2, 0.9, 0.1];
     let q2 = [-0.5, 0.4, 0.2, 0.6];
     let ls: Vec<f64> = (0..4).map(|a| q1[a] * lc[a] as f64).collect();
-    let ts: Vec<f64> = (0..4)
-        .map(|a| ls[a] + q2[a] * (tc[a] - lc[a]) as f64)
-        .collect();
+    let ts: Vec<f64> = (0..4).map(|a| ls[a] + q2[a] * (tc[a] - lc[a]) as f64).collect();
     let sup = [true; 4];
     let c = stats(&lc, &tc, &ls, &ts, &sup);
     let sands: f64 = Sands::new(tau).unwrap().terms(&c).iter().sum();
@@ -319,13 +273,7 @@ fn smgr_numerator_decomposes_per_action() {
     let c = stats(&lc, &tc, &ls, &ts, &sup);
     let sands = Sands::new(tau).unwrap().terms(&c);
     let smgr = Smgr::new(tau).unwrap().numerators(&c);
-    let logz = |q: &dyn Fn(usize) -> f64| {
-        (0..5)
-            .filter(|&a| sup[a])
-            .map(|a| (q(a) / tau).exp())
-            .sum::<f64>()
-            .ln()
-    };
+    let logz = |q: &dyn Fn(usize) -> f64| (0..5).filter(|&a| sup[a]).map(|a| (q(a) / tau).exp()).sum::<f64>().ln();
     let (lz, lz1, lz2) = (
         logz(&|a| c.q_parent(a)),
         logz(&|a| c.q_left(a)),
@@ -337,11 +285,7 @@ fn smgr_numerator_decomposes_per_action() {
         let pi2 = ((c.q_right(a) / tau) - lz2).exp();
         let r1 = c.rho_left(a);
         let expect = sands[a] / tau + pi * lz - r1 * pi1 * lz1 - (1.0 - r1) * pi2 * lz2;
-        assert!(
-            close(smgr[a], expect, 1e-10),
-            "action {a}: {} vs {expect}",
-            smgr[a]
-        );
+        assert!(close(smgr[a], expect, 1e-10), "action {a}: {} vs {expect}", smgr[a]);
     }
     assert!(smgr[4].is_nan() && sands[4].is_nan());
 }
@@ -356,11 +300,7 @@ fn parent_estimate_is_the_weighted_mean_of_the_children() {
     let c = stats(&lc, &tc, &ls, &ts, &sup);
     for a in 0..2 {
         let r = c.rho_left(a);
-        assert!(close(
-            c.q_parent(a),
-            r * c.q_left(a) + (1.0 - r) * c.q_right(a),
-            1e-14
-        ));
+        assert!(close(c.q_parent(a), r * c.q_left(a) + (1.0 - r) * c.q_right(a), 1e-14));
     }
 }
 

@@ -30,13 +30,10 @@ fn same_seed_gives_bit_identical_runs() {
 fn sands_learns_the_static_task_and_splits() {
     let mut env = GridFootball::with_opponents(Opponents::Static);
     let mut a = sands_agent(&env, 0.01);
-    let log = train(&mut env, &mut a, 6000, 3, 1000, |_, _, _| {}).unwrap();
+    let log = train(&mut env, &mut a, 15_000, 1, 1000, |_, _, _| {}).unwrap();
     assert!(a.tree().n_leaves() > 20, "{} leaves", a.tree().n_leaves());
-    assert!(
-        log.mean_moves_last(0.1) < 60.0,
-        "{}",
-        log.mean_moves_last(0.1)
-    );
+    // Random play takes hundreds of moves; the optimum is 11.5.
+    assert!(log.mean_moves_last(0.1) < 30.0, "{}", log.mean_moves_last(0.1));
     a.tree().check_invariants().unwrap();
 }
 
@@ -46,11 +43,7 @@ fn flat_sarsa_learns_the_static_task() {
     let mut a = Sarsa::new(env.spec(), SarsaParams::new().check().unwrap()).unwrap();
     let log = train(&mut env, &mut a, 20_000, 1, 1000, |_, _, _| {}).unwrap();
     assert_eq!(a.table_cells(), 2450);
-    assert!(
-        log.mean_moves_last(0.1) < 20.0,
-        "{}",
-        log.mean_moves_last(0.1)
-    );
+    assert!(log.mean_moves_last(0.1) < 20.0, "{}", log.mean_moves_last(0.1));
     // The visited states are the reachable ones.
     assert_eq!(a.visited(), 1122);
 }
@@ -134,10 +127,7 @@ impl Env for Faulty {
 fn bad_environment_output_is_a_clear_error() {
     let spec = EnvSpec {
         name: "faulty".into(),
-        features: vec![
-            Feature::discrete("k", 0, 3),
-            Feature::continuous("x", 0.0, 1.0),
-        ],
+        features: vec![Feature::discrete("k", 0, 3), Feature::continuous("x", 0.0, 1.0)],
         actions: vec!["a".into(), "b".into()],
     };
     let expect = [
@@ -153,13 +143,8 @@ fn bad_environment_output_is_a_clear_error() {
             fault,
             t: 0,
         };
-        let p = UTreeParams::new()
-            .capacity(20)
-            .min_leaf_samples(10)
-            .check()
-            .unwrap();
-        let mut a: UTree<Sands, UnbiasedStore> =
-            UTree::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();
+        let p = UTreeParams::new().capacity(20).min_leaf_samples(10).check().unwrap();
+        let mut a: UTree<Sands, UnbiasedStore> = UTree::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();
         let e = train(&mut env, &mut a, 3, 1, 1, |_, _, _| {}).unwrap_err();
         assert!(e.to_string().contains(msg), "fault {fault}: {e}");
     }
@@ -186,28 +171,13 @@ fn bad_specs_and_params_are_clear_errors() {
         .to_string()
         .contains("no observation features"));
     spec.features = vec![Feature::discrete("k", 3, 1)];
-    assert!(spec
-        .validate()
-        .unwrap_err()
-        .to_string()
-        .contains("empty range"));
+    assert!(spec.validate().unwrap_err().to_string().contains("empty range"));
     spec.features = vec![Feature::continuous("x", 0.0, f64::INFINITY)];
-    assert!(spec
-        .validate()
-        .unwrap_err()
-        .to_string()
-        .contains("finite bounds"));
+    assert!(spec.validate().unwrap_err().to_string().contains("finite bounds"));
     spec.features = vec![Feature::discrete("k", 0, 1), Feature::discrete("k", 0, 1)];
-    assert!(spec
-        .validate()
-        .unwrap_err()
-        .to_string()
-        .contains("used twice"));
+    assert!(spec.validate().unwrap_err().to_string().contains("used twice"));
 
-    let e = UTreeParams::new()
-        .min_leaf_samples(400)
-        .check()
-        .unwrap_err();
+    let e = UTreeParams::new().min_leaf_samples(400).check().unwrap_err();
     assert!(e.to_string().contains("min_leaf_samples"), "{e}");
     assert!(UTreeParams::new().alpha(0.0).check().is_err());
     assert!(UTreeParams::new().gamma(1.0).check().is_err());
@@ -222,10 +192,7 @@ fn bad_specs_and_params_are_clear_errors() {
         .to_string()
         .contains("epsilon.decay"));
     assert!(SarsaParams::new().bins(0).check().is_err());
-    assert!(Method::parse("ksx")
-        .unwrap_err()
-        .to_string()
-        .contains("sands"));
+    assert!(Method::parse("ksx").unwrap_err().to_string().contains("sands"));
 }
 
 #[test]
@@ -250,12 +217,7 @@ fn kss_start_up_barrier_is_visible() {
 fn example(name: &str) -> std::path::PathBuf {
     // target/<profile>/deps/<test> -> target/<profile>/examples/<name>
     let exe = std::env::current_exe().unwrap();
-    exe.parent()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .join("examples")
-        .join(name)
+    exe.parent().unwrap().parent().unwrap().join("examples").join(name)
 }
 
 #[test]
@@ -276,11 +238,7 @@ fn grid_football_example_quick_mode() {
             ])
             .output()
             .expect("the example is built by cargo test");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let stdout = String::from_utf8(out.stdout).unwrap();
         let last = stdout.lines().last().unwrap().to_string();
         let mut v: serde_json::Value = serde_json::from_str(&last).unwrap();

@@ -135,16 +135,7 @@ fn replacement_is_uniform_over_old_samples_of_the_same_action() {
     let spec = spec();
     let mut t: Tree<UnbiasedStore> = Tree::new(&spec, 6).unwrap();
     let mut rng = rng_from_seed(3);
-    t.add_sample(
-        0,
-        &[9.0, 0.0, 1.0],
-        1,
-        7.0,
-        &[0.0, 0.0, 0.0],
-        true,
-        0,
-        &mut rng,
-    );
+    t.add_sample(0, &[9.0, 0.0, 1.0], 1, 7.0, &[0.0, 0.0, 0.0], true, 0, &mut rng);
     let mut hits = [0usize; 2];
     for k in 0..2000 {
         t.add_sample(

@@ -52,10 +52,7 @@ impl Cell {
     /// The field cell of index `i`.
     #[inline]
     pub fn from_index(i: usize) -> Self {
-        Cell::new(
-            (i % WIDTH as usize) as i8 + 1,
-            (i / WIDTH as usize) as i8 + 1,
-        )
+        Cell::new((i % WIDTH as usize) as i8 + 1, (i / WIDTH as usize) as i8 + 1)
     }
     #[inline]
     fn shifted(self, d: Dir) -> Self {
@@ -135,11 +132,7 @@ pub enum Opponents {
 
 impl Opponents {
     /// All kinds.
-    pub const ALL: [Opponents; 3] = [
-        Opponents::Static,
-        Opponents::Offender,
-        Opponents::Midfielder,
-    ];
+    pub const ALL: [Opponents; 3] = [Opponents::Static, Opponents::Offender, Opponents::Midfielder];
     /// Number of random choices per opponent per step.
     pub fn choices(self) -> usize {
         match self {
@@ -428,12 +421,7 @@ impl GridFootball {
     /// The state count as the paper gives it: the flat table's cells plus
     /// the two goal states (2,452 / 120,052 / 3,001,252).
     pub fn paper_state_count(&self) -> u64 {
-        let cells: u64 = self
-            .spec
-            .features
-            .iter()
-            .map(|f| f.cardinality().unwrap())
-            .product();
+        let cells: u64 = self.spec.features.iter().map(|f| f.cardinality().unwrap()).product();
         cells + 2
     }
 

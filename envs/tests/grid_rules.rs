@@ -25,10 +25,7 @@ fn learner_only(s: GridState, a: Action) -> (GridState, Option<f64>) {
 fn field_has_35_cells_and_goals_are_outside() {
     let cells: Vec<Cell> = (0..35).map(Cell::from_index).collect();
     assert!(cells.iter().all(|c| c.on_field()));
-    assert_eq!(
-        cells.iter().collect::<std::collections::HashSet<_>>().len(),
-        35
-    );
+    assert_eq!(cells.iter().collect::<std::collections::HashSet<_>>().len(), 35);
     assert!(!Cell::new(0, 3).on_field());
     assert!(!Cell::new(8, 3).on_field());
     for (i, c) in cells.iter().enumerate() {
@@ -89,17 +86,11 @@ fn carried_ball_falls_when_blocked_by_a_wall_or_opponent() {
     let s = st((4, 5), (4, 5), true, (6, 5), (6, 1));
     let (n, r) = learner_only(s, Action::Up);
     assert_eq!(r, None);
-    assert_eq!(
-        (n.learner, n.ball, n.picked),
-        (Cell::new(4, 5), Cell::new(4, 5), false)
-    );
+    assert_eq!((n.learner, n.ball, n.picked), (Cell::new(4, 5), Cell::new(4, 5), false));
     // Opponent.
     let s = st((2, 2), (2, 2), true, (3, 2), (3, 4));
     let (n, _) = learner_only(s, Action::Right);
-    assert_eq!(
-        (n.learner, n.ball, n.picked),
-        (Cell::new(2, 2), Cell::new(2, 2), false)
-    );
+    assert_eq!((n.learner, n.ball, n.picked), (Cell::new(2, 2), Cell::new(2, 2), false));
     // A goal cell approached from a wrong row is a wall: (1, 2) -> (0, 2).
     let s = st((1, 2), (1, 2), true, (3, 2), (3, 4));
     let (n, r) = learner_only(s, Action::Left);
@@ -297,20 +288,14 @@ fn start_distribution_is_uniform_over_distinct_free_cells() {
         assert!(!s.picked);
         assert_eq!(
             s.opp,
-            [
-                Cell::new(HOMES.0 .0, HOMES.0 .1),
-                Cell::new(HOMES.1 .0, HOMES.1 .1)
-            ]
+            [Cell::new(HOMES.0 .0, HOMES.0 .1), Cell::new(HOMES.1 .0, HOMES.1 .1)]
         );
         assert!(!s.opp.contains(&s.learner) && !s.opp.contains(&s.ball));
         *counts.entry((s.learner, s.ball)).or_insert(0usize) += 1;
     }
     assert_eq!(counts.len(), 33 * 32);
     let expect = n as f64 / (33.0 * 32.0);
-    let chi2: f64 = counts
-        .values()
-        .map(|&c| (c as f64 - expect).powi(2) / expect)
-        .sum();
+    let chi2: f64 = counts.values().map(|&c| (c as f64 - expect).powi(2) / expect).sum();
     // 1055 degrees of freedom: mean 1055, sd ~46.
     assert!(chi2 < 1055.0 + 6.0 * 46.0, "chi2 {chi2}");
 }
@@ -335,12 +320,7 @@ fn episodes_are_truncated_after_1000_steps() {
 #[test]
 fn observation_has_nine_features_and_a_picked_ball_reports_the_learner_cell() {
     let env = GridFootball::with_opponents(Opponents::Midfielder);
-    let names: Vec<&str> = env
-        .spec()
-        .features
-        .iter()
-        .map(|f| f.name.as_str())
-        .collect();
+    let names: Vec<&str> = env.spec().features.iter().map(|f| f.name.as_str()).collect();
     assert_eq!(
         names,
         [
@@ -355,10 +335,7 @@ fn observation_has_nine_features_and_a_picked_ball_reports_the_learner_cell() {
             "o2_y"
         ]
     );
-    assert_eq!(
-        env.spec().actions,
-        ["Left", "Right", "Up", "Down", "Pick", "Put"]
-    );
+    assert_eq!(env.spec().actions, ["Left", "Right", "Up", "Down", "Pick", "Put"]);
     let mut obs = Vec::new();
     st((2, 4), (2, 4), true, (3, 2), (5, 5)).observe(&mut obs);
     assert_eq!(obs, [2.0, 4.0, 2.0, 4.0, 1.0, 3.0, 2.0, 5.0, 5.0]);
@@ -386,15 +363,9 @@ fn paper_state_counts() {
 
 #[test]
 fn bad_homes_are_rejected_with_a_message() {
-    let e = GridFootball::new(
-        GridConfig::new(Opponents::Static).homes(Cell::new(0, 3), Cell::new(3, 4)),
-    )
-    .unwrap_err();
+    let e = GridFootball::new(GridConfig::new(Opponents::Static).homes(Cell::new(0, 3), Cell::new(3, 4))).unwrap_err();
     assert!(e.to_string().contains("field cells"), "{e}");
-    let e = GridFootball::new(
-        GridConfig::new(Opponents::Static).homes(Cell::new(3, 3), Cell::new(3, 3)),
-    )
-    .unwrap_err();
+    let e = GridFootball::new(GridConfig::new(Opponents::Static).homes(Cell::new(3, 3), Cell::new(3, 3))).unwrap_err();
     assert!(e.to_string().contains("differ"), "{e}");
     assert!(Opponents::parse("goalie").is_err());
 }

@@ -71,9 +71,7 @@ impl Criterion for Igr {
         let st = &mut self.st;
         let (lo, hi) = values
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-                (l.min(v), h.max(v))
-            });
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
         let width = hi - lo;
         st.bin.clear();
         st.bin.extend(values.iter().map(|&v| {

@@ -197,21 +197,12 @@ impl Method {
         Method::ALL
             .into_iter()
             .find(|m| m.name() == s.to_ascii_lowercase())
-            .ok_or_else(|| {
-                crate::Error::param(
-                    "method",
-                    s,
-                    "use one of sarsa, ks, uks, igr, uigr, smgr, sands",
-                )
-            })
+            .ok_or_else(|| crate::Error::param("method", s, "use one of sarsa, ks, uks, igr, uigr, smgr, sands"))
     }
 
     /// Whether the method uses the unbiased store.
     pub fn unbiased(self) -> bool {
-        matches!(
-            self,
-            Method::Uks | Method::Uigr | Method::Smgr | Method::Sands
-        )
+        matches!(self, Method::Uks | Method::Uigr | Method::Smgr | Method::Sands)
     }
 
     /// Default split threshold, tuned on the grid football (see README).
