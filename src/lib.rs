@@ -51,6 +51,7 @@ pub mod config;
 pub mod criterion;
 pub mod env;
 pub mod error;
+pub mod exact;
 pub mod experiment;
 pub mod export;
 pub mod learner;

@@ -183,8 +183,10 @@ fn bad_specs_and_params_are_clear_errors() {
     assert!(UTreeParams::new().gamma(1.0).check().is_err());
     assert!(UTreeParams::new().threshold(f64::NAN).check().is_err());
     assert!(UTreeParams::new().min_side(0).check().is_err());
-    let mut eps = EpsilonSchedule::default();
-    eps.decay = 1.5;
+    let eps = EpsilonSchedule {
+        decay: 1.5,
+        ..Default::default()
+    };
     assert!(UTreeParams::new()
         .epsilon(eps)
         .check()

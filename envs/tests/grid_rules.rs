@@ -388,3 +388,33 @@ fn same_seed_same_trajectory() {
     assert_eq!(run(4), run(4));
     assert_ne!(run(4), run(5));
 }
+
+#[test]
+fn exact_optimum_static_and_offender() {
+    use utree::exact::{Mdp, Policy};
+    use utree_envs::grid::GridModel;
+    // Reference figures of the spec (the midfielder is checked by the `exact` example).
+    for (kind, states, greedy, soft) in [
+        (Opponents::Static, 1_122, 10.4242, 11.5336),
+        (Opponents::Offender, 58_212, 10.5340, 11.6640),
+    ] {
+        let mdp = Mdp::build(&GridModel::new(GridConfig::new(kind)).unwrap()).unwrap();
+        assert_eq!(mdp.n_states(), states);
+        let (q, _) = mdp.solve(0.95, 0.0, 1e-12, 10_000);
+        let g = mdp.expected_moves(&Policy::Deterministic(mdp.greedy(&q, 1e-9)), 1000);
+        assert!((g.moves - greedy).abs() < 5e-5, "{kind}: greedy {}", g.moves);
+        let (qe, _) = mdp.solve(0.95, 0.0774, 1e-12, 10_000);
+        let e = mdp.expected_moves(
+            &Policy::EpsilonGreedy {
+                greedy: mdp.greedy(&qe, 1e-9),
+                epsilon: 0.0774,
+            },
+            1000,
+        );
+        assert!((e.moves - soft).abs() < 5e-5, "{kind}: eps-soft {}", e.moves);
+        // A policy that never scores is evaluated over the capped horizon.
+        let stay = mdp.expected_moves(&Policy::Deterministic(vec![5; mdp.n_states()]), 1000);
+        assert!((stay.moves - 1000.0).abs() < 1e-9, "{}", stay.moves);
+        assert!(stay.capped_fraction.unwrap() > 0.999);
+    }
+}

@@ -1,0 +1,112 @@
+//! The exact optimum of the grid football: reachable states, `Q*` by value
+//! iteration, and the exact expected moves of the greedy optimal policy and
+//! of the optimal epsilon-soft policy (the fixed point of SARSA with a fixed
+//! epsilon), episodes capped at 1000 moves.
+//!
+//! ```text
+//! cargo run --release --example exact -- --opponents midfielder [--eps 0.0774] [--homes 3,2,3,4] [--json]
+//! ```
+
+use clap::Parser;
+use std::time::Instant;
+use utree::exact::{Mdp, Policy};
+use utree_envs::grid::{Cell, GridConfig, GridModel, Opponents};
+
+#[derive(Parser, Debug)]
+#[command(about = "Exact optimum of the grid football")]
+struct Args {
+    /// static, offender or midfielder
+    #[arg(long, default_value = "midfielder")]
+    opponents: String,
+    /// Exploration rate of the epsilon-soft policy (default: the paper's
+    /// rate over the last 10% of episodes, 0.2 * 0.99999^95000)
+    #[arg(long, default_value_t = 0.0774)]
+    eps: f64,
+    /// Opponent homes x1,y1,x2,y2
+    #[arg(long, default_value = "3,2,3,4")]
+    homes: String,
+    /// Discount
+    #[arg(long, default_value_t = 0.95)]
+    gamma: f64,
+    /// Print one JSON object as the last line
+    #[arg(long)]
+    json: bool,
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+fn real_main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let kind = Opponents::parse(&args.opponents)?;
+    let h: Vec<i8> = args
+        .homes
+        .split(',')
+        .map(|x| x.trim().parse::<i8>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("--homes takes four integers x1,y1,x2,y2, got `{}`", args.homes))?;
+    if h.len() != 4 {
+        return Err(format!("--homes takes four integers x1,y1,x2,y2, got `{}`", args.homes).into());
+    }
+    if !(0.0..=1.0).contains(&args.eps) {
+        return Err(format!("--eps must be in [0, 1], got {}", args.eps).into());
+    }
+    let cfg = GridConfig::new(kind).homes(Cell::new(h[0], h[1]), Cell::new(h[2], h[3]));
+    let model = GridModel::new(cfg)?;
+    let t0 = Instant::now();
+    let mdp = Mdp::build(&model)?;
+    let t_build = t0.elapsed().as_secs_f64();
+    let (q, sweeps) = mdp.solve(args.gamma, 0.0, 1e-12, 10_000);
+    let t_vi = t0.elapsed().as_secs_f64();
+    let greedy = mdp.greedy(&q, 1e-9);
+    let greedy_moves = mdp.expected_moves(&Policy::Deterministic(greedy.clone()), 1000).moves;
+    let t_ev = t0.elapsed().as_secs_f64();
+    let (qe, sweeps_eps) = mdp.solve_from(args.gamma, args.eps, 1e-12, 10_000, Some(&mdp.values(&q)));
+    let t_vi2 = t0.elapsed().as_secs_f64();
+    let soft = mdp.greedy(&qe, 1e-9);
+    let eps_moves = mdp
+        .expected_moves(
+            &Policy::EpsilonGreedy {
+                greedy: soft,
+                epsilon: args.eps,
+            },
+            1000,
+        )
+        .moves;
+    eprintln!(
+        "phases: build {t_build:.1} s, VI {:.1} s, greedy eval {:.1} s, eps VI {:.1} s, eps eval {:.1} s",
+        t_vi - t_build,
+        t_ev - t_vi,
+        t_vi2 - t_ev,
+        t0.elapsed().as_secs_f64() - t_vi2
+    );
+    let wall = t0.elapsed().as_secs_f64();
+    println!("grid football, {kind} opponents, homes {}", args.homes);
+    println!("  reachable states        {}", mdp.n_states());
+    println!("  transitions             {}", mdp.n_transitions());
+    println!("  value iteration sweeps  {sweeps} (greedy), {sweeps_eps} (epsilon-soft)");
+    println!("  greedy optimal moves    {greedy_moves:.4}");
+    println!("  eps-soft moves          {eps_moves:.4} (epsilon {})", args.eps);
+    println!("  time                    {wall:.1} s ({t_build:.1} s enumeration)");
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "opponents": kind.name(),
+                "homes": args.homes,
+                "reachable_states": mdp.n_states(),
+                "greedy_moves": greedy_moves,
+                "eps_soft_moves": eps_moves,
+                "eps": args.eps,
+                "gamma": args.gamma,
+                "sweeps": sweeps,
+                "wall_s": wall,
+            })
+        );
+    }
+    Ok(())
+}
