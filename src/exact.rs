@@ -395,24 +395,34 @@ impl<S: Copy> Mdp<S> {
     }
 
     /// `sum_{t < cap} P(T > t)` and `P(T >= cap)` by propagating the state
-    /// distribution (stops early once the mass is below `1e-14`).
+    /// distribution over its support (stops early once the mass is below
+    /// `1e-14`).
     fn propagate(&self, policy: &Policy, cap: usize) -> (f64, f64) {
         let n = self.n_states();
         let na = self.n_actions;
         let mut d = vec![0.0f64; n];
         let mut nd = vec![0.0f64; n];
+        let mut mark = vec![false; n];
+        let mut active: Vec<u32> = Vec::new();
+        let mut next_active: Vec<u32> = Vec::new();
         for &(s, p) in &self.start {
+            if !mark[s as usize] {
+                mark[s as usize] = true;
+                active.push(s);
+            }
             d[s as usize] += p;
         }
         let mut moves = 0.0;
-        let mut mass: f64 = d.iter().sum();
+        let mut mass: f64 = active.iter().map(|&s| d[s as usize]).sum();
         let mut t = 0;
         while t < cap && mass > 1e-14 {
             moves += mass;
-            for (s, &ps) in d.iter().enumerate() {
-                if ps == 0.0 {
-                    continue;
-                }
+            for &s in &active {
+                mark[s as usize] = false;
+            }
+            for &s in &active {
+                let s = s as usize;
+                let ps = std::mem::replace(&mut d[s], 0.0);
                 for a in 0..na {
                     let w = Self::weight(policy, s, a, na) * ps;
                     if w == 0.0 {
@@ -420,13 +430,20 @@ impl<S: Copy> Mdp<S> {
                     }
                     let k = s * na + a;
                     for j in self.row[k] as usize..self.row[k + 1] as usize {
-                        nd[self.next[j] as usize] += w * self.prob[j] as f64;
+                        let ns = self.next[j] as usize;
+                        nd[ns] += w * self.prob[j] as f64;
+                        if !mark[ns] {
+                            mark[ns] = true;
+                            next_active.push(ns as u32);
+                        }
                     }
                 }
             }
             std::mem::swap(&mut d, &mut nd);
-            nd.iter_mut().for_each(|x| *x = 0.0);
-            mass = d.iter().sum();
+            std::mem::swap(&mut active, &mut next_active);
+            next_active.clear();
+            active.sort_unstable();
+            mass = active.iter().map(|&s| d[s as usize]).sum();
             t += 1;
         }
         (moves, if t >= cap { mass } else { 0.0 })

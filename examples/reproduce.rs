@@ -1,0 +1,697 @@
+//! Reproduce the paper's evaluation on the grid football: every method x
+//! opponent kind x run, in parallel, then tables 1-3 beside the paper's
+//! figures and the exact optimum, and figure 3.
+//!
+//! ```text
+//! cargo run --release --example reproduce -- [--runs 30] [--episodes 100000] \
+//!     [--opponents static,offender,midfielder] [--methods sarsa,ks,uks,igr,uigr,smgr,sands] \
+//!     [--out out/reproduce] [--shard i/n] [--threads N] [--merge]
+//! ```
+//!
+//! Every run is seeded from (method, opponents, run index) alone, so results
+//! do not depend on the thread count or the shard. `--shard i/n` runs the
+//! jobs whose index is `i` modulo `n` and writes `runs-i-of-n.jsonl`;
+//! `--merge` builds the tables from all `runs*.jsonl` files in `--out`.
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use utree::criterion::Method;
+use utree::exact::{Mdp, Policy};
+use utree::experiment::{run, RunConfig, Trained};
+use utree::rng::derive_seed;
+use utree_envs::grid::{GridConfig, GridFootball, GridModel, GridState, Opponents};
+
+#[derive(Parser, Debug, Clone)]
+#[command(about = "Reproduce the paper's tables 1-3 and figure 3 on the grid football")]
+struct Args {
+    /// Runs per method and opponent kind (paper: 30)
+    #[arg(long, default_value_t = 30)]
+    runs: usize,
+    /// Episodes per run (paper: 100000)
+    #[arg(long, default_value_t = 100_000)]
+    episodes: usize,
+    /// Comma-separated opponent kinds
+    #[arg(long, default_value = "static,offender,midfielder")]
+    opponents: String,
+    /// Comma-separated methods
+    #[arg(long, default_value = "sarsa,ks,uks,igr,uigr,smgr,sands")]
+    methods: String,
+    /// Thresholds, e.g. `sands=0.01,ks=0.85` (default: each method's tuned value)
+    #[arg(long, default_value = "")]
+    thresholds: String,
+    /// Softmax temperatures, e.g. `sands=0.1,smgr=0.03`
+    #[arg(long, default_value = "")]
+    taus: String,
+    /// Output folder
+    #[arg(long, default_value = "out/reproduce")]
+    out: PathBuf,
+    /// Run only the slice i/n of the jobs
+    #[arg(long)]
+    shard: Option<String>,
+    /// Worker threads (default: all cores)
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Only build the tables from the JSON lines already in --out
+    #[arg(long)]
+    merge: bool,
+    /// Evaluate the final greedy policy exactly for the first N runs of each
+    /// method and opponent kind (needs the exact model: ~50 s and 1.3 GB for
+    /// the midfielder)
+    #[arg(long, default_value_t = 3)]
+    greedy_eval: usize,
+    /// Base seed
+    #[arg(long, default_value_t = 2006)]
+    seed: u64,
+    /// No progress bar
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// One run's record: a JSON line.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Record {
+    method: Method,
+    opponents: Opponents,
+    run: usize,
+    seed: u64,
+    episodes: usize,
+    threshold: Option<f64>,
+    tau: Option<f64>,
+    moves_last: f64,
+    leaves: usize,
+    depth: u32,
+    goal_rate_last: f64,
+    evaluations: u64,
+    steps: u64,
+    wall_s: f64,
+    moves_curve: Vec<f64>,
+    leaves_curve: Vec<usize>,
+    /// Exact expected moves of the final greedy policy (capped at 1000).
+    greedy_moves: Option<f64>,
+}
+
+/// The paper's figures (tables 1-3), for comparison only.
+fn paper(method: Method, kind: Opponents) -> (f64, f64, f64) {
+    use Method::*;
+    use Opponents::*;
+    // (moves, leaves, minutes)
+    match (kind, method) {
+        (Static, Sarsa) => (10.85, 2452.0, 1.0),
+        (Static, Ks) => (11.23, 692.0, 14.0),
+        (Static, Uks) => (11.35, 596.0, f64::NAN),
+        (Static, Igr) => (11.21, 703.0, 15.0),
+        (Static, Uigr) => (11.23, 666.0, f64::NAN),
+        (Static, Smgr) => (11.12, 516.0, 13.0),
+        (Static, Sands) => (11.1, 491.0, 10.0),
+        (Offender, Sarsa) => (19.63, 120052.0, 11.0),
+        (Offender, Ks) => (14.97, 1476.0, 25.0),
+        (Offender, Uks) => (14.91, 1331.0, f64::NAN),
+        (Offender, Igr) => (14.55, 1536.0, 27.0),
+        (Offender, Uigr) => (14.58, 1242.0, f64::NAN),
+        (Offender, Smgr) => (14.28, 1259.0, 18.0),
+        (Offender, Sands) => (14.39, 1282.0, 12.0),
+        (Midfielder, Sarsa) => (668.36, 3001252.0, 50.0),
+        (Midfielder, Ks) => (18.41, 1857.0, 35.0),
+        (Midfielder, Uks) => (17.39, 1651.0, f64::NAN),
+        (Midfielder, Igr) => (18.65, 2263.0, 40.0),
+        (Midfielder, Uigr) => (17.39, 1533.0, f64::NAN),
+        (Midfielder, Smgr) => (16.84, 1436.0, 27.0),
+        (Midfielder, Sands) => (16.95, 1313.0, 15.0),
+    }
+}
+
+fn parse_list<T>(s: &str, f: impl Fn(&str) -> utree::Result<T>) -> Result<Vec<T>, Box<dyn std::error::Error>> {
+    Ok(s.split(',')
+        .filter(|x| !x.trim().is_empty())
+        .map(|x| f(x.trim()))
+        .collect::<Result<_, _>>()?)
+}
+
+fn parse_overrides(s: &str, what: &str) -> Result<BTreeMap<Method, f64>, Box<dyn std::error::Error>> {
+    let mut m = BTreeMap::new();
+    for kv in s.split(',').filter(|x| !x.trim().is_empty()) {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| format!("--{what} takes method=value pairs, got `{kv}`"))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| format!("--{what}: `{v}` is not a number"))?;
+        m.insert(Method::parse(k.trim())?, v);
+    }
+    Ok(m)
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), Box<dyn std::error::Error>> {
+    let (i, n) = s.split_once('/').ok_or("--shard takes i/n, e.g. 0/4")?;
+    let (i, n): (usize, usize) = (i.parse()?, n.parse()?);
+    if n == 0 || i >= n {
+        return Err(format!("--shard {s}: need 0 <= i < n").into());
+    }
+    Ok((i, n))
+}
+
+/// Two-sided 95% Student t quantile for `df` degrees of freedom.
+fn t95(df: usize) -> f64 {
+    const T: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+    ];
+    match df {
+        0 => f64::NAN,
+        d if d <= 30 => T[d - 1],
+        _ => 1.96,
+    }
+}
+
+/// Mean and 95% confidence half-width.
+fn mean_ci(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = xs.iter().sum::<f64>() / n as f64;
+    if n == 1 {
+        return (m, f64::NAN);
+    }
+    let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64;
+    (m, t95(n - 1) * (var / n as f64).sqrt())
+}
+
+fn fmt_ci((m, c): (f64, f64), digits: usize) -> String {
+    if c.is_nan() {
+        format!("{m:.digits$}")
+    } else {
+        format!("{m:.digits$} ± {c:.digits$}")
+    }
+}
+
+/// Exact figures of one opponent kind.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Exact {
+    reachable_states: usize,
+    greedy_moves: f64,
+    eps_soft_moves: f64,
+    eps: f64,
+}
+
+fn exact_for(kind: Opponents, mdp: &Mdp<GridState>) -> Exact {
+    let (q, _) = mdp.solve(0.95, 0.0, 1e-12, 10_000);
+    let greedy = mdp
+        .expected_moves(&Policy::Deterministic(mdp.greedy(&q, 1e-9)), 1000)
+        .moves;
+    let eps = 0.0774;
+    let (qe, _) = mdp.solve_from(0.95, eps, 1e-12, 10_000, Some(&mdp.values(&q)));
+    let soft = mdp
+        .expected_moves(
+            &Policy::EpsilonGreedy {
+                greedy: mdp.greedy(&qe, 1e-9),
+                epsilon: eps,
+            },
+            1000,
+        )
+        .moves;
+    let _ = kind;
+    Exact {
+        reachable_states: mdp.n_states(),
+        greedy_moves: greedy,
+        eps_soft_moves: soft,
+        eps,
+    }
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+fn real_main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let kinds = parse_list(&args.opponents, Opponents::parse)?;
+    let methods = parse_list(&args.methods, Method::parse)?;
+    let thresholds = parse_overrides(&args.thresholds, "thresholds")?;
+    let taus = parse_overrides(&args.taus, "taus")?;
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    if let Some(t) = args.threads {
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global()?;
+    }
+    let t0 = Instant::now();
+    let mut exact: BTreeMap<Opponents, Exact> = BTreeMap::new();
+    if !args.merge {
+        let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+        let mut jobs = Vec::new();
+        for &k in &kinds {
+            for &m in &methods {
+                for r in 0..args.runs {
+                    jobs.push((m, k, r));
+                }
+            }
+        }
+        let jobs: Vec<_> = jobs
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| shard.is_none_or(|(s, n)| i % n == s))
+            .map(|(_, j)| j)
+            .collect();
+        // Exact models, for the greedy-policy evaluation and the optimum.
+        let mut mdps: BTreeMap<Opponents, Mdp<GridState>> = BTreeMap::new();
+        if args.greedy_eval > 0 {
+            for &k in &kinds {
+                if jobs.iter().any(|&(_, kk, r)| kk == k && r < args.greedy_eval) {
+                    let mdp = Mdp::build(&GridModel::new(GridConfig::new(k))?)?;
+                    let e = exact_for(k, &mdp);
+                    std::fs::write(args.out.join(format!("exact-{k}.json")), serde_json::to_string(&e)?)?;
+                    exact.insert(k, e);
+                    mdps.insert(k, mdp);
+                }
+            }
+        }
+        let pb = if args.quiet {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::new(jobs.len() as u64)
+        };
+        pb.set_style(
+            ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} runs ({elapsed}, eta {eta}) {msg}").unwrap(),
+        );
+        let records: Vec<Record> = jobs
+            .par_iter()
+            .map(|&(method, kind, r)| -> Result<Record, String> {
+                let seed = derive_seed(args.seed, &format!("{method}/{kind}/{r}"));
+                let mut env = GridFootball::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
+                let mut cfg = RunConfig::new(method, args.episodes, seed);
+                cfg.threshold = thresholds.get(&method).copied();
+                cfg.tau = taus.get(&method).copied();
+                let (res, trained) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
+                let greedy_moves = match mdps.get(&kind) {
+                    Some(mdp) if r < args.greedy_eval => {
+                        let model = GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
+                        let agent = trained.agent();
+                        let pol = mdp.policy_of(&model, |o| agent.greedy_action(o));
+                        Some(mdp.expected_moves(&pol, 1000).moves)
+                    }
+                    _ => None,
+                };
+                let leaves = match &trained {
+                    Trained::Sarsa(s) => s.table_cells() as usize + 2,
+                    _ => res.leaves,
+                };
+                pb.inc(1);
+                pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
+                Ok(Record {
+                    method,
+                    opponents: kind,
+                    run: r,
+                    seed,
+                    episodes: res.episodes,
+                    threshold: res.threshold,
+                    tau: res.tau,
+                    moves_last: res.moves_last,
+                    leaves,
+                    depth: res.depth,
+                    goal_rate_last: res.goal_rate_last,
+                    evaluations: res.evaluations,
+                    steps: res.steps,
+                    wall_s: res.wall_s,
+                    moves_curve: res.moves_curve,
+                    leaves_curve: res.leaves_curve,
+                    greedy_moves,
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        pb.finish_and_clear();
+        let name = match shard {
+            Some((i, n)) => format!("runs-{i}-of-{n}.jsonl"),
+            None => "runs.jsonl".to_string(),
+        };
+        let mut text = String::new();
+        for r in &records {
+            text.push_str(&serde_json::to_string(r)?);
+            text.push('\n');
+        }
+        std::fs::write(args.out.join(&name), text)?;
+        println!(
+            "{} runs in {:.1} s -> {}",
+            records.len(),
+            t0.elapsed().as_secs_f64(),
+            args.out.join(&name).display()
+        );
+        if shard.is_some() {
+            println!("merge the shards with --merge --out {}", args.out.display());
+            return Ok(());
+        }
+    }
+    let records = read_records(&args.out)?;
+    for k in Opponents::ALL {
+        if let Ok(s) = std::fs::read_to_string(args.out.join(format!("exact-{k}.json"))) {
+            exact.entry(k).or_insert(serde_json::from_str(&s)?);
+        }
+    }
+    let tables = tables(&records, &exact);
+    std::fs::write(args.out.join("tables.md"), &tables)?;
+    figure3(&records, &args.out.join("figure3.svg"))?;
+    println!("{tables}");
+    println!(
+        "tables -> {}, figure -> {}",
+        args.out.join("tables.md").display(),
+        args.out.join("figure3.svg").display()
+    );
+    Ok(())
+}
+
+fn read_records(dir: &Path) -> Result<Vec<Record>, Box<dyn std::error::Error>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("runs") && n.ends_with(".jsonl"))
+        })
+        .collect();
+    files.sort();
+    let mut recs = Vec::new();
+    for f in &files {
+        for (i, line) in std::fs::read_to_string(f)?.lines().enumerate() {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let r: Record = serde_json::from_str(line)
+                .map_err(|e| format!("{}: line {}: not a run record: {e}", f.display(), i + 1))?;
+            recs.push(r);
+        }
+    }
+    if recs.is_empty() {
+        return Err(format!("no runs*.jsonl records in {}; run without --merge first", dir.display()).into());
+    }
+    // Shards may overlap if a sweep was re-run: keep one record per job.
+    recs.sort_by(|a, b| (a.opponents, a.method, a.run).cmp(&(b.opponents, b.method, b.run)));
+    recs.dedup_by(|a, b| (a.opponents, a.method, a.run) == (b.opponents, b.method, b.run));
+    Ok(recs)
+}
+
+type Groups<'a> = BTreeMap<(Opponents, Method), Vec<&'a Record>>;
+
+fn group(records: &[Record]) -> Groups<'_> {
+    let mut g: Groups = BTreeMap::new();
+    for r in records {
+        g.entry((r.opponents, r.method)).or_default().push(r);
+    }
+    g
+}
+
+fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
+    let g = group(records);
+    let kinds: Vec<Opponents> = Opponents::ALL
+        .into_iter()
+        .filter(|k| g.keys().any(|(kk, _)| kk == k))
+        .collect();
+    let methods: Vec<Method> = Method::ALL
+        .into_iter()
+        .filter(|m| g.keys().any(|(_, mm)| mm == m))
+        .collect();
+    let runs = g.values().map(|v| v.len()).max().unwrap_or(0);
+    let episodes = records.first().map(|r| r.episodes).unwrap_or(0);
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Grid football, {episodes} episodes per run, up to {runs} runs per cell; mean ± 95% CI (Student t). Paper figures in brackets.\n"
+    );
+    let header = |out: &mut String, extra: &str| {
+        let _ = write!(out, "| opponents |");
+        for m in &methods {
+            let _ = write!(out, " {} |", m.name().to_uppercase());
+        }
+        let _ = writeln!(out, "{extra}");
+        let _ = write!(out, "|---|");
+        for _ in &methods {
+            let _ = write!(out, "---|");
+        }
+        let _ = writeln!(out, "{}", if extra.is_empty() { "" } else { "---|" });
+    };
+    let _ = writeln!(
+        out,
+        "### Table 1: moves per episode, mean over the last 10% of episodes\n"
+    );
+    header(&mut out, " exact eps-soft optimum |");
+    for &k in &kinds {
+        let _ = write!(out, "| {k} |");
+        for &m in &methods {
+            let v: Vec<f64> = g
+                .get(&(k, m))
+                .map(|v| v.iter().map(|r| r.moves_last).collect())
+                .unwrap_or_default();
+            let _ = write!(out, " {} [{}] |", fmt_ci(mean_ci(&v), 2), paper(m, k).0);
+        }
+        let opt = exact
+            .get(&k)
+            .map(|e| format!("{:.4}", e.eps_soft_moves))
+            .unwrap_or("-".into());
+        let _ = writeln!(out, " {opt} |");
+    }
+    let _ = writeln!(
+        out,
+        "\n### Table 2: leaves of the learned trees (flat table states for SARSA)\n"
+    );
+    header(&mut out, "");
+    for &k in &kinds {
+        let _ = write!(out, "| {k} |");
+        for &m in &methods {
+            let v: Vec<f64> = g
+                .get(&(k, m))
+                .map(|v| v.iter().map(|r| r.leaves as f64).collect())
+                .unwrap_or_default();
+            let _ = write!(out, " {} [{}] |", fmt_ci(mean_ci(&v), 0), paper(m, k).1);
+        }
+        let _ = writeln!(out);
+    }
+    let _ = writeln!(
+        out,
+        "\n### Greedy policy after learning: exact expected moves (capped at 1000)\n"
+    );
+    header(&mut out, " exact greedy optimum |");
+    for &k in &kinds {
+        let _ = write!(out, "| {k} |");
+        for &m in &methods {
+            let v: Vec<f64> = g
+                .get(&(k, m))
+                .map(|v| v.iter().filter_map(|r| r.greedy_moves).collect())
+                .unwrap_or_default();
+            let cell = if v.is_empty() {
+                "-".to_string()
+            } else {
+                format!("{} (n={})", fmt_ci(mean_ci(&v), 3), v.len())
+            };
+            let _ = write!(out, " {cell} |");
+        }
+        let opt = exact
+            .get(&k)
+            .map(|e| format!("{:.4}", e.greedy_moves))
+            .unwrap_or("-".into());
+        let _ = writeln!(out, " {opt} |");
+    }
+    let _ = writeln!(
+        out,
+        "\n### Table 3: computation time, seconds per run (paper: minutes per run)\n"
+    );
+    header(&mut out, "");
+    for &k in &kinds {
+        let _ = write!(out, "| {k} |");
+        for &m in &methods {
+            let v: Vec<f64> = g
+                .get(&(k, m))
+                .map(|v| v.iter().map(|r| r.wall_s).collect())
+                .unwrap_or_default();
+            let p = paper(m, k).2;
+            let ps = if p.is_nan() { "-".into() } else { format!("{p} min") };
+            let _ = write!(out, " {:.1} s [{ps}] |", mean_ci(&v).0);
+        }
+        let _ = writeln!(out);
+    }
+    let total: f64 = records.iter().map(|r| r.wall_s).sum();
+    let _ = writeln!(out, "\nSum of run times: {total:.0} s over {} runs.", records.len());
+    let _ = writeln!(out, "\n### Settings\n");
+    for &m in &methods {
+        let r = g.iter().find(|((_, mm), _)| *mm == m).map(|(_, v)| v[0]);
+        if let Some(r) = r {
+            let t = r
+                .threshold
+                .map(|t| format!("threshold {t}"))
+                .unwrap_or_else(|| "flat table".into());
+            let tau = r.tau.map(|t| format!(", tau {t}")).unwrap_or_default();
+            let _ = writeln!(out, "- {}: {t}{tau}", m.name().to_uppercase());
+        }
+    }
+    out.push_str(&claims(&g, &kinds));
+    out
+}
+
+fn mean_of(g: &Groups, k: Opponents, m: Method, f: impl Fn(&Record) -> f64) -> Option<f64> {
+    g.get(&(k, m))
+        .map(|v| v.iter().map(|r| f(r)).sum::<f64>() / v.len() as f64)
+}
+
+fn claims(g: &Groups, kinds: &[Opponents]) -> String {
+    use Method::*;
+    let mut out = String::from("\n### The paper's claims on this run\n\n");
+    let tree_methods = [Ks, Uks, Igr, Uigr, Smgr, Sands];
+    for &k in kinds {
+        let best = tree_methods
+            .iter()
+            .filter_map(|&m| mean_of(g, k, m, |r| r.moves_last).map(|v| (v, m)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((v, m)) = best {
+            let holds = matches!(m, Smgr | Sands);
+            let _ = writeln!(
+                out,
+                "- {k}: best tree method is {} ({v:.2} moves): SANDS/SMGR best {}",
+                m.name().to_uppercase(),
+                if holds { "holds" } else { "does not hold" }
+            );
+        }
+        for (b, u) in [(Ks, Uks), (Igr, Uigr)] {
+            if let (Some(x), Some(y)) = (mean_of(g, k, b, |r| r.moves_last), mean_of(g, k, u, |r| r.moves_last)) {
+                let _ = writeln!(
+                    out,
+                    "- {k}: {} {x:.2} vs {} {y:.2} moves: unbiased beats biased {}",
+                    b.name().to_uppercase(),
+                    u.name().to_uppercase(),
+                    if y < x { "holds" } else { "does not hold" }
+                );
+            }
+        }
+        let small = tree_methods
+            .iter()
+            .filter_map(|&m| mean_of(g, k, m, |r| r.leaves as f64).map(|v| (v, m)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((v, m)) = small {
+            let _ = writeln!(
+                out,
+                "- {k}: smallest trees: {} ({v:.0} leaves): SANDS/SMGR smallest {}",
+                m.name().to_uppercase(),
+                if matches!(m, Smgr | Sands) {
+                    "holds"
+                } else {
+                    "does not hold"
+                }
+            );
+        }
+        if let (Some(s), Some(kt)) = (mean_of(g, k, Sands, |r| r.wall_s), mean_of(g, k, Ks, |r| r.wall_s)) {
+            let _ = writeln!(
+                out,
+                "- {k}: SANDS {s:.1} s vs KS {kt:.1} s per run: SANDS faster than KS {}",
+                if s < kt { "holds" } else { "does not hold" }
+            );
+        }
+    }
+    if let (Some(s), Some(b)) = (
+        mean_of(g, Opponents::Midfielder, Sarsa, |r| r.moves_last),
+        mean_of(g, Opponents::Midfielder, Sands, |r| r.moves_last),
+    ) {
+        let _ = writeln!(
+            out,
+            "- midfielder: flat SARSA {s:.1} vs SANDS {b:.2} moves: SARSA collapses {}",
+            if s > 2.0 * b { "holds" } else { "does not hold" }
+        );
+    }
+    out
+}
+
+/// Figure 3: moves and leaves per 1000 episodes, midfielder (or the last
+/// opponent kind present), mean over runs, every method.
+fn figure3(records: &[Record], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    use plotters::prelude::*;
+    let g = group(records);
+    let kind = [Opponents::Midfielder, Opponents::Offender, Opponents::Static]
+        .into_iter()
+        .find(|k| g.keys().any(|(kk, _)| kk == k))
+        .ok_or("no records")?;
+    let mut series: Vec<(Method, Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut every = 1000;
+    for ((k, m), v) in &g {
+        if *k != kind {
+            continue;
+        }
+        every = v[0].episodes / v[0].moves_curve.len().max(1);
+        let n = v.iter().map(|r| r.moves_curve.len()).min().unwrap_or(0);
+        let mc: Vec<f64> = (0..n)
+            .map(|i| v.iter().map(|r| r.moves_curve[i]).sum::<f64>() / v.len() as f64)
+            .collect();
+        let nl = v.iter().map(|r| r.leaves_curve.len()).min().unwrap_or(0);
+        let lc: Vec<f64> = (0..nl)
+            .map(|i| v.iter().map(|r| r.leaves_curve[i] as f64).sum::<f64>() / v.len() as f64)
+            .collect();
+        series.push((*m, mc, lc));
+    }
+    let root = SVGBackend::new(path, (1200, 480)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (left, right) = root.split_horizontally(600);
+    let n = series.iter().map(|s| s.1.len()).max().unwrap_or(1).max(1);
+    let xmax = (n * every) as f64 / 1000.0;
+    let ymax = series.iter().flat_map(|s| s.1.iter().copied()).fold(10.0, f64::max) * 1.1;
+    let ymin = series
+        .iter()
+        .flat_map(|s| s.1.iter().copied())
+        .fold(f64::INFINITY, f64::min)
+        .max(1.0)
+        * 0.9;
+    let colors = [&BLACK, &RED, &MAGENTA, &BLUE, &CYAN, &GREEN, &RGBColor(230, 140, 0)];
+    let mut c = ChartBuilder::on(&left)
+        .caption(format!("moves per episode ({kind})"), ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0f64..xmax, (ymin..ymax).log_scale())?;
+    c.configure_mesh()
+        .x_desc("episodes (x1000)")
+        .y_desc("moves (mean per 1000 episodes)")
+        .draw()?;
+    for (m, mc, _) in &series {
+        let col = colors[Method::ALL.iter().position(|x| x == m).unwrap_or(0) % colors.len()];
+        c.draw_series(LineSeries::new(
+            mc.iter()
+                .enumerate()
+                .map(|(i, &y)| ((i + 1) as f64 * every as f64 / 1000.0, y)),
+            col,
+        ))?
+        .label(m.name().to_uppercase())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    let tree: Vec<_> = series.iter().filter(|s| s.0 != Method::Sarsa).collect();
+    let lmax = tree.iter().flat_map(|s| s.2.iter().copied()).fold(10.0, f64::max) * 1.1;
+    let mut c = ChartBuilder::on(&right)
+        .caption(format!("leaves of the tree ({kind})"), ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..xmax, 0f64..lmax)?;
+    c.configure_mesh().x_desc("episodes (x1000)").y_desc("leaves").draw()?;
+    for (m, _, lc) in &tree {
+        let col = colors[Method::ALL.iter().position(|x| x == m).unwrap_or(0) % colors.len()];
+        c.draw_series(LineSeries::new(
+            lc.iter()
+                .enumerate()
+                .map(|(i, &y)| ((i + 1) as f64 * every as f64 / 1000.0, y)),
+            col,
+        ))?
+        .label(m.name().to_uppercase())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
