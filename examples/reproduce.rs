@@ -392,7 +392,7 @@ fn read_records(dir: &Path) -> Result<Vec<Record>, Box<dyn std::error::Error>> {
         return Err(format!("no runs*.jsonl records in {}; run without --merge first", dir.display()).into());
     }
     // Shards may overlap if a sweep was re-run: keep one record per job.
-    recs.sort_by(|a, b| (a.opponents, a.method, a.run).cmp(&(b.opponents, b.method, b.run)));
+    recs.sort_by_key(|r| (r.opponents, r.method, r.run));
     recs.dedup_by(|a, b| (a.opponents, a.method, a.run) == (b.opponents, b.method, b.run));
     Ok(recs)
 }
