@@ -54,6 +54,7 @@ pub struct Candidate {
 pub struct Splitter {
     order: Vec<u32>,
     counts: Vec<u32>,
+    cursor: Vec<u32>,
     pairs: Vec<(f64, u32)>,
     hist_count: Vec<u32>,
     hist_sum: Vec<f64>,
@@ -186,8 +187,8 @@ impl Splitter {
         self.supported.resize(n_actions, false);
         let per_sample = crit.needs_updates();
         crit.init(n_actions, actions, values);
-        // One pass over the samples fills the (feature, code, action)
-        // histograms of all coded features.
+        // The (feature, code, action) histograms of all coded features:
+        // counts from the block, value sums in one pass per feature.
         self.coded.clear();
         self.hist_off.clear();
         let mut total = 0;
@@ -199,7 +200,7 @@ impl Splitter {
                 total += coder.range(f) * n_actions;
             }
         }
-        if !per_sample && !self.coded.is_empty() {
+        if !self.coded.is_empty() {
             self.hist_count.clear();
             self.hist_count.resize(total, 0);
             self.hist_sum.clear();
@@ -236,7 +237,7 @@ impl Splitter {
         let mut best: Option<Candidate> = None;
         for (f, feat) in spec.features.iter().enumerate() {
             let coded = coder.range(f) > 0;
-            if coded && (coder.range(f) == 1 || (!per_sample && !self.coded.contains(&f))) {
+            if coded && !self.coded.contains(&f) {
                 continue;
             }
             if !coded {
@@ -255,9 +256,14 @@ impl Splitter {
             };
             self.left_count.fill(0);
             self.left_sum.fill(0.0);
-            if coded && !per_sample {
-                // Histogram sweep over the feature's codes.
+            if coded {
+                // Histogram sweep over the feature's codes; criteria that
+                // need samples get each code's samples from a counting sort.
                 let r = coder.range(f);
+                if per_sample {
+                    self.bucket_by_feature(block, f, r, n_actions);
+                    crit.reset();
+                }
                 let base = self.hist_off[f];
                 let mut m_left = 0u32;
                 for c in 0..r - 1 {
@@ -268,6 +274,11 @@ impl Splitter {
                     }
                     if m_left + n_c == m as u32 {
                         break;
+                    }
+                    if per_sample {
+                        for &j in &self.order[self.counts[c] as usize..self.counts[c + 1] as usize] {
+                            crit.update(j as usize);
+                        }
                     }
                     for a in 0..n_actions {
                         self.left_count[a] += self.hist_count[row.start + a];
@@ -289,10 +300,7 @@ impl Splitter {
                 }
                 continue;
             }
-            // Ordered sweep: samples sorted by the feature, one at a time.
-            if coded {
-                self.bucket_by_feature(block, f, coder.range(f), n_actions);
-            }
+            // Ordered sweep of a continuous feature, one sample at a time.
             crit.reset();
             let discrete = feat.is_discrete();
             let mut prev = f64::NAN;
@@ -335,24 +343,35 @@ impl Splitter {
     }
 
     /// Fill `order` with the sample indices sorted by coded feature `f`
-    /// with `r` codes (counting sort).
+    /// with `r` codes (counting sort); `counts[c]..counts[c + 1]` is then
+    /// the slice of `order` holding code `c`.
     fn bucket_by_feature(&mut self, block: &SampleBlock, f: usize, r: usize, n_actions: usize) {
         let m = block.len();
         let keys = block.keys(f);
+        // Bucket sizes come from the histogram counts.
+        let base = self.hist_off[f];
         self.counts.clear();
-        self.counts.resize(r + 1, 0);
-        for &k in keys {
-            self.counts[k as usize / n_actions + 1] += 1;
+        self.counts.push(0);
+        for c in 0..r {
+            let n: u32 = self.hist_count[base + c * n_actions..base + (c + 1) * n_actions]
+                .iter()
+                .sum();
+            self.counts.push(self.counts[c] + n);
         }
-        for k in 1..=r {
-            self.counts[k] += self.counts[k - 1];
+        // Place by key (code * n_actions + action): one cursor per key, so
+        // a bucket holds its samples grouped by action.
+        self.cursor.clear();
+        let mut start = 0;
+        for k in 0..r * n_actions {
+            self.cursor.push(start);
+            start += self.hist_count[base + k];
         }
         self.order.clear();
         self.order.resize(m, 0);
         for (j, &k) in keys.iter().enumerate() {
-            let b = k as usize / n_actions;
-            self.order[self.counts[b] as usize] = j as u32;
-            self.counts[b] += 1;
+            let c = &mut self.cursor[k as usize];
+            self.order[*c as usize] = j as u32;
+            *c += 1;
         }
     }
 

@@ -27,22 +27,19 @@ struct State {
     total: Vec<u32>,
     left: Vec<u32>,
     h_parent: f64,
+    /// `xlogx[c] = c log2 c` for the counts of this leaf.
+    xlogx: Vec<f64>,
 }
 
-/// Entropy in bits of a histogram with `n` entries.
-fn entropy(counts: impl Iterator<Item = u32>, n: u32) -> f64 {
+/// Entropy in bits of a histogram with `n` entries:
+/// `H = log2 n - (1/n) sum_c c log2 c`, from the table `xlogx`.
+#[inline]
+fn entropy(counts: impl Iterator<Item = u32>, n: u32, xlogx: &[f64]) -> f64 {
     if n == 0 {
         return 0.0;
     }
-    let nf = n as f64;
-    let mut h = 0.0;
-    for c in counts {
-        if c > 0 {
-            let p = c as f64 / nf;
-            h -= p * p.log2();
-        }
-    }
-    h
+    let s: f64 = counts.map(|c| xlogx[c as usize]).sum();
+    (xlogx[n as usize] - s) / n as f64
 }
 
 impl Igr {
@@ -88,7 +85,12 @@ impl Criterion for Igr {
         }
         st.left.clear();
         st.left.resize(self.bins, 0);
-        st.h_parent = entropy(st.total.iter().copied(), values.len() as u32);
+        if st.xlogx.len() <= values.len() {
+            st.xlogx = (0..=values.len())
+                .map(|c| if c == 0 { 0.0 } else { c as f64 * (c as f64).log2() })
+                .collect();
+        }
+        st.h_parent = entropy(st.total.iter().copied(), values.len() as u32, &st.xlogx);
     }
 
     fn reset(&mut self) {
@@ -104,8 +106,8 @@ impl Criterion for Igr {
         let st = &self.st;
         let (m1, m) = (c.m_left, c.m);
         let m2 = m - m1;
-        let h1 = entropy(st.left.iter().copied(), m1);
-        let h2 = entropy(st.total.iter().zip(&st.left).map(|(t, l)| t - l), m2);
+        let h1 = entropy(st.left.iter().copied(), m1, &st.xlogx);
+        let h2 = entropy(st.total.iter().zip(&st.left).map(|(t, l)| t - l), m2, &st.xlogx);
         let r1 = m1 as f64 / m as f64;
         let r2 = 1.0 - r1;
         let gain = st.h_parent - r1 * h1 - r2 * h2;

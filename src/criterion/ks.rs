@@ -147,30 +147,33 @@ impl Criterion for Ks {
     }
 
     fn score(&mut self, c: &CandidateStats) -> Option<Score> {
+        // The p-value falls with lambda = sqrt(n1 n2 / (n1 + n2)) D, so the
+        // max over actions of 1 - p is attained at the largest lambda: one
+        // survival-function call per candidate.
         let st = &self.st;
-        let mut best: Option<Score> = None;
+        let mut best: Option<(f64, usize, f64)> = None;
         for a in 0..c.n_actions() {
             if !c.supported[a] {
                 continue;
             }
             let n1 = c.left_count[a] as f64;
             let n2 = c.right_count(a) as f64;
+            let (inv1, inv2) = (1.0 / n1, 1.0 / n2);
             let (mut cl, mut ct, mut d) = (0u32, 0u32, 0.0f64);
             for s in st.offset[a] as usize..st.offset[a + 1] as usize {
                 cl += st.left[s];
                 ct += st.total[s];
-                d = d.max((cl as f64 / n1 - (ct - cl) as f64 / n2).abs());
+                d = d.max((cl as f64 * inv1 - (ct - cl) as f64 * inv2).abs());
             }
-            let p = ks_pvalue(d, c.left_count[a] as usize, c.right_count(a) as usize);
-            let v = 1.0 - p;
-            if best.is_none_or(|b| v > b.value) {
-                best = Some(Score {
-                    value: v,
-                    action: Some(a),
-                    statistic: d,
-                });
+            let lambda = (n1 * n2 / (n1 + n2)).sqrt() * d;
+            if best.is_none_or(|(l, _, _)| lambda > l) {
+                best = Some((lambda, a, d));
             }
         }
-        best
+        best.map(|(lambda, a, d)| Score {
+            value: 1.0 - kolmogorov_sf(lambda),
+            action: Some(a),
+            statistic: d,
+        })
     }
 }
