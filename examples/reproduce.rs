@@ -68,6 +68,17 @@ struct Args {
     /// Base seed
     #[arg(long, default_value_t = 2006)]
     seed: u64,
+    /// Tune thresholds (and SANDS/SMGR temperatures) instead: a grid of
+    /// settings per method and opponent kind, on seeds that are never
+    /// reported; writes tuning.md, tuning.json and tuning.svg
+    #[arg(long)]
+    tune: bool,
+    /// Runs per setting when tuning
+    #[arg(long, default_value_t = 2)]
+    tune_runs: usize,
+    /// Use the thresholds and temperatures chosen by a tuning run (its tuning.json)
+    #[arg(long)]
+    tuned: Option<PathBuf>,
     /// No progress bar
     #[arg(long)]
     quiet: bool,
@@ -226,6 +237,33 @@ fn exact_for(kind: Opponents, mdp: &Mdp<GridState>) -> Exact {
     }
 }
 
+/// The tuning grid of a method: (threshold, tau) pairs. Start-up barrier:
+/// thresholds above a criterion-dependent value leave the tree at one leaf.
+fn tuning_grid(m: Method) -> Vec<(f64, Option<f64>)> {
+    match m {
+        Method::Sarsa => vec![],
+        Method::Ks | Method::Uks => [0.5, 0.7, 0.85].map(|t| (t, None)).to_vec(),
+        Method::Igr | Method::Uigr => [0.05, 0.1, 0.2].map(|t| (t, None)).to_vec(),
+        Method::Sands => vec![
+            (0.003, Some(0.1)),
+            (0.01, Some(0.1)),
+            (0.03, Some(0.1)),
+            (0.01, Some(0.05)),
+            (0.01, Some(0.2)),
+        ],
+        Method::Smgr => vec![
+            (0.1, Some(0.03)),
+            (0.2, Some(0.03)),
+            (0.4, Some(0.03)),
+            (0.2, Some(0.01)),
+            (0.2, Some(0.1)),
+        ],
+    }
+}
+
+/// A chosen setting per opponent kind and method.
+type Tuned = BTreeMap<Opponents, BTreeMap<Method, (f64, Option<f64>)>>;
+
 fn main() {
     if let Err(e) = real_main() {
         eprintln!("error: {e}");
@@ -244,6 +282,16 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global()?;
     }
     let t0 = Instant::now();
+    if args.tune {
+        return tune(&args, &kinds, &methods);
+    }
+    let tuned: Tuned = match &args.tuned {
+        Some(p) => serde_json::from_str(
+            &std::fs::read_to_string(p).map_err(|e| format!("cannot read --tuned {}: {e}", p.display()))?,
+        )
+        .map_err(|e| format!("{} is not a tuning.json: {e}", p.display()))?,
+        None => Tuned::new(),
+    };
     let mut exact: BTreeMap<Opponents, Exact> = BTreeMap::new();
     if !args.merge {
         let shard = args.shard.as_deref().map(parse_shard).transpose()?;
@@ -288,8 +336,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 let seed = derive_seed(args.seed, &format!("{method}/{kind}/{r}"));
                 let mut env = GridFootball::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
                 let mut cfg = RunConfig::new(method, args.episodes, seed);
-                cfg.threshold = thresholds.get(&method).copied();
-                cfg.tau = taus.get(&method).copied();
+                let chosen = tuned.get(&kind).and_then(|t| t.get(&method));
+                cfg.threshold = thresholds.get(&method).copied().or(chosen.map(|c| c.0));
+                cfg.tau = taus.get(&method).copied().or(chosen.and_then(|c| c.1));
                 let (res, trained) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
                 let greedy_moves = match mdps.get(&kind) {
                     Some(mdp) if r < args.greedy_eval => {
@@ -364,6 +413,180 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         args.out.join("tables.md").display(),
         args.out.join("figure3.svg").display()
     );
+    Ok(())
+}
+
+/// The tuning sweep.
+fn tune(args: &Args, kinds: &[Opponents], methods: &[Method]) -> Result<(), Box<dyn std::error::Error>> {
+    let t0 = Instant::now();
+    let mut jobs = Vec::new();
+    for &k in kinds {
+        for &m in methods {
+            for (t, tau) in tuning_grid(m) {
+                for r in 0..args.tune_runs {
+                    jobs.push((k, m, t, tau, r));
+                }
+            }
+        }
+    }
+    let pb = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(jobs.len() as u64)
+    };
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} tuning [{bar:30}] {pos}/{len} runs ({elapsed}, eta {eta}) {msg}")
+            .unwrap(),
+    );
+    let recs: Vec<Record> = jobs
+        .par_iter()
+        .map(|&(kind, method, t, tau, r)| -> Result<Record, String> {
+            // Tuning seeds: a stream of their own, never used for reported runs.
+            let seed = derive_seed(args.seed, &format!("tune/{method}/{kind}/{t}/{tau:?}/{r}"));
+            let mut env = GridFootball::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
+            let mut cfg = RunConfig::new(method, args.episodes, seed);
+            cfg.threshold = Some(t);
+            cfg.tau = tau;
+            let (res, _) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
+            pb.inc(1);
+            pb.set_message(format!("{method} {t} vs {kind}: {:.2}", res.moves_last));
+            Ok(Record {
+                method,
+                opponents: kind,
+                run: r,
+                seed,
+                episodes: res.episodes,
+                threshold: res.threshold,
+                tau: res.tau,
+                moves_last: res.moves_last,
+                leaves: res.leaves,
+                depth: res.depth,
+                goal_rate_last: res.goal_rate_last,
+                evaluations: res.evaluations,
+                steps: res.steps,
+                wall_s: res.wall_s,
+                moves_curve: vec![],
+                leaves_curve: vec![],
+                greedy_moves: None,
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    pb.finish_and_clear();
+    let mut text = String::new();
+    for r in &recs {
+        text.push_str(&serde_json::to_string(r)?);
+        text.push('\n');
+    }
+    std::fs::write(args.out.join("tuning.jsonl"), text)?;
+    // Mean per setting; the chosen setting has the fewest moves.
+    let mut by: BTreeMap<(Opponents, Method), Vec<(f64, Option<f64>, f64, f64)>> = BTreeMap::new();
+    for &k in kinds {
+        for &m in methods {
+            for (t, tau) in tuning_grid(m) {
+                let v: Vec<&Record> = recs
+                    .iter()
+                    .filter(|r| r.opponents == k && r.method == m && r.threshold == Some(t) && r.tau == tau)
+                    .collect();
+                let mv = v.iter().map(|r| r.moves_last).sum::<f64>() / v.len() as f64;
+                let lv = v.iter().map(|r| r.leaves as f64).sum::<f64>() / v.len() as f64;
+                by.entry((k, m)).or_default().push((t, tau, mv, lv));
+            }
+        }
+    }
+    let mut chosen: Tuned = Tuned::new();
+    let mut md = format!(
+        "Threshold tuning: {} runs per setting, {} episodes, tuning seeds only (never reported). Mean moves over the last 10% / mean leaves; the chosen setting (fewest moves) is marked *.\n\n| opponents | method | threshold | tau | moves | leaves |\n|---|---|---|---|---|---|\n",
+        args.tune_runs, args.episodes
+    );
+    for ((k, m), v) in &by {
+        let best = v
+            .iter()
+            .min_by(|a, b| a.2.total_cmp(&b.2).then(a.3.total_cmp(&b.3)))
+            .unwrap();
+        chosen.entry(*k).or_default().insert(*m, (best.0, best.1));
+        for e in v {
+            let star = if std::ptr::eq(e, best) { " *" } else { "" };
+            let tau = e.1.map(|t| t.to_string()).unwrap_or("-".into());
+            md.push_str(&format!(
+                "| {k} | {} | {}{star} | {tau} | {:.2} | {:.0} |\n",
+                m.name().to_uppercase(),
+                e.0,
+                e.2,
+                e.3
+            ));
+        }
+    }
+    std::fs::write(args.out.join("tuning.md"), &md)?;
+    std::fs::write(args.out.join("tuning.json"), serde_json::to_string_pretty(&chosen)?)?;
+    tuning_plot(&by, &args.out.join("tuning.svg"))?;
+    println!("{md}");
+    println!(
+        "{} tuning runs in {:.1} s; chosen settings -> {} (pass it with --tuned)",
+        recs.len(),
+        t0.elapsed().as_secs_f64(),
+        args.out.join("tuning.json").display()
+    );
+    Ok(())
+}
+
+type TuneRows = BTreeMap<(Opponents, Method), Vec<(f64, Option<f64>, f64, f64)>>;
+
+/// Moves and leaves against threshold, one panel pair per opponent kind
+/// (settings at each method's default temperature).
+fn tuning_plot(by: &TuneRows, path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    use plotters::prelude::*;
+    let kinds: Vec<Opponents> = Opponents::ALL
+        .into_iter()
+        .filter(|k| by.keys().any(|(kk, _)| kk == k))
+        .collect();
+    let root = SVGBackend::new(path, (1200, 380 * kinds.len().max(1) as u32)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let rows = root.split_evenly((kinds.len().max(1), 2));
+    let colors = [&BLACK, &RED, &MAGENTA, &BLUE, &CYAN, &GREEN, &RGBColor(230, 140, 0)];
+    for (i, &k) in kinds.iter().enumerate() {
+        for (j, what) in ["moves", "leaves"].iter().enumerate() {
+            let pts: Vec<(Method, Vec<(f64, f64)>)> = by
+                .iter()
+                .filter(|((kk, _), _)| *kk == k)
+                .map(|((_, m), v)| {
+                    let tau0 = Some(m.default_tau()).filter(|_| matches!(m, Method::Sands | Method::Smgr));
+                    let mut p: Vec<(f64, f64)> = v
+                        .iter()
+                        .filter(|e| e.1 == tau0)
+                        .map(|e| (e.0, if j == 0 { e.2 } else { e.3.max(1.0) }))
+                        .collect();
+                    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    (*m, p)
+                })
+                .collect();
+            let ys = pts.iter().flat_map(|p| p.1.iter().map(|x| x.1));
+            let (ylo, yhi) = ys.fold((f64::INFINITY, 1.0f64), |(l, h), y| (l.min(y), h.max(y)));
+            let mut c = ChartBuilder::on(&rows[i * 2 + j])
+                .caption(format!("{what} vs threshold ({k})"), ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(55)
+                .build_cartesian_2d((0.002f64..1.0).log_scale(), (ylo.max(1.0) * 0.9..yhi * 1.1).log_scale())?;
+            c.configure_mesh()
+                .x_desc("threshold")
+                .y_desc(*what)
+                .y_label_formatter(&|v| format!("{v:.0}"))
+                .x_label_formatter(&|v| format!("{v}"))
+                .draw()?;
+            for (m, p) in &pts {
+                let col = colors[Method::ALL.iter().position(|x| x == m).unwrap_or(0) % colors.len()];
+                c.draw_series(LineSeries::new(p.iter().copied(), col))?
+                    .label(m.name().to_uppercase())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+                c.draw_series(p.iter().map(|&q| Circle::new(q, 3, col.filled())))?;
+            }
+            c.configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
+        }
+    }
+    root.present()?;
     Ok(())
 }
 
