@@ -479,7 +479,7 @@ fn tune(args: &Args, kinds: &[Opponents], methods: &[Method]) -> Result<(), Box<
     }
     std::fs::write(args.out.join("tuning.jsonl"), text)?;
     // Mean per setting; the chosen setting has the fewest moves.
-    let mut by: BTreeMap<(Opponents, Method), Vec<(f64, Option<f64>, f64, f64)>> = BTreeMap::new();
+    let mut by: TuneRows = BTreeMap::new();
     for &k in kinds {
         for &m in methods {
             for (t, tau) in tuning_grid(m) {
