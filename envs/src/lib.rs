@@ -2,6 +2,8 @@
 
 #![warn(missing_docs)]
 
+pub mod diff_drive;
 pub mod grid;
+pub mod physics;
 
 pub use grid::{GridConfig, GridFootball, Opponents};

@@ -1,0 +1,660 @@
+//! Physics football: the grid football carried over to rigid-body physics
+//! (rapier2d) and differential-drive robots, exactly as
+//! `shared/spec/physics-football.md` defines it.
+//!
+//! Units are SI (metres, seconds, radians, kilograms). The world frame has
+//! its origin at the centre of the field, `+x` toward the right goal (the
+//! learner attacks the **left** goal, behind `x = -0.75`), `+y` up. A
+//! robot's body frame has `+x` along its heading.
+
+use crate::diff_drive::{wrap_angle, DiffDrive, Wheels};
+use crate::grid::Opponents;
+use parry2d::shape::{Ball as BallShape, Cuboid};
+use rand::RngExt;
+use rapier2d::prelude::*;
+use serde::{Deserialize, Serialize};
+use utree::env::{Env, EnvSpec, Feature, Status, Step};
+use utree::{Error, Result, Rng};
+
+/// Half length of the field along x, m.
+pub const HALF_LENGTH: f64 = 0.75;
+/// Half width of the field along y, m.
+pub const HALF_WIDTH: f64 = 0.65;
+/// Half width of a goal mouth, m.
+pub const GOAL_HALF_WIDTH: f64 = 0.20;
+/// Depth of a goal pocket, m.
+pub const GOAL_DEPTH: f64 = 0.10;
+/// Ball radius, m.
+pub const BALL_RADIUS: f64 = 0.02135;
+/// Ball mass, kg.
+pub const BALL_MASS: f64 = 0.046;
+/// Half side of a robot's square body, m.
+pub const ROBOT_HALF: f64 = 0.0375;
+/// Robot mass, kg.
+pub const ROBOT_MASS: f64 = 0.2;
+/// Dribbler zone: width across the face and reach in front of it, m.
+pub const DRIBBLER: (f64, f64) = (0.05, 0.03);
+
+/// The learner's actions, in index order.
+pub const ACTIONS: [&str; 6] = ["Forward", "Backward", "TurnLeft", "TurnRight", "Grab", "Kick"];
+
+/// Wheel targets `(vl, vr)` of the six actions, m/s.
+fn action_targets(a: usize) -> Wheels {
+    match a {
+        0 => Wheels::new(0.8, 0.8),
+        1 => Wheels::new(-0.8, -0.8),
+        2 => Wheels::new(-0.4, 0.4),
+        3 => Wheels::new(0.4, -0.4),
+        _ => Wheels::new(0.0, 0.0),
+    }
+}
+
+/// Which observation features the learner sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ObsGroups {
+    /// Field-frame positions and heading (10 features).
+    Absolute,
+    /// Distances and bearings from the learner (6 features).
+    Egocentric,
+    /// Both groups (16 features; **default**).
+    Both,
+}
+
+impl ObsGroups {
+    /// Parse `absolute`, `egocentric` or `both`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "absolute" => Ok(ObsGroups::Absolute),
+            "egocentric" => Ok(ObsGroups::Egocentric),
+            "both" => Ok(ObsGroups::Both),
+            _ => Err(Error::param("obs", s, "use absolute, egocentric or both")),
+        }
+    }
+}
+
+/// Physics football configuration. Defaults are the spec's: physics step
+/// 1/60 s, 6 physics steps per 0.1 s control step, truncation after 600
+/// control steps, ball damping 0.8 1/s, kick 1.5 m/s, opponent homes
+/// `(-0.214, -0.26)` and `(-0.214, 0.26)`, both observation groups, no noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PhysicsConfig {
+    /// Opponent kind.
+    pub opponents: Opponents,
+    /// Observation groups.
+    pub obs: ObsGroups,
+    /// Physics step, s.
+    pub physics_dt: f64,
+    /// Physics steps per control step.
+    pub substeps: usize,
+    /// Control steps after which an episode is truncated.
+    pub max_steps: u32,
+    /// Ball linear damping (rolling friction), 1/s.
+    pub ball_damping: f64,
+    /// Speed added to a kicked ball along the heading, m/s.
+    pub kick_speed: f64,
+    /// Wheel limits of every robot.
+    pub drive: DiffDrive,
+    /// Opponent homes `[(x, y); 2]`, m.
+    pub homes: [(f64, f64); 2],
+    /// Standard deviation of Gaussian noise on observed positions and
+    /// distances, m (0 = off).
+    pub position_noise: f64,
+    /// Standard deviation of Gaussian noise on observed angles, rad (0 = off).
+    pub angle_noise: f64,
+    /// Standard deviation of multiplicative noise on commanded wheel speeds
+    /// (0 = off; 0.1 = 10%).
+    pub wheel_noise: f64,
+}
+
+impl PhysicsConfig {
+    /// Defaults for an opponent kind.
+    pub fn new(opponents: Opponents) -> Self {
+        PhysicsConfig {
+            opponents,
+            obs: ObsGroups::Both,
+            physics_dt: 1.0 / 60.0,
+            substeps: 6,
+            max_steps: 600,
+            ball_damping: 0.8,
+            kick_speed: 1.5,
+            drive: DiffDrive::default(),
+            homes: [(-0.214, -0.26), (-0.214, 0.26)],
+            position_noise: 0.0,
+            angle_noise: 0.0,
+            wheel_noise: 0.0,
+        }
+    }
+
+    /// Set the observation groups.
+    pub fn obs(mut self, obs: ObsGroups) -> Self {
+        self.obs = obs;
+        self
+    }
+
+    /// Check the ranges.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.physics_dt > 0.0 && self.physics_dt <= 0.1) {
+            return Err(Error::param(
+                "physics_dt",
+                self.physics_dt,
+                "use a step in (0, 0.1] s (default 1/60)",
+            ));
+        }
+        if self.substeps == 0 {
+            return Err(Error::param(
+                "substeps",
+                0,
+                "a control step needs at least one physics step (default 6)",
+            ));
+        }
+        if self.max_steps == 0 {
+            return Err(Error::param(
+                "max_steps",
+                0,
+                "episodes need at least one control step (default 600)",
+            ));
+        }
+        for (name, v) in [
+            ("ball_damping", self.ball_damping),
+            ("kick_speed", self.kick_speed),
+            ("position_noise", self.position_noise),
+            ("angle_noise", self.angle_noise),
+            ("wheel_noise", self.wheel_noise),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(Error::param(name, v, "must be a finite number >= 0"));
+            }
+        }
+        for (i, &(x, y)) in self.homes.iter().enumerate() {
+            if x.abs() > HALF_LENGTH - 0.1 || y.abs() > HALF_WIDTH - 0.1 {
+                return Err(Error::param(
+                    "homes",
+                    format!("O{} = ({x}, {y})", i + 1),
+                    "homes must lie on the field at least 0.10 m from the walls",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The observation spec of a configuration.
+pub fn physics_spec(cfg: &PhysicsConfig) -> EnvSpec {
+    use std::f64::consts::PI;
+    let xb = HALF_LENGTH + GOAL_DEPTH;
+    let mut f = Vec::new();
+    if cfg.obs != ObsGroups::Egocentric {
+        f.push(Feature::continuous("learner_x", -xb, xb).with_unit("m"));
+        f.push(Feature::continuous("learner_y", -HALF_WIDTH, HALF_WIDTH).with_unit("m"));
+        f.push(Feature::continuous("learner_heading", -PI, PI).with_unit("rad"));
+        f.push(Feature::continuous("ball_x", -xb, xb).with_unit("m"));
+        f.push(Feature::continuous("ball_y", -HALF_WIDTH, HALF_WIDTH).with_unit("m"));
+        f.push(Feature::discrete("ball_held", 0, 1));
+        f.push(Feature::continuous("o1_x", -xb, xb).with_unit("m"));
+        f.push(Feature::continuous("o1_y", -HALF_WIDTH, HALF_WIDTH).with_unit("m"));
+        f.push(Feature::continuous("o2_x", -xb, xb).with_unit("m"));
+        f.push(Feature::continuous("o2_y", -HALF_WIDTH, HALF_WIDTH).with_unit("m"));
+    }
+    if cfg.obs != ObsGroups::Absolute {
+        let dmax = 2.0 * (xb * xb + HALF_WIDTH * HALF_WIDTH).sqrt();
+        for what in ["ball", "goal", "opponent"] {
+            f.push(Feature::continuous(format!("{what}_dist"), 0.0, dmax).with_unit("m"));
+            f.push(Feature::continuous(format!("{what}_bearing"), -PI, PI).with_unit("rad"));
+        }
+    }
+    EnvSpec {
+        name: format!("physics-football-{}", cfg.opponents),
+        features: f,
+        actions: ACTIONS.iter().map(|s| s.to_string()).collect(),
+    }
+}
+
+/// All the sets of a rapier world: cloning it is a snapshot.
+#[derive(Clone)]
+struct World {
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    islands: IslandManager,
+    broad_phase: DefaultBroadPhase,
+    narrow_phase: NarrowPhase,
+    impulse_joints: ImpulseJointSet,
+    multibody_joints: MultibodyJointSet,
+    ccd: CCDSolver,
+}
+
+/// Body and collider handles.
+#[derive(Debug, Clone, Copy)]
+struct Handles {
+    robots: [RigidBodyHandle; 3],
+    robot_colliders: [ColliderHandle; 3],
+    ball: RigidBodyHandle,
+    ball_collider: ColliderHandle,
+}
+
+fn v2(x: f64, y: f64) -> Vector {
+    Vector::new(x as f32, y as f32)
+}
+
+fn build_world(cfg: &PhysicsConfig) -> (World, Handles) {
+    let mut bodies = RigidBodySet::new();
+    let mut colliders = ColliderSet::new();
+    // Walls: a fixed body with thin boxes; the field edge is the inner face.
+    let walls = bodies.insert(RigidBodyBuilder::fixed());
+    let t = 0.02; // wall half thickness
+    let (l, w, gw, gd) = (HALF_LENGTH, HALF_WIDTH, GOAL_HALF_WIDTH, GOAL_DEPTH);
+    let mut boxes: Vec<(f64, f64, f64, f64)> = vec![
+        // (centre x, centre y, half x, half y)
+        (0.0, w + t, l + gd + 2.0 * t, t),
+        (0.0, -w - t, l + gd + 2.0 * t, t),
+    ];
+    for s in [-1.0, 1.0] {
+        let side_h = (w - gw) / 2.0;
+        // End walls beside the goal mouth.
+        boxes.push((s * (l + t), gw + side_h, t, side_h));
+        boxes.push((s * (l + t), -(gw + side_h), t, side_h));
+        // Pocket: back wall and two side walls.
+        boxes.push((s * (l + gd + t), 0.0, t, gw + 2.0 * t));
+        boxes.push((s * (l + gd / 2.0), gw + t, gd / 2.0 + t, t));
+        boxes.push((s * (l + gd / 2.0), -(gw + t), gd / 2.0 + t, t));
+    }
+    for (cx, cy, hx, hy) in boxes {
+        colliders.insert_with_parent(
+            ColliderBuilder::cuboid(hx as f32, hy as f32).translation(v2(cx, cy)),
+            walls,
+            &mut bodies,
+        );
+    }
+    let robot = |x: f64, y: f64, locked: bool, bodies: &mut RigidBodySet, colliders: &mut ColliderSet| {
+        let mut b = RigidBodyBuilder::dynamic().translation(v2(x, y)).can_sleep(false);
+        if locked {
+            b = b.lock_rotations();
+        }
+        let h = bodies.insert(b);
+        let c = colliders.insert_with_parent(
+            ColliderBuilder::cuboid(ROBOT_HALF as f32, ROBOT_HALF as f32)
+                .mass(ROBOT_MASS as f32)
+                .friction(0.3),
+            h,
+            bodies,
+        );
+        (h, c)
+    };
+    let (learner, lc) = robot(0.3, 0.0, false, &mut bodies, &mut colliders);
+    let locked = cfg.opponents == Opponents::Offender;
+    let (o1, o1c) = robot(cfg.homes[0].0, cfg.homes[0].1, locked, &mut bodies, &mut colliders);
+    let (o2, o2c) = robot(cfg.homes[1].0, cfg.homes[1].1, locked, &mut bodies, &mut colliders);
+    let ball = bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(v2(0.0, 0.3))
+            .linear_damping(cfg.ball_damping as f32)
+            .ccd_enabled(true)
+            .can_sleep(false),
+    );
+    let bc = colliders.insert_with_parent(
+        ColliderBuilder::ball(BALL_RADIUS as f32)
+            .mass(BALL_MASS as f32)
+            .restitution(0.5)
+            .friction(0.2),
+        ball,
+        &mut bodies,
+    );
+    (
+        World {
+            bodies,
+            colliders,
+            islands: IslandManager::new(),
+            broad_phase: DefaultBroadPhase::default(),
+            narrow_phase: NarrowPhase::new(),
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints: MultibodyJointSet::new(),
+            ccd: CCDSolver::new(),
+        },
+        Handles {
+            robots: [learner, o1, o2],
+            robot_colliders: [lc, o1c, o2c],
+            ball,
+            ball_collider: bc,
+        },
+    )
+}
+
+/// A snapshot of the physics football for rendering and tests.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// Robot poses `(x, y, heading)`: learner, O1, O2.
+    pub robots: [(f64, f64, f64); 3],
+    /// Ball position.
+    pub ball: (f64, f64),
+    /// Whether the learner holds the ball.
+    pub held: bool,
+}
+
+/// The physics football environment.
+pub struct PhysicsFootball {
+    cfg: PhysicsConfig,
+    spec: EnvSpec,
+    world: World,
+    pristine: World,
+    pipeline: PhysicsPipeline,
+    params: IntegrationParameters,
+    h: Handles,
+    wheels: [Wheels; 3],
+    targets: [Wheels; 3],
+    noise: [f64; 3],
+    held: bool,
+    steps: u32,
+}
+
+impl std::fmt::Debug for PhysicsFootball {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PhysicsFootball")
+            .field("cfg", &self.cfg)
+            .field("state", &self.snapshot())
+            .field("steps", &self.steps)
+            .finish()
+    }
+}
+
+impl PhysicsFootball {
+    /// A physics football with a checked configuration.
+    pub fn new(cfg: PhysicsConfig) -> Result<Self> {
+        cfg.validate()?;
+        let (world, h) = build_world(&cfg);
+        let params = IntegrationParameters {
+            dt: cfg.physics_dt as f32,
+            ..IntegrationParameters::default()
+        };
+        Ok(PhysicsFootball {
+            spec: physics_spec(&cfg),
+            pristine: world.clone(),
+            world,
+            pipeline: PhysicsPipeline::new(),
+            params,
+            h,
+            wheels: [Wheels::default(); 3],
+            targets: [Wheels::default(); 3],
+            noise: [1.0; 3],
+            held: false,
+            steps: 0,
+            cfg,
+        })
+    }
+
+    /// Defaults for an opponent kind.
+    pub fn with_opponents(opponents: Opponents) -> Self {
+        Self::new(PhysicsConfig::new(opponents)).expect("default config is valid")
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &PhysicsConfig {
+        &self.cfg
+    }
+
+    fn pose(&self, h: RigidBodyHandle) -> (f64, f64, f64) {
+        let b = &self.world.bodies[h];
+        let t = b.translation();
+        (t.x as f64, t.y as f64, b.rotation().angle() as f64)
+    }
+
+    /// Poses of the robots and the ball.
+    pub fn snapshot(&self) -> Snapshot {
+        let bt = self.world.bodies[self.h.ball].translation();
+        Snapshot {
+            robots: [
+                self.pose(self.h.robots[0]),
+                self.pose(self.h.robots[1]),
+                self.pose(self.h.robots[2]),
+            ],
+            ball: (bt.x as f64, bt.y as f64),
+            held: self.held,
+        }
+    }
+
+    /// Place the learner and the ball (in a fresh world, before the episode).
+    pub fn place(&mut self, learner: (f64, f64, f64), ball: (f64, f64)) {
+        let b = &mut self.world.bodies[self.h.robots[0]];
+        b.set_position(Pose::new(v2(learner.0, learner.1), learner.2 as f32), true);
+        let b = &mut self.world.bodies[self.h.ball];
+        b.set_translation(v2(ball.0, ball.1), true);
+    }
+
+    /// Whether the free ball touches the learner's dribbler zone (a box
+    /// `DRIBBLER.0` wide reaching `DRIBBLER.1` in front of the face),
+    /// tested with a parry2d shape query.
+    pub fn ball_in_dribbler(&self) -> bool {
+        let body = &self.world.bodies[self.h.robots[0]];
+        let zone = Cuboid::new(Vector::new((DRIBBLER.1 / 2.0) as f32, (DRIBBLER.0 / 2.0) as f32));
+        let offset = Pose::from_translation(v2(ROBOT_HALF + DRIBBLER.1 / 2.0, 0.0));
+        let zone_pose = *body.position() * offset;
+        let ball_pose = *self.world.bodies[self.h.ball].position();
+        parry2d::query::intersection_test(&zone_pose, &zone, &ball_pose, &BallShape::new(BALL_RADIUS as f32))
+            .map(|i| i.intersecting)
+            .unwrap_or(false)
+    }
+
+    /// Where a held ball sits: in the dribbler zone, touching the face.
+    fn dribbler_point(&self) -> (Vector, Vector) {
+        let body = &self.world.bodies[self.h.robots[0]];
+        let rot = *body.rotation();
+        let p = body
+            .position()
+            .transform_point(v2(ROBOT_HALF + BALL_RADIUS + 0.002, 0.0));
+        (p, rot.transform_vector(Vector::new(1.0, 0.0)))
+    }
+
+    fn release(&mut self, extra: f64) {
+        self.held = false;
+        let (_, fwd) = self.dribbler_point();
+        let lv = self.world.bodies[self.h.robots[0]].linvel();
+        let b = &mut self.world.bodies[self.h.ball];
+        b.set_linvel(lv + fwd * extra as f32, true);
+    }
+
+    /// Whether collider `c` touches a wall or another robot (not the ball,
+    /// not the learner itself).
+    fn touches_obstacle(&self, c: ColliderHandle) -> bool {
+        self.world.narrow_phase.contact_pairs_with(c).any(|p| {
+            let other = if p.collider1 == c { p.collider2 } else { p.collider1 };
+            other != self.h.ball_collider && other != self.h.robot_colliders[0] && p.has_any_active_contact()
+        })
+    }
+
+    /// Drive one robot from its commanded wheels for one physics step.
+    fn drive(&mut self, i: usize) {
+        let dt = self.cfg.physics_dt;
+        let target = Wheels::new(
+            self.targets[i].left * self.noise[i],
+            self.targets[i].right * self.noise[i],
+        );
+        self.wheels[i] = self.cfg.drive.step_toward(self.wheels[i], target, dt);
+        let b = &mut self.world.bodies[self.h.robots[i]];
+        let th = b.rotation().angle() as f64;
+        let (vx, vy, w) = self.cfg.drive.world_velocity(th, self.wheels[i]);
+        // The body never slides sideways; contacts are left to the physics.
+        b.set_linvel(v2(vx, vy), true);
+        if !b.is_rotation_locked() {
+            b.set_angvel(w as f32, true);
+        }
+    }
+
+    fn gaussian(rng: &mut Rng) -> f64 {
+        // Box-Muller.
+        let u1: f64 = 1.0 - rng.random::<f64>();
+        let u2: f64 = rng.random::<f64>();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+
+    fn observe(&self, rng: &mut Rng, obs: &mut Vec<f64>) {
+        let s = self.snapshot();
+        let pn = self.cfg.position_noise;
+        let an = self.cfg.angle_noise;
+        let mut n = |sd: f64| if sd > 0.0 { sd * Self::gaussian(rng) } else { 0.0 };
+        let (lx, ly, lh) = s.robots[0];
+        if self.cfg.obs != ObsGroups::Egocentric {
+            obs.push(lx + n(pn));
+            obs.push(ly + n(pn));
+            obs.push(wrap_angle(lh + n(an)));
+            obs.push(s.ball.0 + n(pn));
+            obs.push(s.ball.1 + n(pn));
+            obs.push(s.held as u8 as f64);
+            for r in &s.robots[1..] {
+                obs.push(r.0 + n(pn));
+                obs.push(r.1 + n(pn));
+            }
+        }
+        if self.cfg.obs != ObsGroups::Absolute {
+            let rel = |x: f64, y: f64| {
+                let (dx, dy) = (x - lx, y - ly);
+                ((dx * dx + dy * dy).sqrt(), wrap_angle(dy.atan2(dx) - lh))
+            };
+            let near = s.robots[1..]
+                .iter()
+                .map(|r| rel(r.0, r.1))
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .unwrap();
+            for (d, b) in [rel(s.ball.0, s.ball.1), rel(-HALF_LENGTH, 0.0), near] {
+                obs.push((d + n(pn)).max(0.0));
+                obs.push(wrap_angle(b + n(an)));
+            }
+        }
+    }
+
+    /// A goal at the ball's centre: +1 left pocket, -1 right pocket, by at
+    /// least one ball radius past the goal line.
+    fn goal(&self) -> Option<f64> {
+        let t = self.world.bodies[self.h.ball].translation();
+        let (x, y) = (t.x as f64, t.y as f64);
+        if y.abs() <= GOAL_HALF_WIDTH {
+            if x < -(HALF_LENGTH + BALL_RADIUS) {
+                return Some(1.0);
+            }
+            if x > HALF_LENGTH + BALL_RADIUS {
+                return Some(-1.0);
+            }
+        }
+        None
+    }
+
+    /// Draw a start: opponents at home at rest, learner at a uniform
+    /// position at least 0.10 m from the walls with a uniform heading, ball
+    /// at rest at a uniform position at least 0.05 m from the walls; nothing
+    /// overlaps a robot.
+    fn draw_start(&self, rng: &mut Rng) -> ((f64, f64, f64), (f64, f64)) {
+        let homes = self.cfg.homes;
+        let clear = |x: f64, y: f64, r: f64, others: &[(f64, f64)]| others.iter().all(|o| (x - o.0).hypot(y - o.1) > r);
+        let robot_r = ROBOT_HALF * std::f64::consts::SQRT_2;
+        loop {
+            let lx = rng.random_range(-(HALF_LENGTH - 0.1)..(HALF_LENGTH - 0.1));
+            let ly = rng.random_range(-(HALF_WIDTH - 0.1)..(HALF_WIDTH - 0.1));
+            let lh = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+            if !clear(lx, ly, 2.0 * robot_r, &homes) {
+                continue;
+            }
+            let bx = rng.random_range(-(HALF_LENGTH - 0.05)..(HALF_LENGTH - 0.05));
+            let by = rng.random_range(-(HALF_WIDTH - 0.05)..(HALF_WIDTH - 0.05));
+            if clear(bx, by, robot_r + BALL_RADIUS, &[homes[0], homes[1], (lx, ly)]) {
+                return ((lx, ly, lh), (bx, by));
+            }
+        }
+    }
+}
+
+impl Env for PhysicsFootball {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset(&mut self, rng: &mut Rng, obs: &mut Vec<f64>) {
+        // A fresh world from the pristine snapshot (never a used world
+        // teleported back), then the start poses.
+        self.world = self.pristine.clone();
+        self.pipeline = PhysicsPipeline::new();
+        self.wheels = [Wheels::default(); 3];
+        self.targets = [Wheels::default(); 3];
+        self.noise = [1.0; 3];
+        self.held = false;
+        self.steps = 0;
+        let (l, b) = self.draw_start(rng);
+        self.place(l, b);
+        self.observe(rng, obs);
+    }
+
+    fn step(&mut self, action: usize, rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
+        self.targets[0] = action_targets(action);
+        match action {
+            4 if !self.held && self.ball_in_dribbler() => self.held = true,
+            5 if self.held => self.release(self.cfg.kick_speed),
+            _ => {}
+        }
+        let kind = self.cfg.opponents;
+        for i in 1..3 {
+            let choice = match kind {
+                Opponents::Static => None,
+                Opponents::Offender => Some(rng.random_range(0..2usize)),
+                Opponents::Midfielder => Some(rng.random_range(0..4usize)),
+            };
+            self.targets[i] = choice.map(action_targets).unwrap_or_default();
+        }
+        if self.cfg.wheel_noise > 0.0 {
+            for i in 0..3 {
+                self.noise[i] = 1.0 + self.cfg.wheel_noise * Self::gaussian(rng);
+            }
+        }
+        let mut goal = None;
+        for _ in 0..self.cfg.substeps {
+            for i in 0..3 {
+                self.drive(i);
+            }
+            if self.held {
+                let (p, _) = self.dribbler_point();
+                let lv = self.world.bodies[self.h.robots[0]].linvel();
+                let b = &mut self.world.bodies[self.h.ball];
+                b.set_translation(p, true);
+                b.set_linvel(lv, true);
+            }
+            let w = &mut self.world;
+            self.pipeline.step(
+                Vector::ZERO,
+                &self.params,
+                &mut w.islands,
+                &mut w.broad_phase,
+                &mut w.narrow_phase,
+                &mut w.bodies,
+                &mut w.colliders,
+                &mut w.impulse_joints,
+                &mut w.multibody_joints,
+                &mut SoftBodySet::new(),
+                &mut w.ccd,
+                &(),
+                &(),
+            );
+            if self.held
+                && (self.touches_obstacle(self.h.robot_colliders[0]) || self.touches_obstacle(self.h.ball_collider))
+            {
+                // The grid's "ball falls down".
+                self.release(0.0);
+            }
+            if let Some(g) = self.goal() {
+                goal = Some(g);
+                break;
+            }
+        }
+        self.steps += 1;
+        self.observe(rng, obs);
+        match goal {
+            Some(r) => Step {
+                reward: r,
+                status: Status::Terminated,
+            },
+            None => Step {
+                reward: -0.01,
+                status: if self.steps >= self.cfg.max_steps {
+                    Status::Truncated
+                } else {
+                    Status::Running
+                },
+            },
+        }
+    }
+}
