@@ -13,6 +13,7 @@ use utree::split::{SplitParams, Splitter};
 use utree::store::UnbiasedStore;
 use utree::train::train;
 use utree_envs::grid::{GridFootball, Opponents};
+use utree_envs::physics::PhysicsFootball;
 
 /// Scores nothing: measures the splitter's sweep alone.
 struct NullCriterion;
@@ -50,6 +51,25 @@ fn bench_env(c: &mut Criterion) {
                 obs.clear();
                 t += 1;
                 let s = env.step(t % 6, &mut rng, &mut obs);
+                if s.status.is_done() {
+                    obs.clear();
+                    env.reset(&mut rng, &mut obs);
+                }
+                black_box(s.reward)
+            })
+        });
+    }
+    for kind in Opponents::ALL {
+        let mut env = PhysicsFootball::with_opponents(kind);
+        let mut rng = rng_from_seed(1);
+        let mut obs = Vec::with_capacity(16);
+        env.reset(&mut rng, &mut obs);
+        let mut t = 0usize;
+        g.bench_function(format!("physics_control_step_{kind}"), |b| {
+            b.iter(|| {
+                obs.clear();
+                t += 1;
+                let s = env.step((t / 7) % 6, &mut rng, &mut obs);
                 if s.status.is_done() {
                     obs.clear();
                     env.reset(&mut rng, &mut obs);

@@ -266,3 +266,33 @@ fn grid_football_example_quick_mode() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("use one of"));
 }
+
+#[test]
+fn rapier_football_example_quick_mode() {
+    let out = std::env::temp_dir().join(format!("utree-rf-{}", std::process::id()));
+    let o = std::process::Command::new(example("rapier_football"))
+        .args(["--episodes", "12", "--seed", "2", "--json", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .expect("the example is built by cargo test");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    for m in ["sarsa", "sands", "smgr"] {
+        for k in ["goal_rate", "mean_steps", "leaves", "wall_s"] {
+            assert!(v["methods"][m].get(k).is_some(), "missing {m}.{k}");
+        }
+    }
+    for f in [
+        "table.md",
+        "curves.svg",
+        "sands_tree.dot",
+        "sands_rules.txt",
+        "episode.svg",
+    ] {
+        assert!(out.join(f).exists(), "missing {f}");
+    }
+    let svg = std::fs::read_to_string(out.join("episode.svg")).unwrap();
+    assert!(svg.contains("animateTransform"));
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -1,0 +1,465 @@
+//! The main job: flat SARSA, SANDS and SMGR learn the physics football
+//! (rapier2d, differential-drive robots) against one opponent kind, then a
+//! comparison table, learning curves, the learned SANDS tree and one
+//! rendered greedy episode.
+//!
+//! ```text
+//! cargo run --release --example rapier_football -- [--opponents static] [--methods sarsa,sands,smgr] \
+//!     [--episodes 1500] [--seed 1] [--obs both] [--out out/rapier_football] [--json]
+//! ```
+
+use clap::Parser;
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+use utree::criterion::Method;
+use utree::env::{Env, Status};
+use utree::experiment::{run, RunConfig, RunResult, Trained};
+use utree::policy::EpsilonSchedule;
+use utree::rng::{derive_seed, rng_from_seed};
+use utree::train::{Agent, EpisodeStats};
+use utree_envs::grid::Opponents;
+use utree_envs::physics::{
+    ObsGroups, PhysicsConfig, PhysicsFootball, Snapshot, BALL_RADIUS, GOAL_DEPTH, GOAL_HALF_WIDTH, HALF_LENGTH,
+    HALF_WIDTH, ROBOT_HALF,
+};
+
+#[derive(Parser, Debug, Clone)]
+#[command(about = "SANDS and SMGR against flat SARSA on the rapier2d physics football")]
+struct Args {
+    /// static, offender or midfielder
+    #[arg(long, default_value = "static")]
+    opponents: String,
+    /// Comma-separated methods (sarsa, sands, smgr, ks, uks, igr, uigr)
+    #[arg(long, default_value = "sarsa,sands,smgr")]
+    methods: String,
+    /// Learning episodes per method (the default fits 3 minutes on 2 cores)
+    #[arg(long, default_value_t = 1500)]
+    episodes: usize,
+    /// Seed
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Observation groups: absolute, egocentric or both
+    #[arg(long, default_value = "both")]
+    obs: String,
+    /// Output folder
+    #[arg(long, default_value = "out/rapier_football")]
+    out: std::path::PathBuf,
+    /// Bins per continuous feature of the flat SARSA table
+    #[arg(long, default_value_t = 6)]
+    bins: usize,
+    /// Exploration decay per episode (epsilon starts at 0.2)
+    #[arg(long, default_value_t = 0.999)]
+    eps_decay: f64,
+    /// Split thresholds, e.g. `sands=0.01,smgr=0.2`
+    #[arg(long, default_value = "")]
+    thresholds: String,
+    /// Print one JSON object as the last line
+    #[arg(long)]
+    json: bool,
+    /// No progress bars
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+/// The configuration of one method's run on the physics football.
+pub fn physics_run_config(method: Method, episodes: usize, seed: u64, bins: usize, eps_decay: f64) -> RunConfig {
+    let mut cfg = RunConfig::new(method, episodes, seed);
+    let eps = EpsilonSchedule {
+        start: 0.2,
+        decay: eps_decay,
+        min: 0.02,
+    };
+    cfg.utree.epsilon = eps;
+    cfg.sarsa.epsilon = eps;
+    cfg.sarsa.bins = bins;
+    // Continuous features: score 24 quantile thresholds per feature.
+    cfg.utree.split.max_thresholds = Some(24);
+    cfg.curve_every = (episodes / 50).max(1);
+    cfg
+}
+
+struct Outcome {
+    method: Method,
+    res: RunResult,
+    trained: Trained,
+    own_goal_rate: f64,
+}
+
+fn real_main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let kind = Opponents::parse(&args.opponents)?;
+    let obs = ObsGroups::parse(&args.obs)?;
+    let methods: Vec<Method> = args
+        .methods
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| Method::parse(s.trim()))
+        .collect::<Result<_, _>>()?;
+    if methods.is_empty() {
+        return Err("--methods lists no method".into());
+    }
+    let mut thresholds = std::collections::BTreeMap::new();
+    for kv in args.thresholds.split(',').filter(|x| !x.trim().is_empty()) {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| format!("--thresholds takes method=value pairs, got `{kv}`"))?;
+        thresholds.insert(
+            Method::parse(k.trim())?,
+            v.trim().parse::<f64>().map_err(|_| format!("`{v}` is not a number"))?,
+        );
+    }
+    let cfg = PhysicsConfig::new(kind).obs(obs);
+    cfg.validate()?;
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    let mp = MultiProgress::new();
+    if args.quiet {
+        mp.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let style =
+        ProgressStyle::with_template("{prefix:>6} [{bar:30}] {pos}/{len} episodes ({elapsed}, eta {eta}) {msg}")
+            .unwrap()
+            .progress_chars("=> ");
+    let t0 = Instant::now();
+    let outcomes: Vec<Outcome> = methods
+        .par_iter()
+        .map(|&method| -> Result<Outcome, String> {
+            let pb = mp.add(ProgressBar::new(args.episodes as u64));
+            pb.set_style(style.clone());
+            pb.set_prefix(method.name().to_uppercase());
+            let mut env = PhysicsFootball::new(cfg).map_err(|e| e.to_string())?;
+            let seed = derive_seed(args.seed, method.name());
+            let mut rc = physics_run_config(method, args.episodes, seed, args.bins, args.eps_decay);
+            rc.threshold = thresholds.get(&method).copied();
+            let last_from = args.episodes - (args.episodes / 10).max(1);
+            let (mut goals, mut own, mut n) = (0usize, 0usize, 0usize);
+            let mut recent = (0u64, 0u64);
+            let (res, trained) = run(&mut env, &rc, |ep, st: &EpisodeStats| {
+                recent.0 += st.moves as u64;
+                recent.1 += (st.status == Status::Terminated && st.last_reward > 0.0) as u64;
+                if ep >= last_from {
+                    n += 1;
+                    goals += (st.status == Status::Terminated && st.last_reward > 0.0) as usize;
+                    own += (st.status == Status::Terminated && st.last_reward < 0.0) as usize;
+                }
+                if (ep + 1) % 50 == 0 {
+                    pb.set_position(ep as u64 + 1);
+                    pb.set_message(format!(
+                        "{:.0} steps, {:.0}% goals",
+                        recent.0 as f64 / 50.0,
+                        recent.1 as f64 * 2.0
+                    ));
+                    recent = (0, 0);
+                }
+            })
+            .map_err(|e| e.to_string())?;
+            pb.finish_with_message(format!(
+                "{:.1} steps, {:.1}% goals",
+                res.moves_last,
+                100.0 * goals as f64 / n as f64
+            ));
+            Ok(Outcome {
+                method,
+                own_goal_rate: own as f64 / n.max(1) as f64,
+                res,
+                trained,
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let wall = t0.elapsed().as_secs_f64();
+
+    // Comparison table.
+    let mut table = format!(
+        "physics football, {kind} opponents, {} observation, {} episodes per method, seed {}\n\n",
+        args.obs, args.episodes, args.seed
+    );
+    let _ = writeln!(
+        table,
+        "| method | goal rate | own-goal rate | mean control steps | leaves / table cells | wall time |\n|---|---|---|---|---|---|"
+    );
+    for o in &outcomes {
+        let size = match &o.trained {
+            Trained::Sarsa(s) => format!("{} visited cells", s.visited()),
+            _ => format!("{} leaves", o.res.leaves),
+        };
+        let _ = writeln!(
+            table,
+            "| {} | {:.3} | {:.3} | {:.1} | {size} | {:.1} s |",
+            o.method.name().to_uppercase(),
+            o.res.goal_rate_last,
+            o.own_goal_rate,
+            o.res.moves_last,
+            o.res.wall_s
+        );
+    }
+    let _ = writeln!(
+        table,
+        "\n(rates and steps over the last 10% of the episodes; {wall:.1} s in all)"
+    );
+    println!("{table}");
+    std::fs::write(args.out.join("table.md"), &table)?;
+    curves(&outcomes, &args.out.join("curves.svg"))?;
+
+    // The learned SANDS tree (or the first tree method's).
+    let spec = PhysicsFootball::new(cfg)?.spec().clone();
+    let tree_outcome = outcomes
+        .iter()
+        .find(|o| o.method == Method::Sands)
+        .or_else(|| outcomes.iter().find(|o| !matches!(o.trained, Trained::Sarsa(_))));
+    if let Some(o) = tree_outcome {
+        let (dot, rules, counts) = match &o.trained {
+            Trained::Biased(t) => (
+                utree::export::to_dot(t.tree()),
+                utree::export::to_rules(t.tree()),
+                t.tree().split_counts(),
+            ),
+            Trained::Unbiased(t) => (
+                utree::export::to_dot(t.tree()),
+                utree::export::to_rules(t.tree()),
+                t.tree().split_counts(),
+            ),
+            Trained::Sarsa(_) => unreachable!(),
+        };
+        let name = o.method.name();
+        std::fs::write(args.out.join(format!("{name}_tree.dot")), dot)?;
+        std::fs::write(args.out.join(format!("{name}_rules.txt")), rules)?;
+        let mut used: Vec<(usize, &str)> = counts
+            .iter()
+            .zip(&spec.features)
+            .filter(|(c, _)| **c > 0)
+            .map(|(c, f)| (*c, f.name.as_str()))
+            .collect();
+        used.sort_by_key(|u| std::cmp::Reverse(u.0));
+        println!(
+            "{} splits per feature: {}",
+            name.to_uppercase(),
+            used.iter()
+                .map(|(c, n)| format!("{n} {c}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        // One greedy episode of the learned policy, rendered.
+        let frames = greedy_episode(cfg, o.trained.agent(), args.seed)?;
+        std::fs::write(args.out.join("episode.svg"), render_episode(&frames, kind))?;
+        println!(
+            "greedy {} episode: {} control steps -> {}",
+            name.to_uppercase(),
+            frames.len() - 1,
+            args.out.join("episode.svg").display()
+        );
+    }
+    println!(
+        "wrote {} (table.md, curves.svg, *_tree.dot, *_rules.txt, episode.svg)",
+        args.out.display()
+    );
+    if args.json {
+        let mut per = serde_json::Map::new();
+        for o in &outcomes {
+            per.insert(
+                o.method.name().into(),
+                serde_json::json!({
+                    "goal_rate": o.res.goal_rate_last,
+                    "own_goal_rate": o.own_goal_rate,
+                    "mean_steps": o.res.moves_last,
+                    "leaves": o.res.leaves,
+                    "wall_s": o.res.wall_s,
+                }),
+            );
+        }
+        println!(
+            "{}",
+            serde_json::json!({
+                "opponents": kind.name(),
+                "obs": args.obs,
+                "episodes": args.episodes,
+                "seed": args.seed,
+                "methods": per,
+                "wall_s": wall,
+            })
+        );
+    }
+    Ok(())
+}
+
+/// Play one greedy episode (no exploration, no learning) and record frames.
+fn greedy_episode(
+    cfg: PhysicsConfig,
+    agent: &dyn Agent,
+    seed: u64,
+) -> Result<Vec<Snapshot>, Box<dyn std::error::Error>> {
+    let mut env = PhysicsFootball::new(cfg)?;
+    let mut rng = rng_from_seed(derive_seed(seed, "render"));
+    let mut obs = Vec::new();
+    env.reset(&mut rng, &mut obs);
+    let mut frames = vec![env.snapshot()];
+    loop {
+        let a = agent.greedy_action(&obs);
+        obs.clear();
+        let s = env.step(a, &mut rng, &mut obs);
+        frames.push(env.snapshot());
+        if s.status.is_done() {
+            return Ok(frames);
+        }
+    }
+}
+
+/// An animated SVG of an episode: field, goals, robots, ball (SMIL).
+fn render_episode(frames: &[Snapshot], kind: Opponents) -> String {
+    let scale = 400.0;
+    let (w, h) = (
+        2.0 * (HALF_LENGTH + GOAL_DEPTH + 0.05) * scale,
+        2.0 * (HALF_WIDTH + 0.05) * scale,
+    );
+    let px = |x: f64| (x + HALF_LENGTH + GOAL_DEPTH + 0.05) * scale;
+    let py = |y: f64| (HALF_WIDTH + 0.05 - y) * scale;
+    let dur = frames.len() as f64 * 0.1;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{:.0}" viewBox="0 0 {w:.0} {:.0}">"##,
+        h + 30.0,
+        h + 30.0
+    );
+    let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#2e7d32"/>"##);
+    let _ = writeln!(
+        s,
+        r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="none" stroke="white" stroke-width="3"/>"##,
+        px(-HALF_LENGTH),
+        py(HALF_WIDTH),
+        2.0 * HALF_LENGTH * scale,
+        2.0 * HALF_WIDTH * scale
+    );
+    for (x0, col) in [(-HALF_LENGTH - GOAL_DEPTH, "#ffeb3b"), (HALF_LENGTH, "#ef9a9a")] {
+        let _ = writeln!(
+            s,
+            r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="{col}" stroke="white" stroke-width="2"/>"##,
+            px(x0),
+            py(GOAL_HALF_WIDTH),
+            GOAL_DEPTH * scale,
+            2.0 * GOAL_HALF_WIDTH * scale
+        );
+    }
+    let _ = writeln!(
+        s,
+        r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="white" stroke-width="2"/>"##,
+        px(0.0),
+        py(HALF_WIDTH),
+        px(0.0),
+        py(-HALF_WIDTH)
+    );
+    let keys = |f: &dyn Fn(&Snapshot) -> String| frames.iter().map(f).collect::<Vec<_>>().join(";");
+    let side = 2.0 * ROBOT_HALF * scale;
+    for (i, col) in [(0usize, "#1565c0"), (1, "#c62828"), (2, "#c62828")] {
+        let tr = keys(&|f: &Snapshot| {
+            let (x, y, _) = f.robots[i];
+            format!("{:.1},{:.1}", px(x), py(y))
+        });
+        let rot = keys(&|f: &Snapshot| format!("{:.1}", -f.robots[i].2.to_degrees()));
+        let _ = writeln!(
+            s,
+            r##"<g><animateTransform attributeName="transform" type="translate" values="{tr}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/><g><animateTransform attributeName="transform" type="rotate" values="{rot}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/><rect x="{:.1}" y="{:.1}" width="{side:.1}" height="{side:.1}" fill="{col}" stroke="black"/><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="white"/></g></g>"##,
+            -side / 2.0,
+            -side / 2.0,
+            side / 2.0 - 4.0,
+            -side / 4.0,
+            4.0,
+            side / 2.0
+        );
+    }
+    let bx = keys(&|f: &Snapshot| format!("{:.1}", px(f.ball.0)));
+    let by = keys(&|f: &Snapshot| format!("{:.1}", py(f.ball.1)));
+    let _ = writeln!(
+        s,
+        r##"<circle r="{:.1}" fill="orange" stroke="black"><animate attributeName="cx" values="{bx}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/><animate attributeName="cy" values="{by}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/></circle>"##,
+        BALL_RADIUS * scale * 1.3
+    );
+    let _ = writeln!(
+        s,
+        r##"<text x="10" y="{:.0}" fill="white" font-family="sans-serif" font-size="16">greedy episode vs {kind} opponents: {} control steps (0.1 s each); learner blue, target goal yellow</text>"##,
+        h + 22.0,
+        frames.len() - 1
+    );
+    s.push_str("</svg>\n");
+    s
+}
+
+/// Learning curves: control steps per episode and goal rate, per block.
+fn curves(outcomes: &[Outcome], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    use plotters::prelude::*;
+    let root = SVGBackend::new(path, (1100, 420)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (left, right) = root.split_horizontally(550);
+    let colors = [&BLACK, &RED, &MAGENTA, &BLUE, &CYAN, &GREEN, &RGBColor(230, 140, 0)];
+    let every = outcomes.first().map(|o| o.res.curve_every).unwrap_or(1) as f64;
+    let n = outcomes.iter().map(|o| o.res.moves_curve.len()).max().unwrap_or(1) as f64;
+    let mut c = ChartBuilder::on(&left)
+        .caption("control steps per episode", ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0f64..n * every, 0f64..620f64)?;
+    c.configure_mesh()
+        .x_desc("episode")
+        .y_desc("steps (block mean)")
+        .draw()?;
+    for o in outcomes {
+        let col = colors[Method::ALL.iter().position(|x| *x == o.method).unwrap_or(0) % colors.len()];
+        c.draw_series(LineSeries::new(
+            o.res
+                .moves_curve
+                .iter()
+                .enumerate()
+                .map(|(i, &y)| ((i + 1) as f64 * every, y)),
+            col,
+        ))?
+        .label(o.method.name().to_uppercase())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    let mut c = ChartBuilder::on(&right)
+        .caption("leaves (trees) over episodes", ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(
+            0f64..n * every,
+            0f64..outcomes
+                .iter()
+                .filter(|o| o.method != Method::Sarsa)
+                .flat_map(|o| o.res.leaves_curve.iter().map(|&l| l as f64))
+                .fold(10.0, f64::max)
+                * 1.1,
+        )?;
+    c.configure_mesh().x_desc("episode").y_desc("leaves").draw()?;
+    for o in outcomes.iter().filter(|o| o.method != Method::Sarsa) {
+        let col = colors[Method::ALL.iter().position(|x| *x == o.method).unwrap_or(0) % colors.len()];
+        c.draw_series(LineSeries::new(
+            o.res
+                .leaves_curve
+                .iter()
+                .enumerate()
+                .map(|(i, &y)| ((i + 1) as f64 * every, y as f64)),
+            col,
+        ))?
+        .label(o.method.name().to_uppercase())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
