@@ -296,3 +296,17 @@ fn rapier_football_example_quick_mode() {
     assert!(svg.contains("animateTransform"));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn custom_robot_example_quick_mode() {
+    let o = std::process::Command::new(example("custom_robot"))
+        .args(["--episodes", "60", "--seed", "3"])
+        .output()
+        .expect("the example is built by cargo test");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        s.contains("| SANDS |") && s.contains("flat SARSA") && s.contains("splits per feature"),
+        "{s}"
+    );
+}

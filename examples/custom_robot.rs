@@ -1,0 +1,220 @@
+//! A robot of your own in one file: a differential-drive robot that must
+//! dock at a charging station, written with the `Env` trait alone, learned
+//! with SANDS and compared with flat SARSA.
+//!
+//! ```text
+//! cargo run --release --example custom_robot -- [--episodes 4000] [--seed 1]
+//! ```
+//!
+//! The robot lives in a 2 m x 2 m room (walls at |x|, |y| = 1 m) with the
+//! charger on the left wall at (-1, 0), facing +x. Each control step
+//! (0.2 s) it drives forward at 0.5 m/s, turns in place at 1.5 rad/s either
+//! way, or backs up at 0.25 m/s. It docks (+1, episode ends) when its front
+//! reaches the charger's contacts (within 0.12 m of (-0.9, 0)) heading
+//! within 30 degrees of -x; bumping a wall costs -0.1; every step costs
+//! -0.01; episodes are cut after 250 steps.
+
+use clap::Parser;
+use std::f64::consts::PI;
+use std::time::Instant;
+use utree::prelude::*;
+
+/// The docking robot: pose in the room frame (m, rad).
+struct Docking {
+    x: f64,
+    y: f64,
+    heading: f64,
+    spec: EnvSpec,
+}
+
+const DOCK: (f64, f64) = (-0.9, 0.0);
+const DT: f64 = 0.2;
+
+fn wrap(a: f64) -> f64 {
+    let mut a = a % (2.0 * PI);
+    if a <= -PI {
+        a += 2.0 * PI;
+    } else if a > PI {
+        a -= 2.0 * PI;
+    }
+    a
+}
+
+impl Docking {
+    fn new() -> Self {
+        Docking {
+            x: 0.0,
+            y: 0.0,
+            heading: 0.0,
+            // Step 1: declare what the robot senses and what it can do.
+            spec: EnvSpec {
+                name: "docking".into(),
+                features: vec![
+                    Feature::continuous("dock_distance", 0.0, 2.9).with_unit("m"),
+                    Feature::continuous("dock_bearing", -PI, PI).with_unit("rad"),
+                    Feature::continuous("heading_error", -PI, PI).with_unit("rad"),
+                    Feature::continuous("wall_ahead", 0.0, 2.9).with_unit("m"),
+                ],
+                actions: vec!["forward".into(), "left".into(), "right".into(), "back".into()],
+            },
+        }
+    }
+
+    /// Distance to the wall along the heading.
+    fn wall_ahead(&self) -> f64 {
+        let (c, s) = (self.heading.cos(), self.heading.sin());
+        let tx = if c > 1e-9 {
+            (1.0 - self.x) / c
+        } else if c < -1e-9 {
+            (-1.0 - self.x) / c
+        } else {
+            f64::INFINITY
+        };
+        let ty = if s > 1e-9 {
+            (1.0 - self.y) / s
+        } else if s < -1e-9 {
+            (-1.0 - self.y) / s
+        } else {
+            f64::INFINITY
+        };
+        tx.min(ty).min(2.9)
+    }
+
+    // Step 2: what the robot observes, in the order of the spec.
+    fn observe(&self, obs: &mut Vec<f64>) {
+        let (dx, dy) = (DOCK.0 - self.x, DOCK.1 - self.y);
+        obs.push(dx.hypot(dy).min(2.9));
+        obs.push(wrap(dy.atan2(dx) - self.heading));
+        obs.push(wrap(PI - self.heading));
+        obs.push(self.wall_ahead());
+    }
+}
+
+impl Env for Docking {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    // Step 3: draw a start from the explicit RNG.
+    fn reset(&mut self, rng: &mut Rng, obs: &mut Vec<f64>) {
+        use rand::RngExt;
+        self.x = rng.random_range(-0.2..0.85);
+        self.y = rng.random_range(-0.85..0.85);
+        self.heading = rng.random_range(-PI..PI);
+        self.observe(obs);
+    }
+
+    // Step 4: one control step of unicycle kinematics.
+    fn step(&mut self, action: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
+        let (v, w) = match action {
+            0 => (0.5, 0.0),
+            1 => (0.0, 1.5),
+            2 => (0.0, -1.5),
+            _ => (-0.25, 0.0),
+        };
+        self.heading = wrap(self.heading + w * DT);
+        let nx = self.x + v * DT * self.heading.cos();
+        let ny = self.y + v * DT * self.heading.sin();
+        let r = 0.08; // robot radius
+        let bumped = nx.abs() > 1.0 - r || ny.abs() > 1.0 - r;
+        self.x = nx.clamp(-1.0 + r, 1.0 - r);
+        self.y = ny.clamp(-1.0 + r, 1.0 - r);
+        self.observe(obs);
+        let front = (self.x + r * self.heading.cos(), self.y + r * self.heading.sin());
+        let docked = (front.0 - DOCK.0).hypot(front.1 - DOCK.1) < 0.12 && wrap(PI - self.heading).abs() < PI / 6.0;
+        if docked {
+            Step {
+                reward: 1.0,
+                status: Status::Terminated,
+            }
+        } else {
+            Step {
+                reward: if bumped { -0.1 } else { -0.01 },
+                status: Status::Running,
+            }
+        }
+    }
+}
+
+#[derive(Parser, Debug)]
+#[command(about = "A docking robot learned with SANDS and flat SARSA")]
+struct Args {
+    /// Learning episodes per method
+    #[arg(long, default_value_t = 4000)]
+    episodes: usize,
+    /// Seed
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+fn main() -> utree::Result<()> {
+    let args = Args::parse();
+    // Explore fully at first (the tree's single leaf has no optimism to
+    // drive exploration, unlike a zero-initialised table), then decay.
+    let eps = EpsilonSchedule {
+        start: 1.0,
+        decay: 0.999,
+        min: 0.02,
+    };
+    // Flat SARSA on a uniform grid of 8 bins per feature.
+    let t0 = Instant::now();
+    let mut env = TimeLimit::new(Docking::new(), 250);
+    let mut sarsa = Sarsa::new(env.spec(), SarsaParams::new().bins(8).epsilon(eps).check()?)?;
+    let log_s = train(&mut env, &mut sarsa, args.episodes, args.seed, 100, |_, _, _| {})?;
+    let t_s = t0.elapsed().as_secs_f64();
+    // SANDS on the unbiased store; continuous features score 24 quantile thresholds.
+    let t0 = Instant::now();
+    let params = UTreeParams::new()
+        .threshold(0.001)
+        .epsilon(eps)
+        .max_thresholds(Some(24))
+        .check()?;
+    let mut tree: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), params, Sands::new(0.1)?)?;
+    let log_t = train(&mut env, &mut tree, args.episodes, args.seed, 100, |_, _, _| {})?;
+    let t_t = t0.elapsed().as_secs_f64();
+
+    let docked = |log: &TrainLog| {
+        let n = log.status.len();
+        let k = (n / 10).max(1);
+        log.status[n - k..].iter().filter(|s| **s == Status::Terminated).count() as f64 / k as f64
+    };
+    println!(
+        "docking robot, {} episodes per method, seed {}\n",
+        args.episodes, args.seed
+    );
+    println!("| method | docked (last 10%) | steps (last 10%) | size | wall time |");
+    println!("|---|---|---|---|---|");
+    println!(
+        "| flat SARSA, 8 bins | {:.3} | {:.1} | {} visited cells of {} | {:.1} s |",
+        docked(&log_s),
+        log_s.mean_moves_last(0.1),
+        sarsa.visited(),
+        sarsa.table_cells(),
+        t_s
+    );
+    println!(
+        "| SANDS | {:.3} | {:.1} | {} leaves | {:.1} s |",
+        docked(&log_t),
+        log_t.mean_moves_last(0.1),
+        tree.tree().n_leaves(),
+        t_t
+    );
+    let rules = utree::export::to_rules(tree.tree());
+    println!(
+        "\nThe learned SANDS rules ({} leaves; first 15):",
+        tree.tree().n_leaves()
+    );
+    for line in rules.lines().take(15) {
+        println!("  {line}");
+    }
+    let counts = tree.tree().split_counts();
+    let names: Vec<String> = env
+        .spec()
+        .features
+        .iter()
+        .zip(&counts)
+        .map(|(f, c)| format!("{} {c}", f.name))
+        .collect();
+    println!("\nsplits per feature: {}", names.join(", "));
+    Ok(())
+}
