@@ -50,8 +50,11 @@ struct Args {
     /// Bins per continuous feature of the flat SARSA table
     #[arg(long, default_value_t = 6)]
     bins: usize,
-    /// Exploration decay per episode (epsilon starts at 0.2)
-    #[arg(long, default_value_t = 0.999)]
+    /// Exploration rate of the first episode
+    #[arg(long, default_value_t = 1.0)]
+    eps_start: f64,
+    /// Exploration decay per episode
+    #[arg(long, default_value_t = 0.998)]
     eps_decay: f64,
     /// Split thresholds, e.g. `sands=0.01,smgr=0.2`
     #[arg(long, default_value = "")]
@@ -72,12 +75,12 @@ fn main() {
 }
 
 /// The configuration of one method's run on the physics football.
-pub fn physics_run_config(method: Method, episodes: usize, seed: u64, bins: usize, eps_decay: f64) -> RunConfig {
+pub fn physics_run_config(method: Method, episodes: usize, seed: u64, bins: usize, eps: (f64, f64)) -> RunConfig {
     let mut cfg = RunConfig::new(method, episodes, seed);
     let eps = EpsilonSchedule {
-        start: 0.2,
-        decay: eps_decay,
-        min: 0.02,
+        start: eps.0,
+        decay: eps.1,
+        min: 0.02_f64.min(eps.0),
     };
     cfg.utree.epsilon = eps;
     cfg.sarsa.epsilon = eps;
@@ -138,7 +141,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             pb.set_prefix(method.name().to_uppercase());
             let mut env = PhysicsFootball::new(cfg).map_err(|e| e.to_string())?;
             let seed = derive_seed(args.seed, method.name());
-            let mut rc = physics_run_config(method, args.episodes, seed, args.bins, args.eps_decay);
+            let mut rc = physics_run_config(method, args.episodes, seed, args.bins, (args.eps_start, args.eps_decay));
             rc.threshold = thresholds.get(&method).copied();
             let last_from = args.episodes - (args.episodes / 10).max(1);
             let (mut goals, mut own, mut n) = (0usize, 0usize, 0usize);
