@@ -60,6 +60,10 @@ struct Args {
     /// Only build the tables from the JSON lines already in --out
     #[arg(long)]
     merge: bool,
+    /// Keep the runs an interrupted sweep already finished (its
+    /// runs*.jsonl.partial file) and run only the others
+    #[arg(long)]
+    resume: bool,
     /// Evaluate the final greedy policy exactly for the first N runs of each
     /// method and opponent kind (needs the exact model: ~50 s and 1.3 GB for
     /// the midfielder)
@@ -330,7 +334,33 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         pb.set_style(
             ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} runs ({elapsed}, eta {eta}) {msg}").unwrap(),
         );
-        let records: Vec<Record> = jobs
+        let name = match shard {
+            Some((i, n)) => format!("runs-{i}-of-{n}.jsonl"),
+            None => "runs.jsonl".to_string(),
+        };
+        // Finished runs are appended to a partial file as they come, so an
+        // interrupted sweep keeps its work; `--resume` skips them.
+        let partial_path = args.out.join(format!("{name}.partial"));
+        let mut done: Vec<Record> = Vec::new();
+        if args.resume {
+            if let Ok(text) = std::fs::read_to_string(&partial_path) {
+                done = text.lines().filter_map(|l| serde_json::from_str(l).ok()).collect();
+            }
+        } else {
+            let _ = std::fs::remove_file(&partial_path);
+        }
+        let jobs: Vec<_> = jobs
+            .into_iter()
+            .filter(|&(m, k, r)| !done.iter().any(|d| (d.method, d.opponents, d.run) == (m, k, r)))
+            .collect();
+        let partial = std::sync::Mutex::new(
+            std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&partial_path)
+                .map_err(|e| format!("cannot write {}: {e}", partial_path.display()))?,
+        );
+        let mut records: Vec<Record> = jobs
             .par_iter()
             .map(|&(method, kind, r)| -> Result<Record, String> {
                 let seed = derive_seed(args.seed, &format!("{method}/{kind}/{r}"));
@@ -355,7 +385,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 };
                 pb.inc(1);
                 pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
-                Ok(Record {
+                let rec = Record {
                     method,
                     opponents: kind,
                     run: r,
@@ -373,20 +403,27 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                     moves_curve: res.moves_curve,
                     leaves_curve: res.leaves_curve,
                     greedy_moves,
-                })
+                };
+                use std::io::Write as _;
+                let line = serde_json::to_string(&rec).map_err(|e| e.to_string())? + "\n";
+                partial
+                    .lock()
+                    .map_err(|_| "a worker panicked".to_string())?
+                    .write_all(line.as_bytes())
+                    .map_err(|e| e.to_string())?;
+                Ok(rec)
             })
             .collect::<Result<_, _>>()?;
         pb.finish_and_clear();
-        let name = match shard {
-            Some((i, n)) => format!("runs-{i}-of-{n}.jsonl"),
-            None => "runs.jsonl".to_string(),
-        };
+        records.extend(done);
+        records.sort_by_key(|r| (r.opponents, r.method, r.run));
         let mut text = String::new();
         for r in &records {
             text.push_str(&serde_json::to_string(r)?);
             text.push('\n');
         }
         std::fs::write(args.out.join(&name), text)?;
+        let _ = std::fs::remove_file(&partial_path);
         println!(
             "{} runs in {:.1} s -> {}",
             records.len(),
