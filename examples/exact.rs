@@ -9,7 +9,7 @@
 
 use clap::Parser;
 use std::time::Instant;
-use utree::exact::{Mdp, Policy};
+use utree::exact::Mdp;
 use utree_envs::grid::{Cell, GridConfig, GridModel, Opponents};
 
 #[derive(Parser, Debug)]
@@ -60,30 +60,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
     let mdp = Mdp::build(&model)?;
     let t_build = t0.elapsed().as_secs_f64();
-    let (q, sweeps) = mdp.solve(args.gamma, 0.0, 1e-12, 10_000);
-    let t_vi = t0.elapsed().as_secs_f64();
-    let greedy = mdp.greedy(&q, 1e-9);
-    let greedy_moves = mdp.expected_moves(&Policy::Deterministic(greedy.clone()), 1000).moves;
-    let t_ev = t0.elapsed().as_secs_f64();
-    let (qe, sweeps_eps) = mdp.solve_from(args.gamma, args.eps, 1e-12, 10_000, Some(&mdp.values(&q)));
-    let t_vi2 = t0.elapsed().as_secs_f64();
-    let soft = mdp.greedy(&qe, 1e-9);
-    let eps_moves = mdp
-        .expected_moves(
-            &Policy::EpsilonGreedy {
-                greedy: soft,
-                epsilon: args.eps,
-            },
-            1000,
-        )
-        .moves;
-    eprintln!(
-        "phases: build {t_build:.1} s, VI {:.1} s, greedy eval {:.1} s, eps VI {:.1} s, eps eval {:.1} s",
-        t_vi - t_build,
-        t_ev - t_vi,
-        t_vi2 - t_ev,
-        t0.elapsed().as_secs_f64() - t_vi2
-    );
+    let opt = mdp.optimum(args.gamma, args.eps, 1000);
+    let (sweeps, sweeps_eps) = opt.sweeps;
+    let (greedy_moves, eps_moves) = (opt.greedy_moves, opt.eps_soft_moves);
     let wall = t0.elapsed().as_secs_f64();
     println!("grid football, {kind} opponents, homes {}", args.homes);
     println!("  reachable states        {}", mdp.n_states());

@@ -22,7 +22,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use utree::criterion::Method;
-use utree::exact::{Mdp, Policy};
+use utree::exact::Mdp;
 use utree::experiment::{run, RunConfig, Trained};
 use utree::rng::derive_seed;
 use utree_envs::grid::{GridConfig, GridFootball, GridModel, GridState, Opponents};
@@ -216,28 +216,13 @@ struct Exact {
     eps: f64,
 }
 
-fn exact_for(kind: Opponents, mdp: &Mdp<GridState>) -> Exact {
-    let (q, _) = mdp.solve(0.95, 0.0, 1e-12, 10_000);
-    let greedy = mdp
-        .expected_moves(&Policy::Deterministic(mdp.greedy(&q, 1e-9)), 1000)
-        .moves;
-    let eps = 0.0774;
-    let (qe, _) = mdp.solve_from(0.95, eps, 1e-12, 10_000, Some(&mdp.values(&q)));
-    let soft = mdp
-        .expected_moves(
-            &Policy::EpsilonGreedy {
-                greedy: mdp.greedy(&qe, 1e-9),
-                epsilon: eps,
-            },
-            1000,
-        )
-        .moves;
-    let _ = kind;
+fn exact_for(mdp: &Mdp<GridState>) -> Exact {
+    let o = mdp.optimum(0.95, 0.0774, 1000);
     Exact {
         reachable_states: mdp.n_states(),
-        greedy_moves: greedy,
-        eps_soft_moves: soft,
-        eps,
+        greedy_moves: o.greedy_moves,
+        eps_soft_moves: o.eps_soft_moves,
+        eps: o.epsilon,
     }
 }
 
@@ -319,7 +304,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             for &k in &kinds {
                 if jobs.iter().any(|&(_, kk, r)| kk == k && r < args.greedy_eval) {
                     let mdp = Mdp::build(&GridModel::new(GridConfig::new(k))?)?;
-                    let e = exact_for(k, &mdp);
+                    let e = exact_for(&mdp);
                     std::fs::write(args.out.join(format!("exact-{k}.json")), serde_json::to_string(&e)?)?;
                     exact.insert(k, e);
                     mdps.insert(k, mdp);
@@ -704,10 +689,7 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
     for &k in &kinds {
         let _ = write!(out, "| {k} |");
         for &m in &methods {
-            let v: Vec<f64> = g
-                .get(&(k, m))
-                .map(|v| v.iter().map(|r| r.moves_last).collect())
-                .unwrap_or_default();
+            let v = cell(&g, k, m, |r| Some(r.moves_last));
             let _ = write!(out, " {} [{}] |", fmt_ci(mean_ci(&v), 2), paper(m, k).0);
         }
         let opt = exact
@@ -724,10 +706,7 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
     for &k in &kinds {
         let _ = write!(out, "| {k} |");
         for &m in &methods {
-            let v: Vec<f64> = g
-                .get(&(k, m))
-                .map(|v| v.iter().map(|r| r.leaves as f64).collect())
-                .unwrap_or_default();
+            let v = cell(&g, k, m, |r| Some(r.leaves as f64));
             let _ = write!(out, " {} [{}] |", fmt_ci(mean_ci(&v), 0), paper(m, k).1);
         }
         let _ = writeln!(out);
@@ -740,10 +719,7 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
     for &k in &kinds {
         let _ = write!(out, "| {k} |");
         for &m in &methods {
-            let v: Vec<f64> = g
-                .get(&(k, m))
-                .map(|v| v.iter().filter_map(|r| r.greedy_moves).collect())
-                .unwrap_or_default();
+            let v = cell(&g, k, m, |r| r.greedy_moves);
             let cell = if v.is_empty() {
                 "-".to_string()
             } else {
@@ -765,10 +741,7 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
     for &k in &kinds {
         let _ = write!(out, "| {k} |");
         for &m in &methods {
-            let v: Vec<f64> = g
-                .get(&(k, m))
-                .map(|v| v.iter().map(|r| r.wall_s).collect())
-                .unwrap_or_default();
+            let v = cell(&g, k, m, |r| Some(r.wall_s));
             let p = paper(m, k).2;
             let ps = if p.is_nan() { "-".into() } else { format!("{p} min") };
             let _ = write!(out, " {:.1} s [{ps}] |", mean_ci(&v).0);
@@ -791,6 +764,13 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
     }
     out.push_str(&claims(&g, &kinds));
     out
+}
+
+/// The values `f` gives for the runs of one (opponents, method) cell.
+fn cell(g: &Groups, k: Opponents, m: Method, f: impl Fn(&Record) -> Option<f64>) -> Vec<f64> {
+    g.get(&(k, m))
+        .map(|v| v.iter().filter_map(|r| f(r)).collect())
+        .unwrap_or_default()
 }
 
 fn mean_of(g: &Groups, k: Opponents, m: Method, f: impl Fn(&Record) -> f64) -> Option<f64> {

@@ -59,6 +59,22 @@ pub struct ExpectedMoves {
     pub sweeps: usize,
 }
 
+/// The optimum of an MDP: exact expected moves of the greedy optimal policy
+/// and of the optimal epsilon-soft policy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Optimum {
+    /// `Q*` (states x actions).
+    pub q_star: Vec<f64>,
+    /// Expected moves of the greedy policy of `Q*` (ties to the lowest action).
+    pub greedy_moves: f64,
+    /// Expected moves of the optimal epsilon-soft policy.
+    pub eps_soft_moves: f64,
+    /// The exploration rate of the epsilon-soft policy.
+    pub epsilon: f64,
+    /// Value-iteration sweeps for `Q*` and for the epsilon-soft fixed point.
+    pub sweeps: (usize, usize),
+}
+
 /// A policy over the enumerated states.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Policy {
@@ -271,6 +287,30 @@ impl<S: Copy> Mdp<S> {
             }
         }
         (q, sweeps)
+    }
+
+    /// `Q*`, the optimal epsilon-soft fixed point (warm-started from `Q*`)
+    /// and the exact expected moves of both policies, episodes capped at
+    /// `cap` moves. Values converge to `1e-12`; actions within `1e-9` of the
+    /// best count as ties.
+    pub fn optimum(&self, gamma: f64, epsilon: f64, cap: usize) -> Optimum {
+        let (q_star, s1) = self.solve(gamma, 0.0, 1e-12, 10_000);
+        let greedy_moves = self
+            .expected_moves(&Policy::Deterministic(self.greedy(&q_star, 1e-9)), cap)
+            .moves;
+        let (qe, s2) = self.solve_from(gamma, epsilon, 1e-12, 10_000, Some(&self.values(&q_star)));
+        let soft = Policy::EpsilonGreedy {
+            greedy: self.greedy(&qe, 1e-9),
+            epsilon,
+        };
+        let eps_soft_moves = self.expected_moves(&soft, cap).moves;
+        Optimum {
+            q_star,
+            greedy_moves,
+            eps_soft_moves,
+            epsilon,
+            sweeps: (s1, s2),
+        }
     }
 
     /// State values `max_a q(s, a)`.
