@@ -152,6 +152,18 @@ impl EnvSpec {
     /// Check one observation against the spec: its length, finiteness, and
     /// for discrete features an integer value inside the declared range.
     pub fn check_observation(&self, obs: &[f64]) -> Result<()> {
+        // Fast path (runs on every step): one branch-free pass; the messages
+        // below are only built for a bad observation.
+        let mut ok = obs.len() == self.features.len();
+        for (&v, f) in obs.iter().zip(&self.features) {
+            ok &= match f.kind {
+                FeatureKind::Discrete { min, max } => v >= min as f64 && v <= max as f64 && (v as i64) as f64 == v,
+                _ => v.is_finite(),
+            };
+        }
+        if ok {
+            return Ok(());
+        }
         if obs.len() != self.features.len() {
             return Err(Error::BadObservation(format!(
                 "`{}` wrote {} values but its spec declares {} features; write exactly one value per feature",
@@ -168,7 +180,8 @@ impl EnvSpec {
                 )));
             }
             if let FeatureKind::Discrete { min, max } = f.kind {
-                if v.fract() != 0.0 || v < min as f64 || v > max as f64 {
+                // `v as i64` is a plain conversion instruction (`fract` calls libm).
+                if v < min as f64 || v > max as f64 || (v as i64) as f64 != v {
                     return Err(Error::BadObservation(format!(
                         "discrete feature {i} `{}` is {v}; it must be an integer in {min}..={max} (fix the value, or widen the range in the spec)",
                         f.name

@@ -334,7 +334,8 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     }
 }
 
-const FORMAT: u32 = 1;
+/// Version of the saved layout (2: row-major sample keys).
+const FORMAT: u32 = 2;
 
 #[derive(Serialize, Deserialize)]
 struct Saved<T> {

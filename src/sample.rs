@@ -113,8 +113,9 @@ pub struct SampleBlock {
     dim: usize,
     cap: usize,
     obs: Vec<f64>,
-    /// Histogram keys `code * n_actions + action`, column-major: feature
-    /// `f` of slot `i` at `f * cap + i`.
+    /// Histogram keys `code * n_actions + action`, row-major like `obs`:
+    /// feature `f` of slot `i` at `i * dim + f`, so that inserting a sample
+    /// touches one cache line of keys, not one per feature.
     keys: Vec<u16>,
     /// Samples per `(feature, code, action)`, kept up to date on every
     /// insertion: feature `f`'s counts start at [`Coder::offset`].
@@ -130,12 +131,19 @@ impl SampleBlock {
     /// An empty block for at most `cap` samples of observations coded by `coder`.
     pub fn new(coder: &Coder, cap: usize) -> Self {
         let dim = coder.dim();
+        // Every column at full capacity up front: leaves fill up, and growing
+        // them sample by sample would reallocate and copy.
         SampleBlock {
             dim,
             cap,
-            keys: vec![0; dim * cap],
+            obs: Vec::with_capacity(dim * cap),
+            keys: Vec::with_capacity(dim * cap),
             counts: vec![0; coder.table],
-            ..Default::default()
+            next_obs: Vec::with_capacity(dim * cap),
+            action: Vec::with_capacity(cap),
+            reward: Vec::with_capacity(cap),
+            done: Vec::with_capacity(cap),
+            hint: Vec::with_capacity(cap),
         }
     }
 
@@ -145,11 +153,13 @@ impl SampleBlock {
         self.cap
     }
 
+    /// Write the keys of slot `i` (which must exist) and count them.
     #[inline]
     fn set_keys(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize) {
-        for (f, &v) in obs.iter().enumerate() {
+        let d = self.dim;
+        for (f, (&v, slot)) in obs.iter().zip(&mut self.keys[i * d..(i + 1) * d]).enumerate() {
             let k = coder.code(f, v) * coder.n_actions as u16 + action as u16;
-            self.keys[f * self.cap + i] = k;
+            *slot = k;
             if coder.range[f] > 0 {
                 self.counts[coder.offset[f] + k as usize] += 1;
             }
@@ -158,9 +168,9 @@ impl SampleBlock {
 
     #[inline]
     fn unset_keys(&mut self, coder: &Coder, i: usize) {
-        for f in 0..self.dim {
+        let d = self.dim;
+        for (f, &k) in self.keys[i * d..(i + 1) * d].iter().enumerate() {
             if coder.range[f] > 0 {
-                let k = self.keys[f * self.cap + i];
                 self.counts[coder.offset[f] + k as usize] -= 1;
             }
         }
@@ -198,6 +208,7 @@ impl SampleBlock {
     ) {
         assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
         let i = self.len();
+        self.keys.resize((i + 1) * self.dim, 0);
         self.set_keys(coder, i, obs, action);
         self.obs.extend_from_slice(obs);
         self.next_obs.extend_from_slice(next_obs);
@@ -236,13 +247,13 @@ impl SampleBlock {
         let d = self.dim;
         let j = self.len();
         assert!(j < self.cap, "sample block is full ({} samples)", self.cap);
-        for f in 0..d {
-            let k = other.keys[f * other.cap + i];
-            self.keys[f * self.cap + j] = k;
+        debug_assert_eq!(self.dim, other.dim);
+        for (f, &k) in other.keys[i * d..(i + 1) * d].iter().enumerate() {
             if coder.range[f] > 0 {
                 self.counts[coder.offset[f] + k as usize] += 1;
             }
         }
+        self.keys.extend_from_slice(&other.keys[i * d..(i + 1) * d]);
         self.obs.extend_from_slice(&other.obs[i * d..(i + 1) * d]);
         self.next_obs.extend_from_slice(&other.next_obs[i * d..(i + 1) * d]);
         self.action.push(other.action[i]);
@@ -263,11 +274,15 @@ impl SampleBlock {
         self.obs[i * self.dim + f]
     }
 
-    /// Histogram keys `code * n_actions + action` of feature `f` for all
-    /// slots (see [`Coder`]).
+    /// Histogram keys `code * n_actions + action` of feature `f`, slot by
+    /// slot (see [`Coder`]).
     #[inline]
-    pub fn keys(&self, f: usize) -> &[u16] {
-        &self.keys[f * self.cap..f * self.cap + self.len()]
+    pub fn keys(&self, f: usize) -> impl ExactSizeIterator<Item = u16> + '_ {
+        self.keys[f.min(self.dim)..]
+            .iter()
+            .step_by(self.dim.max(1))
+            .take(self.len())
+            .copied()
     }
 
     /// The `(code, action)` sample counts of coded feature `f`

@@ -141,8 +141,9 @@ impl Discretizer {
             let (i, n) = match *axis {
                 Axis::Discrete { min, n } => (((v as i64) - min).clamp(0, n as i64 - 1) as u64, n),
                 Axis::Continuous { low, width, n } => {
-                    let b = ((v - low) / width).floor();
-                    (b.clamp(0.0, (n - 1) as f64) as u64, n)
+                    // Truncation is the floor for x > 0 (and `floor` is a libm call).
+                    let x = (v - low) / width;
+                    (if x > 0.0 { (x as u64).min(n - 1) } else { 0 }, n)
                 }
             };
             idx = idx * n + i;
@@ -155,7 +156,8 @@ impl Discretizer {
 enum Table {
     Dense {
         q: Vec<f64>,
-        visited: Vec<bool>,
+        /// One bit per cell (a bit set stays in cache where a `Vec<bool>` would not).
+        visited: Vec<u64>,
         n_visited: usize,
     },
     Sparse {
@@ -183,7 +185,7 @@ impl Sarsa {
         let table = if disc.cells() <= params.dense_limit {
             Table::Dense {
                 q: vec![0.0; disc.cells() as usize * n_actions],
-                visited: vec![false; disc.cells() as usize],
+                visited: vec![0; (disc.cells() as usize).div_ceil(64)],
                 n_visited: 0,
             }
         } else {
@@ -240,8 +242,9 @@ impl Sarsa {
         match &mut self.table {
             Table::Dense { visited, n_visited, .. } => {
                 let c = cell as usize;
-                if !visited[c] {
-                    visited[c] = true;
+                let (word, bit) = (c / 64, 1u64 << (c % 64));
+                if visited[word] & bit == 0 {
+                    visited[word] |= bit;
                     *n_visited += 1;
                 }
                 c

@@ -228,7 +228,7 @@ impl Splitter {
                 self.coded[keep] = f;
                 keep += 1;
                 let sum = &mut self.hist_sum[off..off + kc.len()];
-                for (&k, &v) in block.keys(f).iter().zip(values) {
+                for (k, &v) in block.keys(f).zip(values) {
                     sum[k as usize] += v;
                 }
             }
@@ -368,7 +368,7 @@ impl Splitter {
         }
         self.order.clear();
         self.order.resize(m, 0);
-        for (j, &k) in keys.iter().enumerate() {
+        for (j, k) in keys.enumerate() {
             let c = &mut self.cursor[k as usize];
             self.order[*c as usize] = j as u32;
             *c += 1;

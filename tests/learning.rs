@@ -77,7 +77,9 @@ fn tree_survives_save_and_load() {
             assert_eq!(a.greedy_action(o), b.greedy_action(o));
         }
     }
-    let bad = json.replacen("\"format\":1", "\"format\":99", 1);
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    v["format"] = serde_json::json!(99);
+    let bad = v.to_string();
     let e = UTree::<Sands, UnbiasedStore>::from_json(&bad).unwrap_err();
     assert!(e.to_string().contains("format 99"), "{e}");
     assert!(UTree::<Sands, UnbiasedStore>::from_json("{}").is_err());

@@ -26,6 +26,8 @@ struct State {
     offset: Vec<u32>,
     total: Vec<u32>,
     left: Vec<u32>,
+    /// Start of each action's bucket in `scratch`.
+    cursor: Vec<u32>,
     scratch: Vec<(f64, u32)>,
 }
 
@@ -107,25 +109,35 @@ impl Criterion for Ks {
         st.offset.clear();
         st.total.clear();
         st.offset.push(0);
+        // Bucket the samples by action (one pass), then rank each bucket.
+        st.cursor.clear();
+        st.cursor.resize(n_actions + 1, 0);
+        for &a in actions {
+            st.cursor[a as usize + 1] += 1;
+        }
         for a in 0..n_actions {
-            st.scratch.clear();
-            st.scratch.extend(
-                actions
-                    .iter()
-                    .zip(values)
-                    .enumerate()
-                    .filter(|(_, (&b, _))| b as usize == a)
-                    .map(|(j, (_, &v))| (v, j as u32)),
-            );
-            st.scratch
-                .sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            st.cursor[a + 1] += st.cursor[a];
+        }
+        st.scratch.clear();
+        st.scratch.resize(actions.len(), (0.0, 0));
+        {
+            let mut next = st.cursor.clone();
+            for (j, (&a, &v)) in actions.iter().zip(values).enumerate() {
+                let c = &mut next[a as usize];
+                st.scratch[*c as usize] = (v, j as u32);
+                *c += 1;
+            }
+        }
+        for a in 0..n_actions {
+            let bucket = &mut st.scratch[st.cursor[a] as usize..st.cursor[a + 1] as usize];
+            bucket.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             let base = *st.offset.last().unwrap();
             let mut rank = 0u32;
-            for (k, &(v, j)) in st.scratch.iter().enumerate() {
-                if k > 0 && v != st.scratch[k - 1].0 {
+            for (k, &(v, j)) in bucket.iter().enumerate() {
+                if k > 0 && v != bucket[k - 1].0 {
                     rank += 1;
                 }
-                if k == 0 || v != st.scratch[k - 1].0 {
+                if k == 0 || v != bucket[k - 1].0 {
                     st.total.push(0);
                 }
                 st.slot[j as usize] = base + rank;
