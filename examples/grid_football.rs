@@ -36,6 +36,9 @@ struct Args {
     /// Minimum samples before a leaf is evaluated (default 240)
     #[arg(long)]
     min_leaf_samples: Option<usize>,
+    /// Trace decay of SARSA(lambda) (default 0: the paper's one-step SARSA)
+    #[arg(long, default_value_t = 0.0)]
+    lambda: f64,
     /// Write the learned tree as Graphviz DOT to this file
     #[arg(long)]
     dot: Option<std::path::PathBuf>,
@@ -65,6 +68,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(n) = args.min_leaf_samples {
         cfg.utree.min_leaf_samples = n;
     }
+    cfg.utree.lambda = args.lambda;
+    cfg.sarsa.lambda = args.lambda;
     let pb = if args.quiet {
         ProgressBar::hidden()
     } else {

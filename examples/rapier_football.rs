@@ -56,6 +56,15 @@ struct Args {
     /// Exploration decay per episode
     #[arg(long, default_value_t = 0.998)]
     eps_decay: f64,
+    /// Discount per 0.1 s control step
+    #[arg(long, default_value_t = 0.95)]
+    gamma: f64,
+    /// Trace decay of SARSA(lambda) for every method (0 = the paper's one-step SARSA)
+    #[arg(long, default_value_t = 0.0)]
+    lambda: f64,
+    /// Also observe the learner's wheel speeds (not in the spec's observation)
+    #[arg(long)]
+    odometry: bool,
     /// Split thresholds, e.g. `sands=0.01,smgr=0.2`
     #[arg(long, default_value = "")]
     thresholds: String,
@@ -75,8 +84,20 @@ fn main() {
 }
 
 /// The configuration of one method's run on the physics football.
-pub fn physics_run_config(method: Method, episodes: usize, seed: u64, bins: usize, eps: (f64, f64)) -> RunConfig {
+pub fn physics_run_config(
+    method: Method,
+    episodes: usize,
+    seed: u64,
+    bins: usize,
+    eps: (f64, f64),
+    gamma: f64,
+    lambda: f64,
+) -> RunConfig {
     let mut cfg = RunConfig::new(method, episodes, seed);
+    cfg.utree.lambda = lambda;
+    cfg.sarsa.lambda = lambda;
+    cfg.utree.gamma = gamma;
+    cfg.sarsa.gamma = gamma;
     let eps = EpsilonSchedule {
         start: eps.0,
         decay: eps.1,
@@ -121,7 +142,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             v.trim().parse::<f64>().map_err(|_| format!("`{v}` is not a number"))?,
         );
     }
-    let cfg = PhysicsConfig::new(kind).obs(obs);
+    let cfg = PhysicsConfig::new(kind).obs(obs).odometry(args.odometry);
     cfg.validate()?;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let mp = MultiProgress::new();
@@ -141,7 +162,15 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             pb.set_prefix(method.name().to_uppercase());
             let mut env = PhysicsFootball::new(cfg).map_err(|e| e.to_string())?;
             let seed = derive_seed(args.seed, method.name());
-            let mut rc = physics_run_config(method, args.episodes, seed, args.bins, (args.eps_start, args.eps_decay));
+            let mut rc = physics_run_config(
+                method,
+                args.episodes,
+                seed,
+                args.bins,
+                (args.eps_start, args.eps_decay),
+                args.gamma,
+                args.lambda,
+            );
             rc.threshold = thresholds.get(&method).copied();
             let last_from = args.episodes - (args.episodes / 10).max(1);
             let (mut goals, mut own, mut n) = (0usize, 0usize, 0usize);

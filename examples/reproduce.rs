@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use utree::criterion::Method;
 use utree::exact::Mdp;
-use utree::experiment::{run, RunConfig, Trained};
+use utree::experiment::{run, RunConfig, RunResult, Trained};
 use utree::rng::derive_seed;
 use utree_envs::grid::{GridConfig, GridFootball, GridModel, GridState, Opponents};
 
@@ -80,7 +80,18 @@ struct Args {
     /// Runs per setting when tuning
     #[arg(long, default_value_t = 2)]
     tune_runs: usize,
-    /// Use the thresholds and temperatures chosen by a tuning run (its tuning.json)
+    /// Tuning grid overrides, e.g. `uigr=0.05/0.1/0.2,sands=0.01:0.1/0.003:0.1`
+    /// (threshold[:tau] settings separated by `/`; default: the built-in grid)
+    #[arg(long, default_value = "")]
+    grid: String,
+    /// When tuning, stop a run whose tree grows past this many leaves and
+    /// reject its setting (counted as 1000 moves, the episode cap): runaway
+    /// trees cost minutes and lose anyway. 0 = never stop
+    #[arg(long, default_value_t = 30_000)]
+    tune_stop_leaves: usize,
+    /// Use the thresholds and temperatures chosen by a tuning run (its
+    /// tuning.json). With --tune: the settings to start from; methods tuned
+    /// now replace theirs
     #[arg(long)]
     tuned: Option<PathBuf>,
     /// No progress bar
@@ -109,6 +120,34 @@ struct Record {
     leaves_curve: Vec<usize>,
     /// Exact expected moves of the final greedy policy (capped at 1000).
     greedy_moves: Option<f64>,
+    /// Stopped early by --tune-stop-leaves (tuning only).
+    #[serde(default)]
+    stopped: bool,
+}
+
+impl Record {
+    fn new(method: Method, opponents: Opponents, run: usize, seed: u64, res: RunResult) -> Self {
+        Record {
+            method,
+            opponents,
+            run,
+            seed,
+            episodes: res.episodes,
+            threshold: res.threshold,
+            tau: res.tau,
+            moves_last: res.moves_last,
+            leaves: res.leaves,
+            depth: res.depth,
+            goal_rate_last: res.goal_rate_last,
+            evaluations: res.evaluations,
+            steps: res.steps,
+            wall_s: res.wall_s,
+            moves_curve: res.moves_curve,
+            leaves_curve: res.leaves_curve,
+            greedy_moves: None,
+            stopped: res.stopped,
+        }
+    }
 }
 
 /// The paper's figures (tables 1-3), for comparison only.
@@ -271,9 +310,6 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global()?;
     }
     let t0 = Instant::now();
-    if args.tune {
-        return tune(&args, &kinds, &methods);
-    }
     let tuned: Tuned = match &args.tuned {
         Some(p) => serde_json::from_str(
             &std::fs::read_to_string(p).map_err(|e| format!("cannot read --tuned {}: {e}", p.display()))?,
@@ -281,6 +317,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         .map_err(|e| format!("{} is not a tuning.json: {e}", p.display()))?,
         None => Tuned::new(),
     };
+    if args.tune {
+        let grid = parse_grid(&args.grid)?;
+        return tune(&args, &kinds, &methods, &grid, tuned);
+    }
     let mut exact: BTreeMap<Opponents, Exact> = BTreeMap::new();
     if !args.merge {
         let shard = args.shard.as_deref().map(parse_shard).transpose()?;
@@ -370,25 +410,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 };
                 pb.inc(1);
                 pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
-                let rec = Record {
-                    method,
-                    opponents: kind,
-                    run: r,
-                    seed,
-                    episodes: res.episodes,
-                    threshold: res.threshold,
-                    tau: res.tau,
-                    moves_last: res.moves_last,
-                    leaves,
-                    depth: res.depth,
-                    goal_rate_last: res.goal_rate_last,
-                    evaluations: res.evaluations,
-                    steps: res.steps,
-                    wall_s: res.wall_s,
-                    moves_curve: res.moves_curve,
-                    leaves_curve: res.leaves_curve,
-                    greedy_moves,
-                };
+                let mut rec = Record::new(method, kind, r, seed, res);
+                rec.leaves = leaves;
+                rec.greedy_moves = greedy_moves;
                 use std::io::Write as _;
                 let line = serde_json::to_string(&rec).map_err(|e| e.to_string())? + "\n";
                 partial
@@ -439,12 +463,48 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 /// The tuning sweep.
-fn tune(args: &Args, kinds: &[Opponents], methods: &[Method]) -> Result<(), Box<dyn std::error::Error>> {
+/// Parse `--grid`: `method=t[:tau]/t[:tau],...`.
+fn parse_grid(s: &str) -> Result<BTreeMap<Method, Vec<(f64, Option<f64>)>>, Box<dyn std::error::Error>> {
+    let mut out = BTreeMap::new();
+    for item in s.split(',').map(str::trim).filter(|x| !x.is_empty()) {
+        let (m, v) = item
+            .split_once('=')
+            .ok_or_else(|| format!("--grid entry `{item}` must look like `uigr=0.05/0.1` or `sands=0.01:0.1`"))?;
+        let m = Method::parse(m.trim())?;
+        let mut settings = Vec::new();
+        for st in v.split('/') {
+            let (t, tau) = match st.split_once(':') {
+                Some((t, tau)) => (t, Some(tau)),
+                None => (st, None),
+            };
+            let t: f64 = t
+                .trim()
+                .parse()
+                .map_err(|_| format!("--grid: threshold `{t}` of {m} is not a number"))?;
+            let tau = tau
+                .map(|x| x.trim().parse::<f64>())
+                .transpose()
+                .map_err(|_| format!("--grid: temperature in `{st}` of {m} is not a number"))?;
+            settings.push((t, tau));
+        }
+        out.insert(m, settings);
+    }
+    Ok(out)
+}
+
+fn tune(
+    args: &Args,
+    kinds: &[Opponents],
+    methods: &[Method],
+    grid: &BTreeMap<Method, Vec<(f64, Option<f64>)>>,
+    base: Tuned,
+) -> Result<(), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
+    let grid_of = |m: Method| grid.get(&m).cloned().unwrap_or_else(|| tuning_grid(m));
     let mut jobs = Vec::new();
     for &k in kinds {
         for &m in methods {
-            for (t, tau) in tuning_grid(m) {
+            for (t, tau) in grid_of(m) {
                 for r in 0..args.tune_runs {
                     jobs.push((k, m, t, tau, r));
                 }
@@ -469,28 +529,14 @@ fn tune(args: &Args, kinds: &[Opponents], methods: &[Method]) -> Result<(), Box<
             let mut cfg = RunConfig::new(method, args.episodes, seed);
             cfg.threshold = Some(t);
             cfg.tau = tau;
+            cfg.stop_above_size = (args.tune_stop_leaves > 0).then_some(args.tune_stop_leaves);
             let (res, _) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
             pb.inc(1);
             pb.set_message(format!("{method} {t} vs {kind}: {:.2}", res.moves_last));
-            Ok(Record {
-                method,
-                opponents: kind,
-                run: r,
-                seed,
-                episodes: res.episodes,
-                threshold: res.threshold,
-                tau: res.tau,
-                moves_last: res.moves_last,
-                leaves: res.leaves,
-                depth: res.depth,
-                goal_rate_last: res.goal_rate_last,
-                evaluations: res.evaluations,
-                steps: res.steps,
-                wall_s: res.wall_s,
-                moves_curve: vec![],
-                leaves_curve: vec![],
-                greedy_moves: None,
-            })
+            let mut rec = Record::new(method, kind, r, seed, res);
+            rec.moves_curve.clear();
+            rec.leaves_curve.clear();
+            Ok(rec)
         })
         .collect::<Result<_, _>>()?;
     pb.finish_and_clear();
@@ -504,21 +550,37 @@ fn tune(args: &Args, kinds: &[Opponents], methods: &[Method]) -> Result<(), Box<
     let mut by: TuneRows = BTreeMap::new();
     for &k in kinds {
         for &m in methods {
-            for (t, tau) in tuning_grid(m) {
+            for (t, tau) in grid_of(m) {
                 let v: Vec<&Record> = recs
                     .iter()
                     .filter(|r| r.opponents == k && r.method == m && r.threshold == Some(t) && r.tau == tau)
                     .collect();
-                let mv = v.iter().map(|r| r.moves_last).sum::<f64>() / v.len() as f64;
+                // A stopped (runaway) run counts as the episode cap.
+                let mv = v
+                    .iter()
+                    .map(|r| if r.stopped { 1000.0 } else { r.moves_last })
+                    .sum::<f64>()
+                    / v.len() as f64;
                 let lv = v.iter().map(|r| r.leaves as f64).sum::<f64>() / v.len() as f64;
                 by.entry((k, m)).or_default().push((t, tau, mv, lv));
             }
         }
     }
-    let mut chosen: Tuned = Tuned::new();
+    let mut chosen: Tuned = base;
+    let stopped = recs.iter().filter(|r| r.stopped).count();
     let mut md = format!(
-        "Threshold tuning: {} runs per setting, {} episodes, tuning seeds only (never reported). Mean moves over the last 10% / mean leaves; the chosen setting (fewest moves) is marked *.\n\n| opponents | method | threshold | tau | moves | leaves |\n|---|---|---|---|---|---|\n",
-        args.tune_runs, args.episodes
+        "Threshold tuning: {} runs per setting, {} episodes, tuning seeds only (never reported). Mean moves over the last 10% / mean leaves; the chosen setting (fewest moves) is marked *. {}\n\n| opponents | method | threshold | tau | moves | leaves |\n|---|---|---|---|---|---|\n",
+        args.tune_runs,
+        args.episodes,
+        if args.tune_stop_leaves > 0 {
+            format!(
+                "A run whose tree grew past {} leaves was stopped and counts as 1000 moves ({stopped} of {} runs).",
+                args.tune_stop_leaves,
+                recs.len()
+            )
+        } else {
+            String::new()
+        }
     );
     for ((k, m), v) in &by {
         let best = v

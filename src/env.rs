@@ -220,6 +220,30 @@ pub struct Step {
     pub status: Status,
 }
 
+impl Step {
+    /// A step after which the episode goes on.
+    pub fn running(reward: f64) -> Self {
+        Step {
+            reward,
+            status: Status::Running,
+        }
+    }
+    /// A step into a terminal state (bootstrap with 0).
+    pub fn terminated(reward: f64) -> Self {
+        Step {
+            reward,
+            status: Status::Terminated,
+        }
+    }
+    /// A step cut by a time limit (bootstrap from the last observation).
+    pub fn truncated(reward: f64) -> Self {
+        Step {
+            reward,
+            status: Status::Truncated,
+        }
+    }
+}
+
 /// An environment a U-Tree or a flat learner can learn on.
 ///
 /// Implementations write the observation into `obs`, which the caller has

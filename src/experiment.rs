@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::learner::{UTree, UTreeParams};
 use crate::sarsa::{Sarsa, SarsaParams};
 use crate::store::{BiasedStore, UnbiasedStore};
-use crate::train::{train, Agent, EpisodeStats, TrainLog};
+use crate::train::{train_while, Agent, EpisodeStats, TrainLog};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -34,6 +34,12 @@ pub struct RunConfig {
     pub igr_bins: usize,
     /// Episodes per point of the curves.
     pub curve_every: usize,
+    /// Stop the run once the agent is larger than this (leaves or visited
+    /// states); the result is then marked [`RunResult::stopped`]. For
+    /// screening settings (a runaway tree costs minutes and is rejected
+    /// anyway), never for reported runs. Default: `None` (run to the end).
+    #[serde(default)]
+    pub stop_above_size: Option<usize>,
 }
 
 impl RunConfig {
@@ -49,6 +55,7 @@ impl RunConfig {
             sarsa: SarsaParams::default(),
             igr_bins: 10,
             curve_every: 1000,
+            stop_above_size: None,
         }
     }
     /// The threshold in effect.
@@ -98,6 +105,10 @@ pub struct RunResult {
     pub steps: u64,
     /// Wall time, seconds.
     pub wall_s: f64,
+    /// Whether [`RunConfig::stop_above_size`] stopped the run before
+    /// `RunConfig::episodes` (then `episodes` is the number actually run).
+    #[serde(default)]
+    pub stopped: bool,
 }
 
 /// A trained agent of any method.
@@ -142,6 +153,7 @@ fn finish<A: Agent>(log: &TrainLog, cfg: &RunConfig, env: String, agent: &A, wal
         evaluations: 0,
         steps: log.moves.iter().map(|&m| m as u64).sum(),
         wall_s,
+        stopped: n < cfg.episodes,
     }
 }
 
@@ -168,7 +180,10 @@ pub fn run<E: Env + ?Sized>(
     let (mut res, trained) = match cfg.method {
         Method::Sarsa => {
             let mut a = Sarsa::new(&spec, cfg.sarsa.clone().check()?)?;
-            let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| cb(e, s))?;
+            let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| {
+                cb(e, s);
+                cfg.stop_above_size.is_none_or(|m| a.size() <= m)
+            })?;
             let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
             r.table_cells = Some(a.table_cells());
             (r, Trained::Sarsa(a))
@@ -178,14 +193,20 @@ pub fn run<E: Env + ?Sized>(
             let params = cfg.utree.clone().threshold(cfg.threshold()).check()?;
             if m.unbiased() {
                 let mut a: UTree<AnyCriterion, UnbiasedStore> = UTree::new(&spec, params, crit)?;
-                let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| cb(e, s))?;
+                let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| {
+                    cb(e, s);
+                    cfg.stop_above_size.is_none_or(|m| a.size() <= m)
+                })?;
                 let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
                 r.depth = a.stats().max_depth;
                 r.evaluations = a.process_stats().evaluations;
                 (r, Trained::Unbiased(a))
             } else {
                 let mut a: UTree<AnyCriterion, BiasedStore> = UTree::new(&spec, params, crit)?;
-                let log = train(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, _| cb(e, s))?;
+                let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| {
+                    cb(e, s);
+                    cfg.stop_above_size.is_none_or(|m| a.size() <= m)
+                })?;
                 let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
                 r.depth = a.stats().max_depth;
                 r.evaluations = a.process_stats().evaluations;

@@ -11,6 +11,7 @@ use crate::policy::{argmax, epsilon_greedy, EpsilonSchedule};
 use crate::rng::Rng;
 use crate::split::{Candidate, SplitParams, Splitter};
 use crate::store::SampleStore;
+use crate::trace::{check_lambda, Traces};
 use crate::train::Agent;
 use crate::tree::{ChildQ, LeafId, Tree, TreeStats};
 use serde::{Deserialize, Serialize};
@@ -22,7 +23,7 @@ use serde::{Deserialize, Serialize};
 /// `capacity = 360` samples per leaf, `min_leaf_samples = 240`,
 /// `min_side = 3`, `threshold = 0.01` (SANDS' tuned value; set it per
 /// criterion), children copy the parent's Q, a processing phase after every
-/// episode, no cap on thresholds or leaves.
+/// episode, no cap on thresholds or leaves, one-step SARSA (`lambda = 0`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UTreeParams {
     /// Learning rate, in `(0, 1]`.
@@ -45,6 +46,11 @@ pub struct UTreeParams {
     pub process_every: usize,
     /// Stop splitting at this many leaves (`None`: no limit).
     pub max_leaves: Option<usize>,
+    /// Trace decay of SARSA(lambda) on the leaves, in `[0, 1]`; 0 (the
+    /// default) is the paper's one-step SARSA. **Not in the paper**: see
+    /// [`crate::trace`].
+    #[serde(default)]
+    pub lambda: f64,
 }
 
 impl Default for UTreeParams {
@@ -60,6 +66,7 @@ impl Default for UTreeParams {
             child_q: ChildQ::CopyParent,
             process_every: 1,
             max_leaves: None,
+            lambda: 0.0,
         }
     }
 }
@@ -119,9 +126,15 @@ impl UTreeParams {
         self.max_leaves = n;
         self
     }
+    /// Set the trace decay (0 = one-step SARSA, the paper's).
+    pub fn lambda(mut self, lambda: f64) -> Self {
+        self.lambda = lambda;
+        self
+    }
     /// Validate.
     pub fn check(self) -> Result<Checked<Self>> {
         check_td(self.alpha, self.gamma)?;
+        check_lambda(self.lambda)?;
         self.epsilon.validate()?;
         if !(2..=u16::MAX as usize).contains(&self.capacity) {
             return Err(Error::param(
@@ -197,6 +210,8 @@ pub struct UTree<C, S> {
     splitter: Splitter,
     #[serde(skip)]
     values: Vec<f64>,
+    #[serde(skip)]
+    traces: Traces,
 }
 
 impl<C: Criterion, S: SampleStore> UTree<C, S> {
@@ -225,6 +240,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             stats: ProcessStats::default(),
             splitter: Splitter::new(),
             values: Vec::new(),
+            traces: Traces::default(),
         })
     }
 
@@ -334,8 +350,8 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     }
 }
 
-/// Version of the saved layout (2: row-major sample keys).
-const FORMAT: u32 = 2;
+/// Version of the saved layout (3: compact sample blocks).
+const FORMAT: u32 = 3;
 
 #[derive(Serialize, Deserialize)]
 struct Saved<T> {
@@ -345,6 +361,7 @@ struct Saved<T> {
 
 impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
+        self.traces.clear();
         self.cur_leaf = self.tree.lookup(obs);
         epsilon_greedy(self.tree.q(self.cur_leaf), self.eps, rng)
     }
@@ -369,11 +386,23 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
             .add_sample(leaf, obs, action, step.reward, next_obs, terminal, next_node, rng);
         let alpha = self.params.alpha;
         let q = self.tree.q(leaf)[action];
-        self.tree.set_q(leaf, action, q + alpha * (target - q));
+        if self.params.lambda > 0.0 {
+            self.traces.visit(leaf, action);
+            let tree = &mut self.tree;
+            let decay = self.params.gamma * self.params.lambda;
+            self.traces.apply(alpha * (target - q), decay, |l, a, d| {
+                let q = tree.q(l)[a];
+                tree.set_q(l, a, q + d);
+            });
+        } else {
+            self.tree.set_q(leaf, action, q + alpha * (target - q));
+        }
         next_action
     }
 
     fn end_episode(&mut self, _rng: &mut Rng) -> Result<()> {
+        // Leaf ids of traced pairs would not survive a split.
+        self.traces.clear();
         self.episodes += 1;
         self.eps = self.params.epsilon.next(self.eps);
         if self.episodes % self.params.process_every as u64 == 0 {

@@ -61,6 +61,7 @@ pub mod sample;
 pub mod sarsa;
 pub mod split;
 pub mod store;
+pub mod trace;
 pub mod train;
 pub mod tree;
 

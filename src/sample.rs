@@ -23,6 +23,11 @@ pub struct Coder {
     offset: Vec<usize>,
     /// Size of the count table.
     table: usize,
+    /// Column of each uncoded feature among the uncoded ones (`u32::MAX`
+    /// for a coded feature).
+    cont_col: Vec<u32>,
+    /// Number of uncoded features.
+    n_cont: usize,
 }
 
 impl Coder {
@@ -51,13 +56,31 @@ impl Coder {
             offset.push(table);
             table += r as usize * n_actions;
         }
+        let mut cont_col = Vec::with_capacity(range.len());
+        let mut n_cont = 0;
+        for &r in &range {
+            if r == 0 {
+                cont_col.push(n_cont as u32);
+                n_cont += 1;
+            } else {
+                cont_col.push(u32::MAX);
+            }
+        }
         Coder {
             base,
             range,
             n_actions,
             offset,
             table,
+            cont_col,
+            n_cont,
         }
+    }
+
+    /// Number of features stored as `f64` (those without a code).
+    #[inline]
+    pub fn n_uncoded(&self) -> usize {
+        self.n_cont
     }
 
     /// Offset of feature `f`'s `(code, action)` counts in a block's table.
@@ -105,6 +128,11 @@ impl Coder {
 /// Structure-of-arrays storage of one leaf's samples. Slot `i` holds one
 /// transition.
 ///
+/// Compact by construction: a coded feature (see [`Coder`]) is stored only
+/// as its 16-bit code, in `s` (inside the histogram key) and in `s'`; only
+/// uncoded (continuous) features are kept as `f64`. A grid-football sample
+/// takes 51 bytes instead of 177, so big trees stay in cache and memory.
+///
 /// Besides the transition each sample keeps `hint`, the deepest node known
 /// to lie on the path from the root to the leaf of `s'`. Trees only grow, so
 /// the lookup of `leaf(s')` for `V(T)` resumes from there instead of the root.
@@ -112,15 +140,21 @@ impl Coder {
 pub struct SampleBlock {
     dim: usize,
     cap: usize,
-    obs: Vec<f64>,
-    /// Histogram keys `code * n_actions + action`, row-major like `obs`:
-    /// feature `f` of slot `i` at `i * dim + f`, so that inserting a sample
-    /// touches one cache line of keys, not one per feature.
+    /// Uncoded features per sample.
+    ncont: usize,
+    /// Histogram keys `code * n_actions + action` of `s`, row-major:
+    /// feature `f` of slot `i` at `i * dim + f` (for an uncoded feature the
+    /// key is just the action).
     keys: Vec<u16>,
     /// Samples per `(feature, code, action)`, kept up to date on every
     /// insertion: feature `f`'s counts start at [`Coder::offset`].
     counts: Vec<u16>,
-    next_obs: Vec<f64>,
+    /// Uncoded features of `s`, row-major (`ncont` per slot).
+    cont: Vec<f64>,
+    /// Codes of `s'` (`dim` per slot; 0 for uncoded features).
+    next_codes: Vec<u16>,
+    /// Uncoded features of `s'` (`ncont` per slot).
+    next_cont: Vec<f64>,
     action: Vec<u16>,
     reward: Vec<f64>,
     done: Vec<bool>,
@@ -131,15 +165,18 @@ impl SampleBlock {
     /// An empty block for at most `cap` samples of observations coded by `coder`.
     pub fn new(coder: &Coder, cap: usize) -> Self {
         let dim = coder.dim();
+        let ncont = coder.n_cont;
         // Every column at full capacity up front: leaves fill up, and growing
         // them sample by sample would reallocate and copy.
         SampleBlock {
             dim,
             cap,
-            obs: Vec::with_capacity(dim * cap),
+            ncont,
             keys: Vec::with_capacity(dim * cap),
             counts: vec![0; coder.table],
-            next_obs: Vec::with_capacity(dim * cap),
+            cont: Vec::with_capacity(ncont * cap),
+            next_codes: Vec::with_capacity(dim * cap),
+            next_cont: Vec::with_capacity(ncont * cap),
             action: Vec::with_capacity(cap),
             reward: Vec::with_capacity(cap),
             done: Vec::with_capacity(cap),
@@ -153,21 +190,29 @@ impl SampleBlock {
         self.cap
     }
 
-    /// Write the keys of slot `i` (which must exist) and count them.
+    /// Write slot `i` (which must exist) and count its keys.
     #[inline]
-    fn set_keys(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize) {
-        let d = self.dim;
-        for (f, (&v, slot)) in obs.iter().zip(&mut self.keys[i * d..(i + 1) * d]).enumerate() {
-            let k = coder.code(f, v) * coder.n_actions as u16 + action as u16;
-            *slot = k;
+    fn write(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize, next_obs: &[f64]) {
+        let (d, c) = (self.dim, self.ncont);
+        let keys = &mut self.keys[i * d..(i + 1) * d];
+        let next = &mut self.next_codes[i * d..(i + 1) * d];
+        for f in 0..d {
+            let code = coder.code(f, obs[f]);
+            let k = code * coder.n_actions as u16 + action as u16;
+            keys[f] = k;
+            next[f] = coder.code(f, next_obs[f]);
             if coder.range[f] > 0 {
                 self.counts[coder.offset[f] + k as usize] += 1;
+            } else {
+                let col = coder.cont_col[f] as usize;
+                self.cont[i * c + col] = obs[f];
+                self.next_cont[i * c + col] = next_obs[f];
             }
         }
     }
 
     #[inline]
-    fn unset_keys(&mut self, coder: &Coder, i: usize) {
+    fn uncount(&mut self, coder: &Coder, i: usize) {
         let d = self.dim;
         for (f, &k) in self.keys[i * d..(i + 1) * d].iter().enumerate() {
             if coder.range[f] > 0 {
@@ -208,10 +253,12 @@ impl SampleBlock {
     ) {
         assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
         let i = self.len();
-        self.keys.resize((i + 1) * self.dim, 0);
-        self.set_keys(coder, i, obs, action);
-        self.obs.extend_from_slice(obs);
-        self.next_obs.extend_from_slice(next_obs);
+        let (d, c) = (self.dim, self.ncont);
+        self.keys.resize((i + 1) * d, 0);
+        self.next_codes.resize((i + 1) * d, 0);
+        self.cont.resize((i + 1) * c, 0.0);
+        self.next_cont.resize((i + 1) * c, 0.0);
+        self.write(coder, i, obs, action, next_obs);
         self.action.push(action as u16);
         self.reward.push(reward);
         self.done.push(done);
@@ -231,11 +278,8 @@ impl SampleBlock {
         done: bool,
         hint: u32,
     ) {
-        let d = self.dim;
-        self.obs[i * d..(i + 1) * d].copy_from_slice(obs);
-        self.unset_keys(coder, i);
-        self.set_keys(coder, i, obs, action);
-        self.next_obs[i * d..(i + 1) * d].copy_from_slice(next_obs);
+        self.uncount(coder, i);
+        self.write(coder, i, obs, action, next_obs);
         self.action[i] = action as u16;
         self.reward[i] = reward;
         self.done[i] = done;
@@ -244,34 +288,52 @@ impl SampleBlock {
 
     /// Copy slot `i` of `other` (coded by the same `coder`) to the end of this block.
     pub fn push_from(&mut self, coder: &Coder, other: &SampleBlock, i: usize) {
-        let d = self.dim;
-        let j = self.len();
-        assert!(j < self.cap, "sample block is full ({} samples)", self.cap);
-        debug_assert_eq!(self.dim, other.dim);
+        let (d, c) = (self.dim, self.ncont);
+        assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
+        debug_assert_eq!((self.dim, self.ncont), (other.dim, other.ncont));
         for (f, &k) in other.keys[i * d..(i + 1) * d].iter().enumerate() {
             if coder.range[f] > 0 {
                 self.counts[coder.offset[f] + k as usize] += 1;
             }
         }
         self.keys.extend_from_slice(&other.keys[i * d..(i + 1) * d]);
-        self.obs.extend_from_slice(&other.obs[i * d..(i + 1) * d]);
-        self.next_obs.extend_from_slice(&other.next_obs[i * d..(i + 1) * d]);
+        self.next_codes.extend_from_slice(&other.next_codes[i * d..(i + 1) * d]);
+        self.cont.extend_from_slice(&other.cont[i * c..(i + 1) * c]);
+        self.next_cont.extend_from_slice(&other.next_cont[i * c..(i + 1) * c]);
         self.action.push(other.action[i]);
         self.reward.push(other.reward[i]);
         self.done.push(other.done[i]);
         self.hint.push(other.hint[i]);
     }
 
-    /// Observation `s` of slot `i`.
+    /// Feature `f` of the observation `s` of slot `i`.
     #[inline]
-    pub fn obs(&self, i: usize) -> &[f64] {
-        &self.obs[i * self.dim..(i + 1) * self.dim]
+    pub fn feature(&self, coder: &Coder, i: usize, f: usize) -> f64 {
+        if coder.range[f] > 0 {
+            coder.base[f] + (self.keys[i * self.dim + f] / coder.n_actions as u16) as f64
+        } else {
+            self.cont[i * self.ncont + coder.cont_col[f] as usize]
+        }
     }
 
-    /// Feature `f` of the observation of slot `i`.
+    /// Feature `f` of the next observation `s'` of slot `i`.
     #[inline]
-    pub fn feature(&self, i: usize, f: usize) -> f64 {
-        self.obs[i * self.dim + f]
+    pub fn next_feature(&self, coder: &Coder, i: usize, f: usize) -> f64 {
+        if coder.range[f] > 0 {
+            coder.base[f] + self.next_codes[i * self.dim + f] as f64
+        } else {
+            self.next_cont[i * self.ncont + coder.cont_col[f] as usize]
+        }
+    }
+
+    /// The observation `s` of slot `i`.
+    pub fn obs(&self, coder: &Coder, i: usize) -> Vec<f64> {
+        (0..self.dim).map(|f| self.feature(coder, i, f)).collect()
+    }
+
+    /// The next observation `s'` of slot `i`.
+    pub fn next_obs(&self, coder: &Coder, i: usize) -> Vec<f64> {
+        (0..self.dim).map(|f| self.next_feature(coder, i, f)).collect()
     }
 
     /// Histogram keys `code * n_actions + action` of feature `f`, slot by
@@ -290,12 +352,6 @@ impl SampleBlock {
     #[inline]
     pub fn key_counts(&self, coder: &Coder, f: usize) -> &[u16] {
         &self.counts[coder.offset[f]..coder.offset[f] + coder.range[f] as usize * coder.n_actions]
-    }
-
-    /// Next observation `s'` of slot `i`.
-    #[inline]
-    pub fn next_obs(&self, i: usize) -> &[f64] {
-        &self.next_obs[i * self.dim..(i + 1) * self.dim]
     }
 
     /// Actions of all slots.

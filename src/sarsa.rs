@@ -11,6 +11,7 @@ use crate::env::{EnvSpec, FeatureKind, Status, Step};
 use crate::error::{Error, Result};
 use crate::policy::{epsilon_greedy, EpsilonSchedule};
 use crate::rng::Rng;
+use crate::trace::{check_lambda, Traces};
 use crate::train::Agent;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -19,7 +20,7 @@ use std::collections::HashMap;
 ///
 /// Defaults (paper, section 5): `alpha = 0.1`, `gamma = 0.95`, epsilon from
 /// 0.2 decaying by 0.99999 per episode; `bins = 10` per continuous feature;
-/// `dense_limit = 4_000_000` cells.
+/// `dense_limit = 4_000_000` cells; one-step SARSA (`lambda = 0`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SarsaParams {
     /// Learning rate, in `(0, 1]`.
@@ -32,6 +33,10 @@ pub struct SarsaParams {
     pub bins: usize,
     /// Largest table, in cells, that is stored densely.
     pub dense_limit: u64,
+    /// Trace decay of SARSA(lambda), in `[0, 1]`; 0 (the default) is the
+    /// paper's one-step SARSA. **Not in the paper**: see [`crate::trace`].
+    #[serde(default)]
+    pub lambda: f64,
 }
 
 impl Default for SarsaParams {
@@ -42,6 +47,7 @@ impl Default for SarsaParams {
             epsilon: EpsilonSchedule::default(),
             bins: 10,
             dense_limit: 4_000_000,
+            lambda: 0.0,
         }
     }
 }
@@ -71,9 +77,15 @@ impl SarsaParams {
         self.bins = bins;
         self
     }
+    /// Set the trace decay (0 = one-step SARSA, the paper's).
+    pub fn lambda(mut self, lambda: f64) -> Self {
+        self.lambda = lambda;
+        self
+    }
     /// Validate.
     pub fn check(self) -> Result<Checked<Self>> {
         check_td(self.alpha, self.gamma)?;
+        check_lambda(self.lambda)?;
         self.epsilon.validate()?;
         if self.bins == 0 {
             return Err(Error::param(
@@ -175,6 +187,8 @@ pub struct Sarsa {
     table: Table,
     eps: f64,
     row: usize,
+    #[serde(skip)]
+    traces: Traces,
 }
 
 impl Sarsa {
@@ -201,6 +215,7 @@ impl Sarsa {
             n_actions,
             table,
             row: 0,
+            traces: Traces::default(),
         })
     }
 
@@ -279,6 +294,7 @@ impl Sarsa {
 
 impl Agent for Sarsa {
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
+        self.traces.clear();
         self.row = self.row_of(obs);
         epsilon_greedy(self.q_row(self.row), self.eps, rng)
     }
@@ -292,8 +308,17 @@ impl Agent for Sarsa {
             (step.reward + self.params.gamma * self.q_row(nr)[na], nr, na)
         };
         let alpha = self.params.alpha;
-        let q = self.q_mut(self.row, action);
-        *q += alpha * (target - *q);
+        if self.params.lambda > 0.0 {
+            let delta = target - *self.q_mut(self.row, action);
+            self.traces.visit(self.row as u32, action);
+            let decay = self.params.gamma * self.params.lambda;
+            let mut traces = std::mem::take(&mut self.traces);
+            traces.apply(alpha * delta, decay, |r, a, d| *self.q_mut(r as usize, a) += d);
+            self.traces = traces;
+        } else {
+            let q = self.q_mut(self.row, action);
+            *q += alpha * (target - *q);
+        }
         self.row = next_row;
         next_action
     }

@@ -241,8 +241,10 @@ impl Splitter {
                 continue;
             }
             if !coded {
-                self.sort_by_feature(block, f);
-                if block.feature(self.order[0] as usize, f) == block.feature(self.order[m - 1] as usize, f) {
+                self.sort_by_feature(coder, block, f);
+                if block.feature(coder, self.order[0] as usize, f)
+                    == block.feature(coder, self.order[m - 1] as usize, f)
+                {
                     continue;
                 }
             }
@@ -307,7 +309,7 @@ impl Splitter {
             for pos in 0..m {
                 let m_left = pos as u32;
                 let j = self.order[pos] as usize;
-                let v = block.feature(j, f);
+                let v = block.feature(coder, j, f);
                 if pos > 0 && v != prev {
                     Self::consider(
                         &mut sw,
@@ -376,10 +378,11 @@ impl Splitter {
     }
 
     /// Fill `order` with the sample indices sorted by feature `f`.
-    fn sort_by_feature(&mut self, block: &SampleBlock, f: usize) {
+    fn sort_by_feature(&mut self, coder: &Coder, block: &SampleBlock, f: usize) {
         let m = block.len();
         self.pairs.clear();
-        self.pairs.extend((0..m).map(|j| (block.feature(j, f), j as u32)));
+        self.pairs
+            .extend((0..m).map(|j| (block.feature(coder, j, f), j as u32)));
         self.pairs
             .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         self.order.clear();

@@ -154,6 +154,22 @@ pub fn train<E: Env + ?Sized, A: Agent + ?Sized>(
     size_every: usize,
     mut progress: impl FnMut(usize, &EpisodeStats, &A),
 ) -> Result<TrainLog> {
+    train_while(env, agent, episodes, seed, size_every, |e, s, a| {
+        progress(e, s, a);
+        true
+    })
+}
+
+/// [`train`] that stops early, after the episode for which `progress`
+/// returns `false` (the log then holds the episodes run so far).
+pub fn train_while<E: Env + ?Sized, A: Agent + ?Sized>(
+    env: &mut E,
+    agent: &mut A,
+    episodes: usize,
+    seed: u64,
+    size_every: usize,
+    mut progress: impl FnMut(usize, &EpisodeStats, &A) -> bool,
+) -> Result<TrainLog> {
     let (mut env_rng, mut agent_rng) = run_rngs(seed);
     let mut buf = Buffers::default();
     let size_every = size_every.max(1);
@@ -172,7 +188,9 @@ pub fn train<E: Env + ?Sized, A: Agent + ?Sized>(
         if (ep + 1) % size_every == 0 {
             log.sizes.push(agent.size());
         }
-        progress(ep, &st, agent);
+        if !progress(ep, &st, agent) {
+            break;
+        }
     }
     Ok(log)
 }

@@ -238,6 +238,7 @@ impl<S: SampleStore> Tree<S> {
     pub fn sample_values(&mut self, leaf: LeafId, gamma: f64, out: &mut Vec<f64>) {
         let nodes = &self.nodes;
         let vmax = &self.vmax;
+        let coder = &self.coder;
         let block = &mut self.leaves[leaf as usize].samples;
         out.clear();
         for i in 0..block.len() {
@@ -245,7 +246,7 @@ impl<S: SampleStore> Tree<S> {
             let v = if block.done(i) {
                 r
             } else {
-                let node = descend(nodes, block.hint(i), block.next_obs(i));
+                let node = descend_with(nodes, block.hint(i), |f| block.next_feature(coder, i, f));
                 block.set_hint(i, node);
                 let l = match nodes[node as usize] {
                     Node::Leaf { leaf } => leaf as usize,
@@ -282,7 +283,7 @@ impl<S: SampleStore> Tree<S> {
         let mut lb = SampleBlock::new(&self.coder, cap);
         let mut rb = SampleBlock::new(&self.coder, cap);
         for i in 0..parent.len() {
-            if parent.feature(i, feature) <= threshold {
+            if parent.feature(&self.coder, i, feature) <= threshold {
                 lb.push_from(&self.coder, &parent, i)
             } else {
                 rb.push_from(&self.coder, &parent, i)
@@ -443,7 +444,7 @@ impl<S: SampleStore> Tree<S> {
                 }
             }
             for i in 0..l.samples.len() {
-                if self.lookup(l.samples.obs(i)) != li as LeafId {
+                if self.lookup(&l.samples.obs(&self.coder, i)) != li as LeafId {
                     return Err(format!(
                         "sample {i} of leaf {li} has an observation that falls in another leaf"
                     ));
@@ -456,7 +457,14 @@ impl<S: SampleStore> Tree<S> {
 
 /// The leaf-holding node reached from `from` by following `obs`.
 #[inline]
-pub fn descend(nodes: &[Node], mut from: NodeId, obs: &[f64]) -> NodeId {
+pub fn descend(nodes: &[Node], from: NodeId, obs: &[f64]) -> NodeId {
+    descend_with(nodes, from, |f| obs[f])
+}
+
+/// [`descend`] reading feature `f` of the observation as `value(f)` (only
+/// the features tested on the way are read).
+#[inline]
+pub fn descend_with(nodes: &[Node], mut from: NodeId, value: impl Fn(usize) -> f64) -> NodeId {
     loop {
         match nodes[from as usize] {
             Node::Split {
@@ -466,7 +474,7 @@ pub fn descend(nodes: &[Node], mut from: NodeId, obs: &[f64]) -> NodeId {
                 right,
                 ..
             } => {
-                from = if obs[feature as usize] <= threshold {
+                from = if value(feature as usize) <= threshold {
                     left
                 } else {
                     right

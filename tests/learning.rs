@@ -73,7 +73,7 @@ fn tree_survives_save_and_load() {
     // Same greedy action everywhere the tree was trained.
     for leaf in b.tree().leaves() {
         for i in 0..leaf.samples.len() {
-            let o = leaf.samples.obs(i);
+            let o = &leaf.samples.obs(b.tree().coder(), i);
             assert_eq!(a.greedy_action(o), b.greedy_action(o));
         }
     }
@@ -311,4 +311,90 @@ fn custom_robot_example_quick_mode() {
         s.contains("| SANDS |") && s.contains("flat SARSA") && s.contains("splits per feature"),
         "{s}"
     );
+}
+
+/// A corridor `x = 0..=5` from 0 to a +1 goal at 5 (no step cost).
+struct Chain {
+    spec: EnvSpec,
+    x: i64,
+}
+
+impl Chain {
+    fn new() -> Self {
+        Chain {
+            spec: EnvSpec {
+                name: "chain".into(),
+                features: vec![Feature::discrete("x", 0, 5)],
+                actions: vec!["left".into(), "right".into()],
+            },
+            x: 0,
+        }
+    }
+}
+
+impl Env for Chain {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    fn reset(&mut self, _rng: &mut Rng, obs: &mut Vec<f64>) {
+        self.x = 0;
+        obs.push(0.0);
+    }
+    fn step(&mut self, action: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
+        self.x = (self.x + if action == 1 { 1 } else { -1 }).clamp(0, 5);
+        obs.push(self.x as f64);
+        if self.x == 5 {
+            Step::terminated(1.0)
+        } else {
+            Step::running(0.0)
+        }
+    }
+}
+
+#[test]
+fn sarsa_lambda_carries_a_goal_back_to_the_start_in_one_episode() {
+    let q_start = |lambda: f64| {
+        let mut env = Chain::new();
+        let eps = EpsilonSchedule {
+            start: 0.0,
+            decay: 1.0,
+            min: 0.0,
+        };
+        let p = SarsaParams::new()
+            .gamma(0.99)
+            .epsilon(eps)
+            .lambda(lambda)
+            .check()
+            .unwrap();
+        let mut a = Sarsa::new(env.spec(), p).unwrap();
+        train(&mut env, &mut a, 1, 3, 1, |_, _, _| {}).unwrap();
+        (a.q_values(&[0.0]), a.q_values(&[4.0]))
+    };
+    // One-step SARSA: only the last pair before the goal learns.
+    let (start, last) = q_start(0.0);
+    assert_eq!(start, vec![0.0, 0.0]);
+    assert!(last[1] > 0.0);
+    // SARSA(1): the goal reaches the start state at once, discounted.
+    let (start, last) = q_start(1.0);
+    assert!(start.iter().any(|&q| q > 0.0), "{start:?}");
+    assert!(last[1] > start.iter().cloned().fold(0.0, f64::max));
+    assert!(SarsaParams::new().lambda(1.5).check().is_err());
+    assert!(UTreeParams::new().lambda(-0.5).check().is_err());
+}
+
+#[test]
+fn utree_lambda_is_deterministic_and_learns() {
+    let run = || {
+        let mut env = GridFootball::with_opponents(Opponents::Static);
+        let p = UTreeParams::new().threshold(0.01).lambda(0.8).check().unwrap();
+        let mut a: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap();
+        let log = train(&mut env, &mut a, 8000, 5, 1000, |_, _, _| {}).unwrap();
+        a.tree().check_invariants().unwrap();
+        (log.mean_moves_last(0.1), a.to_json().unwrap())
+    };
+    let (m1, t1) = run();
+    let (m2, t2) = run();
+    assert_eq!(m1.to_bits(), m2.to_bits());
+    assert_eq!(t1, t2);
+    assert!(m1 < 40.0, "{m1}");
 }

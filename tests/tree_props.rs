@@ -43,7 +43,7 @@ fn grow<S: SampleStore>(
             let leaf = tree.lookup(o);
             let block = &tree.leaf(leaf).samples;
             if !block.is_empty() {
-                let v = block.feature(pick % block.len(), f);
+                let v = block.feature(tree.coder(), pick % block.len(), f);
                 let t = if f == 1 { v } else { v + 0.5 };
                 tree.split(leaf, f, t, 1.0, ChildQ::CopyParent).unwrap();
             }
@@ -92,7 +92,7 @@ proptest! {
             tree.add_sample(0, o, *a, 0.0, o, true, 0, &mut rng);
         }
         let before = tree.stats().samples;
-        let v = tree.leaf(0).samples.feature(pick % before, f);
+        let v = tree.leaf(0).samples.feature(tree.coder(), pick % before, f);
         let (l, r) = tree.split(0, f, v, 0.5, ChildQ::CopyParent).unwrap();
         prop_assert_eq!(tree.leaf(l).samples.len() + tree.leaf(r).samples.len(), before);
         prop_assert_eq!(tree.check_invariants(), Ok(()));
@@ -160,4 +160,37 @@ fn replacement_is_uniform_over_old_samples_of_the_same_action() {
     let b = &t.leaf(0).samples;
     assert_eq!((b.action(0), b.reward(0)), (1, 7.0));
     assert!(hits.iter().all(|&h| h > 850 && h < 1150), "{hits:?}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The compact block gives back exactly the transitions put in, through
+    /// insertions, replacements and splits.
+    #[test]
+    fn stored_samples_round_trip(
+        samples in prop::collection::vec((obs_strategy(), obs_strategy(), 0usize..3, -1.0f64..1.0), 1..300),
+        seed in 0u64..1000,
+    ) {
+        let spec = spec();
+        let mut tree: Tree<BiasedStore> = Tree::new(&spec, 64).unwrap();
+        let mut rng = rng_from_seed(seed);
+        for (o, n, a, r) in &samples {
+            tree.add_sample(0, o, *a, *r, n, false, 0, &mut rng);
+        }
+        if tree.leaf(0).samples.len() > 8 {
+            let v = tree.leaf(0).samples.feature(tree.coder(), 0, 1);
+            tree.split(0, 1, v, 1.0, ChildQ::CopyParent).unwrap();
+        }
+        for leaf in tree.leaves() {
+            let b = &leaf.samples;
+            for i in 0..b.len() {
+                let (o, n) = (b.obs(tree.coder(), i), b.next_obs(tree.coder(), i));
+                let found = samples.iter().any(|(so, sn, sa, sr)| {
+                    *so == o && *sn == n && *sa == b.action(i) && sr.to_bits() == b.reward(i).to_bits()
+                });
+                prop_assert!(found, "slot {} holds ({:?}, {:?}) that was never inserted", i, o, n);
+            }
+        }
+    }
 }

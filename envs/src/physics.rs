@@ -105,6 +105,13 @@ pub struct PhysicsConfig {
     /// Standard deviation of multiplicative noise on commanded wheel speeds
     /// (0 = off; 0.1 = 10%).
     pub wheel_noise: f64,
+    /// Also observe the learner's own wheel speeds `wheel_left`,
+    /// `wheel_right` (m/s, what a real robot reads from its encoders).
+    /// **Not in the spec's observation** (default `false`): without them a
+    /// spin's momentum is hidden (a full-speed spin, 10.7 rad/s, needs
+    /// 0.2 s and about 1.07 rad to stop), so the task is partially observed.
+    #[serde(default)]
+    pub odometry: bool,
 }
 
 impl PhysicsConfig {
@@ -123,12 +130,19 @@ impl PhysicsConfig {
             position_noise: 0.0,
             angle_noise: 0.0,
             wheel_noise: 0.0,
+            odometry: false,
         }
     }
 
     /// Set the observation groups.
     pub fn obs(mut self, obs: ObsGroups) -> Self {
         self.obs = obs;
+        self
+    }
+
+    /// Also observe the learner's wheel speeds (see [`PhysicsConfig::odometry`]).
+    pub fn odometry(mut self, on: bool) -> Self {
+        self.odometry = on;
         self
     }
 
@@ -202,6 +216,11 @@ pub fn physics_spec(cfg: &PhysicsConfig) -> EnvSpec {
             f.push(Feature::continuous(format!("{what}_dist"), 0.0, dmax).with_unit("m"));
             f.push(Feature::continuous(format!("{what}_bearing"), -PI, PI).with_unit("rad"));
         }
+    }
+    if cfg.odometry {
+        let v = cfg.drive.max_speed;
+        f.push(Feature::continuous("wheel_left", -v, v).with_unit("m/s"));
+        f.push(Feature::continuous("wheel_right", -v, v).with_unit("m/s"));
     }
     EnvSpec {
         name: format!("physics-football-{}", cfg.opponents),
@@ -517,6 +536,11 @@ impl PhysicsFootball {
                 obs.push((d + n(pn)).max(0.0));
                 obs.push(wrap_angle(b + n(an)));
             }
+        }
+        if self.cfg.odometry {
+            let w = self.wheels[0];
+            obs.push(w.left);
+            obs.push(w.right);
         }
     }
 

@@ -1,0 +1,107 @@
+//! Eligibility traces for SARSA(lambda): an extension beyond the paper
+//! (which uses one-step SARSA, `lambda = 0`, the default everywhere).
+//!
+//! With sparse rewards a one-step backup moves a goal's value back by one
+//! state per visit; a trace spreads every TD error over the recently
+//! visited `(state, action)` pairs, weighted by `(gamma * lambda)^age`.
+//! Traces are *replacing* (a revisited pair is reset to 1, Singh & Sutton
+//! 1996) and pairs whose weight falls below [`Traces::CUTOFF`] are dropped,
+//! so a step costs `O(log(CUTOFF) / log(gamma * lambda))` updates.
+
+use serde::{Deserialize, Serialize};
+
+/// The traced `(state, action, weight)` triples of one episode. A state is
+/// a leaf id of a tree or a row of a table.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Traces {
+    items: Vec<(u32, u16, f64)>,
+}
+
+impl Traces {
+    /// Weight below which a pair is dropped.
+    pub const CUTOFF: f64 = 0.01;
+
+    /// Forget all pairs (at the start of an episode).
+    pub fn clear(&mut self) {
+        self.items.clear();
+    }
+
+    /// Number of traced pairs.
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    /// Whether no pair is traced.
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    /// Mark `(state, action)` as just taken: its weight becomes 1.
+    pub fn visit(&mut self, state: u32, action: usize) {
+        let a = action as u16;
+        match self.items.iter_mut().find(|(s, b, _)| *s == state && *b == a) {
+            Some(it) => it.2 = 1.0,
+            None => self.items.push((state, a, 1.0)),
+        }
+    }
+
+    /// Hand `step * weight` to `apply(state, action, dq)` for every traced
+    /// pair, then decay the weights by `decay` (`gamma * lambda`) and drop
+    /// the pairs below [`Traces::CUTOFF`].
+    pub fn apply(&mut self, step: f64, decay: f64, mut apply: impl FnMut(u32, usize, f64)) {
+        for &(s, a, e) in &self.items {
+            apply(s, a as usize, step * e);
+        }
+        for it in &mut self.items {
+            it.2 *= decay;
+        }
+        self.items.retain(|it| it.2 >= Self::CUTOFF);
+    }
+}
+
+/// Check a trace-decay parameter.
+pub(crate) fn check_lambda(lambda: f64) -> crate::Result<()> {
+    if !(0.0..=1.0).contains(&lambda) {
+        return Err(crate::Error::param(
+            "lambda",
+            lambda,
+            "the trace decay must be in [0, 1] (0 = one-step SARSA, the paper's)",
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_decay_and_replace() {
+        let mut t = Traces::default();
+        t.visit(3, 1);
+        let mut got = Vec::new();
+        t.apply(0.5, 0.5, |s, a, d| got.push((s, a, d)));
+        assert_eq!(got, vec![(3, 1, 0.5)]);
+        t.visit(4, 0);
+        got.clear();
+        t.apply(1.0, 0.5, |s, a, d| got.push((s, a, d)));
+        assert_eq!(got, vec![(3, 1, 0.5), (4, 0, 1.0)]);
+        // Revisiting replaces the weight instead of adding to it.
+        t.visit(3, 1);
+        got.clear();
+        t.apply(1.0, 0.5, |s, a, d| got.push((s, a, d)));
+        assert_eq!(got, vec![(3, 1, 1.0), (4, 0, 0.5)]);
+        // Pairs below the cutoff are dropped.
+        for _ in 0..10 {
+            t.apply(0.0, 0.5, |_, _, _| {});
+        }
+        assert!(t.is_empty());
+    }
+
+    #[test]
+    fn lambda_outside_the_unit_interval_is_rejected() {
+        assert!(check_lambda(-0.1).is_err());
+        assert!(check_lambda(1.5).is_err());
+        assert!(check_lambda(0.9).is_ok());
+    }
+}
