@@ -464,7 +464,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
 
 /// The tuning sweep.
 /// Parse `--grid`: `method=t[:tau]/t[:tau],...`.
-fn parse_grid(s: &str) -> Result<BTreeMap<Method, Vec<(f64, Option<f64>)>>, Box<dyn std::error::Error>> {
+/// Tuning settings per method: `(threshold, tau)` pairs.
+type Grid = BTreeMap<Method, Vec<(f64, Option<f64>)>>;
+
+fn parse_grid(s: &str) -> Result<Grid, Box<dyn std::error::Error>> {
     let mut out = BTreeMap::new();
     for item in s.split(',').map(str::trim).filter(|x| !x.is_empty()) {
         let (m, v) = item
@@ -496,7 +499,7 @@ fn tune(
     args: &Args,
     kinds: &[Opponents],
     methods: &[Method],
-    grid: &BTreeMap<Method, Vec<(f64, Option<f64>)>>,
+    grid: &Grid,
     base: Tuned,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
