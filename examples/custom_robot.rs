@@ -123,15 +123,9 @@ impl Env for Docking {
         let front = (self.x + r * self.heading.cos(), self.y + r * self.heading.sin());
         let docked = (front.0 - DOCK.0).hypot(front.1 - DOCK.1) < 0.12 && wrap(PI - self.heading).abs() < PI / 6.0;
         if docked {
-            Step {
-                reward: 1.0,
-                status: Status::Terminated,
-            }
+            Step::terminated(1.0)
         } else {
-            Step {
-                reward: if bumped { -0.1 } else { -0.01 },
-                status: Status::Running,
-            }
+            Step::running(if bumped { -0.1 } else { -0.01 })
         }
     }
 }

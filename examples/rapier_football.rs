@@ -22,8 +22,8 @@ use utree::rng::{derive_seed, rng_from_seed};
 use utree::train::{Agent, EpisodeStats};
 use utree_envs::grid::Opponents;
 use utree_envs::physics::{
-    ObsGroups, PhysicsConfig, PhysicsFootball, Snapshot, BALL_RADIUS, GOAL_DEPTH, GOAL_HALF_WIDTH, HALF_LENGTH,
-    HALF_WIDTH, ROBOT_HALF,
+    approach_potential, ObsGroups, PhysicsConfig, PhysicsFootball, ReflexController, Snapshot, BALL_RADIUS, GOAL_DEPTH,
+    GOAL_HALF_WIDTH, HALF_LENGTH, HALF_WIDTH, ROBOT_HALF,
 };
 
 #[derive(Parser, Debug, Clone)]
@@ -59,6 +59,14 @@ struct Args {
     /// Discount per 0.1 s control step
     #[arg(long, default_value_t = 0.95)]
     gamma: f64,
+    /// Potential-based shaping of the learners, `w_ball,w_goal` (phi = -(w_ball
+    /// * learner-ball distance + w_goal * ball-goal distance)); `off` to learn
+    /// from the task's reward alone. Reported figures are always the task's
+    #[arg(long, default_value = "off")]
+    shaping: String,
+    /// Wheel acceleration limit, m/s^2 (spec default 2.0)
+    #[arg(long, default_value_t = 2.0)]
+    accel: f64,
     /// Trace decay of SARSA(lambda) for every method (0 = the paper's one-step SARSA)
     #[arg(long, default_value_t = 0.0)]
     lambda: f64,
@@ -142,8 +150,27 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             v.trim().parse::<f64>().map_err(|_| format!("`{v}` is not a number"))?,
         );
     }
-    let cfg = PhysicsConfig::new(kind).obs(obs).odometry(args.odometry);
+    let mut cfg = PhysicsConfig::new(kind).obs(obs).odometry(args.odometry);
+    cfg.drive.max_accel = args.accel;
     cfg.validate()?;
+    let potential = match args.shaping.trim() {
+        "off" | "none" | "" => None,
+        w => {
+            let (a, b) = w
+                .split_once(',')
+                .ok_or_else(|| format!("--shaping takes `w_ball,w_goal` (e.g. 0.5,1) or `off`, got `{w}`"))?;
+            let num = |x: &str| {
+                x.trim()
+                    .parse::<f64>()
+                    .map_err(|_| format!("--shaping: `{x}` is not a number"))
+            };
+            Some(approach_potential(
+                &utree_envs::physics::physics_spec(&cfg),
+                num(a)?,
+                num(b)?,
+            )?)
+        }
+    };
     std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let mp = MultiProgress::new();
     if args.quiet {
@@ -172,6 +199,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 args.lambda,
             );
             rc.threshold = thresholds.get(&method).copied();
+            rc.potential = potential.clone();
             let last_from = args.episodes - (args.episodes / 10).max(1);
             let (mut goals, mut own, mut n) = (0usize, 0usize, 0usize);
             let mut recent = (0u64, 0u64);
@@ -231,6 +259,17 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             o.own_goal_rate,
             o.res.moves_last,
             o.res.wall_s
+        );
+    }
+    // Reference: a hand-written reflex controller on the same task.
+    let reflex = match ReflexController::new(&cfg) {
+        Ok(c) => Some(play_reflex(cfg, &c, (args.episodes / 10).max(20), args.seed)?),
+        Err(_) => None,
+    };
+    if let Some((g, og, st)) = reflex {
+        let _ = writeln!(
+            table,
+            "| reflex controller (hand-written reference, no learning) | {g:.3} | {og:.3} | {st:.1} | - | - |"
         );
     }
     let _ = writeln!(
@@ -315,11 +354,50 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 "episodes": args.episodes,
                 "seed": args.seed,
                 "methods": per,
+                "reflex": reflex.map(|(g, og, st)| serde_json::json!({
+                    "goal_rate": g, "own_goal_rate": og, "mean_steps": st,
+                })),
                 "wall_s": wall,
             })
         );
     }
     Ok(())
+}
+
+/// Goal rate, own-goal rate and mean control steps of the reflex controller
+/// over `episodes` episodes.
+fn play_reflex(
+    cfg: PhysicsConfig,
+    c: &ReflexController,
+    episodes: usize,
+    seed: u64,
+) -> Result<(f64, f64, f64), Box<dyn std::error::Error>> {
+    let mut env = PhysicsFootball::new(cfg)?;
+    let mut rng = rng_from_seed(derive_seed(seed, "reflex"));
+    let (mut goals, mut own, mut steps) = (0usize, 0usize, 0usize);
+    let mut obs = Vec::new();
+    for _ in 0..episodes {
+        obs.clear();
+        env.reset(&mut rng, &mut obs);
+        loop {
+            let a = c.act(&obs);
+            obs.clear();
+            let st = env.step(a, &mut rng, &mut obs);
+            steps += 1;
+            if st.status.is_done() {
+                if st.status == Status::Terminated {
+                    if st.reward > 0.0 {
+                        goals += 1;
+                    } else {
+                        own += 1;
+                    }
+                }
+                break;
+            }
+        }
+    }
+    let n = episodes as f64;
+    Ok((goals as f64 / n, own as f64 / n, steps as f64 / n))
 }
 
 /// Play one greedy episode (no exploration, no learning) and record frames.

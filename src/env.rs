@@ -149,6 +149,11 @@ impl EnvSpec {
         Ok(())
     }
 
+    /// Index of the feature called `name`.
+    pub fn feature_index(&self, name: &str) -> Option<usize> {
+        self.features.iter().position(|f| f.name == name)
+    }
+
     /// Check one observation against the spec: its length, finiteness, and
     /// for discrete features an integer value inside the declared range.
     pub fn check_observation(&self, obs: &[f64]) -> Result<()> {

@@ -8,6 +8,7 @@ use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::learner::{UTree, UTreeParams};
 use crate::sarsa::{Sarsa, SarsaParams};
+use crate::shaping::{Potential, Shaped};
 use crate::store::{BiasedStore, UnbiasedStore};
 use crate::train::{train_while, Agent, EpisodeStats, TrainLog};
 use serde::{Deserialize, Serialize};
@@ -40,6 +41,11 @@ pub struct RunConfig {
     /// anyway), never for reported runs. Default: `None` (run to the end).
     #[serde(default)]
     pub stop_above_size: Option<usize>,
+    /// Potential-based reward shaping of the learner (see
+    /// [`crate::shaping`]; not serialised). Default: `None` (the task's
+    /// reward, as in the paper).
+    #[serde(skip)]
+    pub potential: Option<Potential>,
 }
 
 impl RunConfig {
@@ -56,6 +62,7 @@ impl RunConfig {
             igr_bins: 10,
             curve_every: 1000,
             stop_above_size: None,
+            potential: None,
         }
     }
     /// The threshold in effect.
@@ -157,6 +164,41 @@ fn finish<A: Agent>(log: &TrainLog, cfg: &RunConfig, env: String, agent: &A, wal
     }
 }
 
+/// Train `agent` as `cfg` says (shaped when `cfg.potential` is set), stopping
+/// early past `cfg.stop_above_size`.
+fn train_agent<E: Env + ?Sized, A: Agent>(
+    env: &mut E,
+    agent: A,
+    cfg: &RunConfig,
+    gamma: f64,
+    cb: &mut impl FnMut(usize, &EpisodeStats),
+) -> Result<(TrainLog, A)> {
+    let every = cfg.curve_every.max(1);
+    let go = |a: &dyn Agent| cfg.stop_above_size.is_none_or(|m| a.size() <= m);
+    match &cfg.potential {
+        None => {
+            let mut a = agent;
+            let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| {
+                cb(e, s);
+                go(a)
+            })?;
+            Ok((log, a))
+        }
+        Some(p) => {
+            let mut a = Shaped {
+                agent,
+                potential: p.clone(),
+                gamma,
+            };
+            let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| {
+                cb(e, s);
+                go(a)
+            })?;
+            Ok((log, a.agent))
+        }
+    }
+}
+
 /// Run `cfg` on `env`. `progress(episode, stats)` is called after every episode.
 pub fn run<E: Env + ?Sized>(
     env: &mut E,
@@ -168,7 +210,6 @@ pub fn run<E: Env + ?Sized>(
     }
     let spec = env.spec().clone();
     let t0 = Instant::now();
-    let every = cfg.curve_every.max(1);
     let mut goals_last = 0usize;
     let last_from = cfg.episodes - (cfg.episodes / 10).max(1);
     let mut cb = |ep: usize, st: &EpisodeStats| {
@@ -179,11 +220,9 @@ pub fn run<E: Env + ?Sized>(
     };
     let (mut res, trained) = match cfg.method {
         Method::Sarsa => {
-            let mut a = Sarsa::new(&spec, cfg.sarsa.clone().check()?)?;
-            let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| {
-                cb(e, s);
-                cfg.stop_above_size.is_none_or(|m| a.size() <= m)
-            })?;
+            let p = cfg.sarsa.clone().check()?;
+            let gamma = p.gamma;
+            let (log, a) = train_agent(env, Sarsa::new(&spec, p)?, cfg, gamma, &mut cb)?;
             let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
             r.table_cells = Some(a.table_cells());
             (r, Trained::Sarsa(a))
@@ -191,22 +230,17 @@ pub fn run<E: Env + ?Sized>(
         m => {
             let crit = m.criterion(cfg.tau(), cfg.igr_bins)?.expect("tree method");
             let params = cfg.utree.clone().threshold(cfg.threshold()).check()?;
+            let gamma = params.gamma;
             if m.unbiased() {
-                let mut a: UTree<AnyCriterion, UnbiasedStore> = UTree::new(&spec, params, crit)?;
-                let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| {
-                    cb(e, s);
-                    cfg.stop_above_size.is_none_or(|m| a.size() <= m)
-                })?;
+                let a: UTree<AnyCriterion, UnbiasedStore> = UTree::new(&spec, params, crit)?;
+                let (log, a) = train_agent(env, a, cfg, gamma, &mut cb)?;
                 let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
                 r.depth = a.stats().max_depth;
                 r.evaluations = a.process_stats().evaluations;
                 (r, Trained::Unbiased(a))
             } else {
-                let mut a: UTree<AnyCriterion, BiasedStore> = UTree::new(&spec, params, crit)?;
-                let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| {
-                    cb(e, s);
-                    cfg.stop_above_size.is_none_or(|m| a.size() <= m)
-                })?;
+                let a: UTree<AnyCriterion, BiasedStore> = UTree::new(&spec, params, crit)?;
+                let (log, a) = train_agent(env, a, cfg, gamma, &mut cb)?;
                 let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
                 r.depth = a.stats().max_depth;
                 r.evaluations = a.process_stats().evaluations;

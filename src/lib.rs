@@ -59,6 +59,7 @@ pub mod policy;
 pub mod rng;
 pub mod sample;
 pub mod sarsa;
+pub mod shaping;
 pub mod split;
 pub mod store;
 pub mod trace;

@@ -682,3 +682,118 @@ impl Env for PhysicsFootball {
         }
     }
 }
+
+/// A shaping potential for the physics football (see [`utree::shaping`]):
+/// `phi(s) = -(w_ball * |learner - ball| + w_goal * |ball - left goal|)`,
+/// distances in metres. It pulls the learner to the ball and the ball to
+/// the goal; being potential-based, it leaves the task's optimal policies
+/// unchanged. Reads the egocentric features when the spec has them (the
+/// ball-to-goal distance by the law of cosines), else the absolute ones.
+pub fn approach_potential(spec: &EnvSpec, w_ball: f64, w_goal: f64) -> Result<utree::shaping::Potential> {
+    let ix = |n: &str| spec.feature_index(n);
+    if let (Some(bd), Some(bb), Some(gd), Some(gb)) =
+        (ix("ball_dist"), ix("ball_bearing"), ix("goal_dist"), ix("goal_bearing"))
+    {
+        return Ok(utree::shaping::Potential::new(move |o: &[f64]| {
+            let (db, dg) = (o[bd], o[gd]);
+            let d_bg = (db * db + dg * dg - 2.0 * db * dg * (o[bb] - o[gb]).cos())
+                .max(0.0)
+                .sqrt();
+            -(w_ball * db + w_goal * d_bg)
+        }));
+    }
+    if let (Some(lx), Some(ly), Some(bx), Some(by)) = (ix("learner_x"), ix("learner_y"), ix("ball_x"), ix("ball_y")) {
+        return Ok(utree::shaping::Potential::new(move |o: &[f64]| {
+            let d_rb = (o[lx] - o[bx]).hypot(o[ly] - o[by]);
+            let d_bg = (o[bx] + HALF_LENGTH).hypot(o[by]);
+            -(w_ball * d_rb + w_goal * d_bg)
+        }));
+    }
+    Err(Error::param(
+        "potential",
+        &spec.name,
+        "needs the ball and goal features of the egocentric group or the positions of the absolute group",
+    ))
+}
+
+/// A hand-written reflex controller for the physics football: a reference
+/// for what a memoryless policy on the observation achieves, not a learner.
+///
+/// It turns toward the ball (toward the goal once the ball is held), brakes
+/// with `Grab` when close to the right bearing, drives `Forward` when aligned,
+/// grabs when the ball is in reach and kicks when aligned with the goal. With
+/// [`PhysicsConfig::odometry`] it also brakes a spin that would overshoot
+/// (a full-speed spin needs about 1.07 rad to stop).
+#[derive(Debug, Clone)]
+pub struct ReflexController {
+    held: Option<usize>,
+    ball: (usize, usize),
+    goal: (usize, usize),
+    wheels: Option<(usize, usize)>,
+    drive: DiffDrive,
+    /// Bearing tolerance for driving or kicking, rad.
+    pub tolerance: f64,
+    /// Bearing below which a spin is braked when no odometry is observed, rad.
+    pub brake: f64,
+}
+
+impl ReflexController {
+    /// A controller for a configuration; needs the egocentric group.
+    pub fn new(cfg: &PhysicsConfig) -> Result<Self> {
+        let spec = physics_spec(cfg);
+        let ix = |n: &str| {
+            spec.feature_index(n)
+                .ok_or_else(|| Error::param("obs", n, "the reflex controller needs the egocentric observation group"))
+        };
+        Ok(ReflexController {
+            held: spec.feature_index("ball_held"),
+            ball: (ix("ball_dist")?, ix("ball_bearing")?),
+            goal: (ix("goal_dist")?, ix("goal_bearing")?),
+            wheels: spec.feature_index("wheel_left").zip(spec.feature_index("wheel_right")),
+            drive: cfg.drive,
+            tolerance: 0.3,
+            brake: 0.5,
+        })
+    }
+
+    /// The action for an observation.
+    pub fn act(&self, o: &[f64]) -> usize {
+        // A held ball sits in the dribbler zone, about 0.06 m ahead.
+        let held = match self.held {
+            Some(i) => o[i] > 0.5,
+            None => o[self.ball.0] < ROBOT_HALF + DRIBBLER.1 + BALL_RADIUS && o[self.ball.1].abs() < 0.5,
+        };
+        let (d, b) = if held {
+            (o[self.goal.0], o[self.goal.1])
+        } else {
+            (o[self.ball.0], o[self.ball.1])
+        };
+        let (left, right, grab, kick, fwd) = (2, 3, 4, 5, 0);
+        if let Some((wl, wr)) = self.wheels {
+            let w = (o[wr] - o[wl]) / self.drive.track;
+            let alpha = 2.0 * self.drive.max_accel / self.drive.track;
+            let stop = w * w / (2.0 * alpha) + w.abs() * 0.05;
+            if w * b > 0.0 && stop >= b.abs() - 0.05 {
+                return grab;
+            }
+            if b.abs() > self.tolerance {
+                return if b > 0.0 { left } else { right };
+            }
+            if w.abs() > 1.0 {
+                return grab;
+            }
+        } else {
+            if b.abs() > self.brake {
+                return if b > 0.0 { left } else { right };
+            }
+            if b.abs() > self.tolerance {
+                return grab;
+            }
+        }
+        match (held, d > ROBOT_HALF + DRIBBLER.1 + BALL_RADIUS + 0.01) {
+            (true, _) => kick,
+            (false, true) => fwd,
+            (false, false) => grab,
+        }
+    }
+}

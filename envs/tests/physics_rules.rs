@@ -269,3 +269,63 @@ fn noise_perturbs_observations_deterministically() {
     assert_eq!(ta, trajectory(&mut b, 2, 200));
     assert_ne!(ta, trajectory(&mut quiet, 2, 200));
 }
+
+/// Plays `n` episodes of the reflex controller; returns (goals, own goals).
+fn reflex_goals(cfg: PhysicsConfig, n: usize) -> (usize, usize) {
+    use utree_envs::physics::ReflexController;
+    let c = ReflexController::new(&cfg).unwrap();
+    let mut env = PhysicsFootball::new(cfg).unwrap();
+    let mut rng = rng_from_seed(11);
+    let (mut goals, mut own) = (0, 0);
+    let mut obs = Vec::new();
+    for _ in 0..n {
+        obs.clear();
+        env.reset(&mut rng, &mut obs);
+        loop {
+            let a = c.act(&obs);
+            obs.clear();
+            let s = env.step(a, &mut rng, &mut obs);
+            if s.status == Status::Terminated {
+                if s.reward > 0.0 {
+                    goals += 1;
+                } else {
+                    own += 1;
+                }
+            }
+            if s.status.is_done() {
+                break;
+            }
+        }
+    }
+    (goals, own)
+}
+
+#[test]
+fn odometry_appends_the_wheel_speeds_and_a_reflex_policy_scores() {
+    let cfg = PhysicsConfig::new(Opponents::Static).odometry(true);
+    let spec = utree_envs::physics::physics_spec(&cfg);
+    assert_eq!(spec.n_features(), 18);
+    assert_eq!(spec.features[16].name, "wheel_left");
+    let mut env = PhysicsFootball::new(cfg).unwrap();
+    let mut rng = rng_from_seed(3);
+    let mut obs = Vec::new();
+    env.reset(&mut rng, &mut obs);
+    assert_eq!(&obs[16..], &[0.0, 0.0], "a fresh robot is at rest");
+    for _ in 0..3 {
+        obs.clear();
+        env.step(FORWARD, &mut rng, &mut obs);
+    }
+    // 2 m/s^2 for 0.3 s: both wheels at 0.6 m/s.
+    assert!(
+        (obs[16] - 0.6).abs() < 1e-9 && (obs[17] - 0.6).abs() < 1e-9,
+        "{:?}",
+        &obs[16..]
+    );
+    // The task can be scored by a plain memoryless policy (random play
+    // scores in about 1% of the episodes).
+    let (goals, own) = reflex_goals(PhysicsConfig::new(Opponents::Static), 40);
+    assert!(
+        goals >= 4 && goals > own,
+        "reflex controller: {goals} goals, {own} own goals in 40 episodes"
+    );
+}
