@@ -59,9 +59,10 @@ struct Args {
     /// Discount per 0.1 s control step
     #[arg(long, default_value_t = 0.95)]
     gamma: f64,
-    /// Potential-based shaping of the learners, `w_ball,w_goal` (phi = -(w_ball
-    /// * learner-ball distance + w_goal * ball-goal distance)); `off` to learn
-    /// from the task's reward alone. Reported figures are always the task's
+    /// Potential-based shaping of the learners, `w_ball,w_goal`: phi is minus
+    /// w_ball times the learner-ball distance plus w_goal times the ball-goal
+    /// distance; `off` learns from the task's reward alone. Reported figures
+    /// are always the task's
     #[arg(long, default_value = "off")]
     shaping: String,
     /// Wheel acceleration limit, m/s^2 (spec default 2.0)
@@ -467,6 +468,27 @@ fn render_episode(frames: &[Snapshot], kind: Opponents) -> String {
         py(-HALF_WIDTH)
     );
     let keys = |f: &dyn Fn(&Snapshot) -> String| frames.iter().map(f).collect::<Vec<_>>().join(";");
+    // Trails, so that a still picture (a viewer without SMIL) shows the episode.
+    let trail = |f: &dyn Fn(&Snapshot) -> (f64, f64)| {
+        frames
+            .iter()
+            .map(|fr| {
+                let (x, y) = f(fr);
+                format!("{:.1},{:.1}", px(x), py(y))
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let _ = writeln!(
+        s,
+        r##"<polyline points="{}" fill="none" stroke="#90caf9" stroke-width="2" opacity="0.8"/>"##,
+        trail(&|f: &Snapshot| (f.robots[0].0, f.robots[0].1))
+    );
+    let _ = writeln!(
+        s,
+        r##"<polyline points="{}" fill="none" stroke="orange" stroke-width="2" stroke-dasharray="6 4" opacity="0.9"/>"##,
+        trail(&|f: &Snapshot| f.ball)
+    );
     let side = 2.0 * ROBOT_HALF * scale;
     for (i, col) in [(0usize, "#1565c0"), (1, "#c62828"), (2, "#c62828")] {
         let tr = keys(&|f: &Snapshot| {
@@ -474,9 +496,13 @@ fn render_episode(frames: &[Snapshot], kind: Opponents) -> String {
             format!("{:.1},{:.1}", px(x), py(y))
         });
         let rot = keys(&|f: &Snapshot| format!("{:.1}", -f.robots[i].2.to_degrees()));
+        let (x0, y0, h0) = frames.last().map(|f| f.robots[i]).unwrap_or_default();
         let _ = writeln!(
             s,
-            r##"<g><animateTransform attributeName="transform" type="translate" values="{tr}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/><g><animateTransform attributeName="transform" type="rotate" values="{rot}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/><rect x="{:.1}" y="{:.1}" width="{side:.1}" height="{side:.1}" fill="{col}" stroke="black"/><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="white"/></g></g>"##,
+            r##"<g transform="translate({:.1},{:.1})"><animateTransform attributeName="transform" type="translate" values="{tr}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/><g transform="rotate({:.1})"><animateTransform attributeName="transform" type="rotate" values="{rot}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/><rect x="{:.1}" y="{:.1}" width="{side:.1}" height="{side:.1}" fill="{col}" stroke="black"/><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="white"/></g></g>"##,
+            px(x0),
+            py(y0),
+            -h0.to_degrees(),
             -side / 2.0,
             -side / 2.0,
             side / 2.0 - 4.0,
@@ -489,12 +515,14 @@ fn render_episode(frames: &[Snapshot], kind: Opponents) -> String {
     let by = keys(&|f: &Snapshot| format!("{:.1}", py(f.ball.1)));
     let _ = writeln!(
         s,
-        r##"<circle r="{:.1}" fill="orange" stroke="black"><animate attributeName="cx" values="{bx}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/><animate attributeName="cy" values="{by}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/></circle>"##,
+        r##"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="orange" stroke="black"><animate attributeName="cx" values="{bx}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/><animate attributeName="cy" values="{by}" dur="{dur:.1}s" repeatCount="indefinite" calcMode="discrete"/></circle>"##,
+        frames.last().map(|f| px(f.ball.0)).unwrap_or(0.0),
+        frames.last().map(|f| py(f.ball.1)).unwrap_or(0.0),
         BALL_RADIUS * scale * 1.3
     );
     let _ = writeln!(
         s,
-        r##"<text x="10" y="{:.0}" fill="white" font-family="sans-serif" font-size="16">greedy episode vs {kind} opponents: {} control steps (0.1 s each); learner blue, target goal yellow</text>"##,
+        r##"<text x="10" y="{:.0}" fill="white" font-family="sans-serif" font-size="16">greedy episode vs {kind} opponents: {} steps of 0.1 s; learner blue, ball orange (trails), target goal yellow</text>"##,
         h + 22.0,
         frames.len() - 1
     );

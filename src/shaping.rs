@@ -15,9 +15,12 @@ use crate::train::Agent;
 use std::fmt;
 use std::sync::Arc;
 
-/// A potential `phi(observation)` (shareable across threads).
+/// A function of the observation, shareable across threads.
+pub type ObsFn = dyn Fn(&[f64]) -> f64 + Send + Sync;
+
+/// A potential `phi(observation)`.
 #[derive(Clone)]
-pub struct Potential(pub Arc<dyn Fn(&[f64]) -> f64 + Send + Sync>);
+pub struct Potential(pub Arc<ObsFn>);
 
 impl Potential {
     /// Wrap a function of the observation.
