@@ -284,10 +284,19 @@ fn build_world(cfg: &PhysicsConfig) -> (World, Handles) {
             &mut bodies,
         );
     }
-    let robot = |x: f64, y: f64, locked: bool, bodies: &mut RigidBodySet, colliders: &mut ColliderSet| {
+    #[derive(PartialEq)]
+    enum Lock {
+        Free,
+        Rotation,
+        All,
+    }
+    let robot = |x: f64, y: f64, lock: Lock, bodies: &mut RigidBodySet, colliders: &mut ColliderSet| {
         let mut b = RigidBodyBuilder::dynamic().translation(v2(x, y)).can_sleep(false);
-        if locked {
-            b = b.lock_rotations();
+        match lock {
+            Lock::Free => {}
+            Lock::Rotation => b = b.lock_rotations(),
+            // Static opponents never move, not even when pushed.
+            Lock::All => b = b.lock_rotations().lock_translations(),
         }
         let h = bodies.insert(b);
         let c = colliders.insert_with_parent(
@@ -299,10 +308,14 @@ fn build_world(cfg: &PhysicsConfig) -> (World, Handles) {
         );
         (h, c)
     };
-    let (learner, lc) = robot(0.3, 0.0, false, &mut bodies, &mut colliders);
-    let locked = cfg.opponents == Opponents::Offender;
-    let (o1, o1c) = robot(cfg.homes[0].0, cfg.homes[0].1, locked, &mut bodies, &mut colliders);
-    let (o2, o2c) = robot(cfg.homes[1].0, cfg.homes[1].1, locked, &mut bodies, &mut colliders);
+    let (learner, lc) = robot(0.3, 0.0, Lock::Free, &mut bodies, &mut colliders);
+    let lock = || match cfg.opponents {
+        Opponents::Static => Lock::All,
+        Opponents::Offender => Lock::Rotation,
+        Opponents::Midfielder => Lock::Free,
+    };
+    let (o1, o1c) = robot(cfg.homes[0].0, cfg.homes[0].1, lock(), &mut bodies, &mut colliders);
+    let (o2, o2c) = robot(cfg.homes[1].0, cfg.homes[1].1, lock(), &mut bodies, &mut colliders);
     let ball = bodies.insert(
         RigidBodyBuilder::dynamic()
             .translation(v2(0.0, 0.3))
@@ -488,6 +501,9 @@ impl PhysicsFootball {
         );
         self.wheels[i] = self.cfg.drive.step_toward(self.wheels[i], target, dt);
         let b = &mut self.world.bodies[self.h.robots[i]];
+        if b.locked_axes().contains(LockedAxes::TRANSLATION_LOCKED) {
+            return;
+        }
         let th = b.rotation().angle() as f64;
         let (vx, vy, w) = self.cfg.drive.world_velocity(th, self.wheels[i]);
         // The body never slides sideways; contacts are left to the physics.

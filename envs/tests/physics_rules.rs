@@ -329,3 +329,18 @@ fn odometry_appends_the_wheel_speeds_and_a_reflex_policy_scores() {
         "reflex controller: {goals} goals, {own} own goals in 40 episodes"
     );
 }
+
+#[test]
+fn static_opponents_do_not_move_even_when_pushed() {
+    let (mut env, mut rng, _) = fresh(Opponents::Static);
+    // Face O1 (home (-0.214, -0.26)) from 0.15 m to its right and push.
+    env.place((-0.064, -0.26, std::f64::consts::PI), (0.5, 0.5));
+    let home = env.snapshot().robots[1];
+    for _ in 0..30 {
+        step(&mut env, FORWARD, &mut rng);
+    }
+    let s = env.snapshot();
+    assert_eq!((s.robots[1].0, s.robots[1].1), (home.0, home.1), "a static opponent moved");
+    // The learner was stopped by it.
+    assert!(s.robots[0].0 > -0.214 + 2.0 * ROBOT_HALF - 0.01, "{:?}", s.robots[0]);
+}
