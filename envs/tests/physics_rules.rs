@@ -340,7 +340,11 @@ fn static_opponents_do_not_move_even_when_pushed() {
         step(&mut env, FORWARD, &mut rng);
     }
     let s = env.snapshot();
-    assert_eq!((s.robots[1].0, s.robots[1].1), (home.0, home.1), "a static opponent moved");
+    assert_eq!(
+        (s.robots[1].0, s.robots[1].1),
+        (home.0, home.1),
+        "a static opponent moved"
+    );
     // The learner was stopped by it.
     assert!(s.robots[0].0 > -0.214 + 2.0 * ROBOT_HALF - 0.01, "{:?}", s.robots[0]);
 }
