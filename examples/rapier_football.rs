@@ -373,30 +373,8 @@ fn play_reflex(
     episodes: usize,
     seed: u64,
 ) -> Result<(f64, f64, f64), Box<dyn std::error::Error>> {
-    let mut env = PhysicsFootball::new(cfg)?;
     let mut rng = rng_from_seed(derive_seed(seed, "reflex"));
-    let (mut goals, mut own, mut steps) = (0usize, 0usize, 0usize);
-    let mut obs = Vec::new();
-    for _ in 0..episodes {
-        obs.clear();
-        env.reset(&mut rng, &mut obs);
-        loop {
-            let a = c.act(&obs);
-            obs.clear();
-            let st = env.step(a, &mut rng, &mut obs);
-            steps += 1;
-            if st.status.is_done() {
-                if st.status == Status::Terminated {
-                    if st.reward > 0.0 {
-                        goals += 1;
-                    } else {
-                        own += 1;
-                    }
-                }
-                break;
-            }
-        }
-    }
+    let (goals, own, steps) = c.play(cfg, episodes, &mut rng)?;
     let n = episodes as f64;
     Ok((goals as f64 / n, own as f64 / n, steps as f64 / n))
 }

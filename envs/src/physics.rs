@@ -772,6 +772,35 @@ impl ReflexController {
         })
     }
 
+    /// Play `episodes` episodes of `cfg` with this controller: returns the
+    /// goals, the own goals and the control steps taken.
+    pub fn play(&self, cfg: PhysicsConfig, episodes: usize, rng: &mut Rng) -> Result<(usize, usize, usize)> {
+        let mut env = PhysicsFootball::new(cfg)?;
+        let (mut goals, mut own, mut steps) = (0, 0, 0);
+        let mut obs = Vec::new();
+        for _ in 0..episodes {
+            obs.clear();
+            env.reset(rng, &mut obs);
+            loop {
+                let a = self.act(&obs);
+                obs.clear();
+                let st = env.step(a, rng, &mut obs);
+                steps += 1;
+                if st.status == Status::Terminated {
+                    if st.reward > 0.0 {
+                        goals += 1;
+                    } else {
+                        own += 1;
+                    }
+                }
+                if st.status.is_done() {
+                    break;
+                }
+            }
+        }
+        Ok((goals, own, steps))
+    }
+
     /// The action for an observation.
     pub fn act(&self, o: &[f64]) -> usize {
         // A held ball sits in the dribbler zone, about 0.06 m ahead.

@@ -272,31 +272,8 @@ fn noise_perturbs_observations_deterministically() {
 
 /// Plays `n` episodes of the reflex controller; returns (goals, own goals).
 fn reflex_goals(cfg: PhysicsConfig, n: usize) -> (usize, usize) {
-    use utree_envs::physics::ReflexController;
-    let c = ReflexController::new(&cfg).unwrap();
-    let mut env = PhysicsFootball::new(cfg).unwrap();
-    let mut rng = rng_from_seed(11);
-    let (mut goals, mut own) = (0, 0);
-    let mut obs = Vec::new();
-    for _ in 0..n {
-        obs.clear();
-        env.reset(&mut rng, &mut obs);
-        loop {
-            let a = c.act(&obs);
-            obs.clear();
-            let s = env.step(a, &mut rng, &mut obs);
-            if s.status == Status::Terminated {
-                if s.reward > 0.0 {
-                    goals += 1;
-                } else {
-                    own += 1;
-                }
-            }
-            if s.status.is_done() {
-                break;
-            }
-        }
-    }
+    let c = utree_envs::physics::ReflexController::new(&cfg).unwrap();
+    let (goals, own, _) = c.play(cfg, n, &mut rng_from_seed(11)).unwrap();
     (goals, own)
 }
 
