@@ -947,6 +947,8 @@ fn figure3(records: &[Record], path: &Path) -> Result<(), Box<dyn std::error::Er
         .fold(f64::INFINITY, f64::min)
         .max(1.0)
         * 0.9;
+    // Start at a power of ten: the log axis labels only whole decades.
+    let ymin = 10f64.powf(ymin.log10().floor());
     let colors = [&BLACK, &RED, &MAGENTA, &BLUE, &CYAN, &GREEN, &RGBColor(230, 140, 0)];
     let mut c = ChartBuilder::on(&left)
         .caption(format!("moves per episode ({kind})"), ("sans-serif", 20))
@@ -957,6 +959,8 @@ fn figure3(records: &[Record], path: &Path) -> Result<(), Box<dyn std::error::Er
     c.configure_mesh()
         .x_desc("episodes (x1000)")
         .y_desc("moves (mean per 1000 episodes)")
+        .y_labels(30)
+        .y_label_formatter(&|v| format!("{v:.0}"))
         .draw()?;
     for (m, mc, _) in &series {
         let col = colors[Method::ALL.iter().position(|x| x == m).unwrap_or(0) % colors.len()];
@@ -980,8 +984,12 @@ fn figure3(records: &[Record], path: &Path) -> Result<(), Box<dyn std::error::Er
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(60)
-        .build_cartesian_2d(0f64..xmax, 0f64..lmax)?;
-    c.configure_mesh().x_desc("episodes (x1000)").y_desc("leaves").draw()?;
+        .build_cartesian_2d(0f64..xmax, (1f64..lmax).log_scale())?;
+    c.configure_mesh()
+        .x_desc("episodes (x1000)")
+        .y_desc("leaves (log scale)")
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .draw()?;
     for (m, _, lc) in &tree {
         let col = colors[Method::ALL.iter().position(|x| x == m).unwrap_or(0) % colors.len()];
         c.draw_series(LineSeries::new(
