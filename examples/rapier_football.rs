@@ -514,68 +514,63 @@ fn curves(outcomes: &[Outcome], path: &Path) -> Result<(), Box<dyn std::error::E
     let root = SVGBackend::new(path, (1100, 420)).into_drawing_area();
     root.fill(&WHITE)?;
     let (left, right) = root.split_horizontally(550);
-    let colors = [&BLACK, &RED, &MAGENTA, &BLUE, &CYAN, &GREEN, &RGBColor(230, 140, 0)];
     let every = outcomes.first().map(|o| o.res.curve_every).unwrap_or(1) as f64;
     let n = outcomes.iter().map(|o| o.res.moves_curve.len()).max().unwrap_or(1) as f64;
-    let mut c = ChartBuilder::on(&left)
-        .caption("control steps per episode", ("sans-serif", 20))
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0f64..n * every, 0f64..620f64)?;
-    c.configure_mesh()
-        .x_desc("episode")
-        .y_desc("steps (block mean)")
-        .draw()?;
-    for o in outcomes {
-        let col = colors[Method::ALL.iter().position(|x| *x == o.method).unwrap_or(0) % colors.len()];
-        c.draw_series(LineSeries::new(
-            o.res
-                .moves_curve
-                .iter()
-                .enumerate()
-                .map(|(i, &y)| ((i + 1) as f64 * every, y)),
-            col,
-        ))?
-        .label(o.method.name().to_uppercase())
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
-    }
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    let mut c = ChartBuilder::on(&right)
-        .caption("leaves (trees) over episodes", ("sans-serif", 20))
+    let along = |ys: Vec<f64>| -> Vec<(f64, f64)> {
+        ys.into_iter()
+            .enumerate()
+            .map(|(i, y)| ((i + 1) as f64 * every, y))
+            .collect()
+    };
+    let steps: Vec<_> = outcomes
+        .iter()
+        .map(|o| (o.method, along(o.res.moves_curve.clone())))
+        .collect();
+    let leaves: Vec<_> = outcomes
+        .iter()
+        .filter(|o| o.method != Method::Sarsa)
+        .map(|o| (o.method, along(o.res.leaves_curve.iter().map(|&l| l as f64).collect())))
+        .collect();
+    let lmax = leaves.iter().flat_map(|l| l.1.iter().map(|p| p.1)).fold(10.0, f64::max) * 1.1;
+    let x = n * every;
+    line_panel(
+        &left,
+        "control steps per episode",
+        "steps (block mean)",
+        (x, 620.0),
+        &steps,
+    )?;
+    line_panel(&right, "leaves (trees) over episodes", "leaves", (x, lmax), &leaves)?;
+    root.present()?;
+    Ok(())
+}
+
+/// One panel of lines, one per method, on linear axes from 0 to `max`.
+fn line_panel(
+    area: &plotters::drawing::DrawingArea<plotters::prelude::SVGBackend, plotters::coord::Shift>,
+    caption: &str,
+    y_desc: &str,
+    max: (f64, f64),
+    lines: &[(Method, Vec<(f64, f64)>)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    use plotters::prelude::*;
+    let colors = [&BLACK, &RED, &MAGENTA, &BLUE, &CYAN, &GREEN, &RGBColor(230, 140, 0)];
+    let mut c = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 20))
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(60)
-        .build_cartesian_2d(
-            0f64..n * every,
-            0f64..outcomes
-                .iter()
-                .filter(|o| o.method != Method::Sarsa)
-                .flat_map(|o| o.res.leaves_curve.iter().map(|&l| l as f64))
-                .fold(10.0, f64::max)
-                * 1.1,
-        )?;
-    c.configure_mesh().x_desc("episode").y_desc("leaves").draw()?;
-    for o in outcomes.iter().filter(|o| o.method != Method::Sarsa) {
-        let col = colors[Method::ALL.iter().position(|x| *x == o.method).unwrap_or(0) % colors.len()];
-        c.draw_series(LineSeries::new(
-            o.res
-                .leaves_curve
-                .iter()
-                .enumerate()
-                .map(|(i, &y)| ((i + 1) as f64 * every, y as f64)),
-            col,
-        ))?
-        .label(o.method.name().to_uppercase())
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+        .build_cartesian_2d(0f64..max.0, 0f64..max.1)?;
+    c.configure_mesh().x_desc("episode").y_desc(y_desc).draw()?;
+    for (m, pts) in lines {
+        let col = colors[Method::ALL.iter().position(|x| x == m).unwrap_or(0) % colors.len()];
+        c.draw_series(LineSeries::new(pts.iter().copied(), col))?
+            .label(m.name().to_uppercase())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
     }
     c.configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()?;
-    root.present()?;
     Ok(())
 }

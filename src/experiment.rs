@@ -173,16 +173,21 @@ fn train_agent<E: Env + ?Sized, A: Agent>(
     gamma: f64,
     cb: &mut impl FnMut(usize, &EpisodeStats),
 ) -> Result<(TrainLog, A)> {
-    let every = cfg.curve_every.max(1);
-    let go = |a: &dyn Agent| cfg.stop_above_size.is_none_or(|m| a.size() <= m);
+    fn go<E: Env + ?Sized, A: Agent>(
+        env: &mut E,
+        a: &mut A,
+        cfg: &RunConfig,
+        cb: &mut impl FnMut(usize, &EpisodeStats),
+    ) -> Result<TrainLog> {
+        train_while(env, a, cfg.episodes, cfg.seed, cfg.curve_every.max(1), |e, s, a| {
+            cb(e, s);
+            cfg.stop_above_size.is_none_or(|m| a.size() <= m)
+        })
+    }
     match &cfg.potential {
         None => {
             let mut a = agent;
-            let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| {
-                cb(e, s);
-                go(a)
-            })?;
-            Ok((log, a))
+            Ok((go(env, &mut a, cfg, cb)?, a))
         }
         Some(p) => {
             let mut a = Shaped {
@@ -190,11 +195,7 @@ fn train_agent<E: Env + ?Sized, A: Agent>(
                 potential: p.clone(),
                 gamma,
             };
-            let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| {
-                cb(e, s);
-                go(a)
-            })?;
-            Ok((log, a.agent))
+            Ok((go(env, &mut a, cfg, cb)?, a.agent))
         }
     }
 }

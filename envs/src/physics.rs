@@ -284,7 +284,7 @@ fn build_world(cfg: &PhysicsConfig) -> (World, Handles) {
             &mut bodies,
         );
     }
-    #[derive(PartialEq)]
+    #[derive(Clone, Copy)]
     enum Lock {
         Free,
         Rotation,
@@ -309,13 +309,13 @@ fn build_world(cfg: &PhysicsConfig) -> (World, Handles) {
         (h, c)
     };
     let (learner, lc) = robot(0.3, 0.0, Lock::Free, &mut bodies, &mut colliders);
-    let lock = || match cfg.opponents {
+    let lock = match cfg.opponents {
         Opponents::Static => Lock::All,
         Opponents::Offender => Lock::Rotation,
         Opponents::Midfielder => Lock::Free,
     };
-    let (o1, o1c) = robot(cfg.homes[0].0, cfg.homes[0].1, lock(), &mut bodies, &mut colliders);
-    let (o2, o2c) = robot(cfg.homes[1].0, cfg.homes[1].1, lock(), &mut bodies, &mut colliders);
+    let (o1, o1c) = robot(cfg.homes[0].0, cfg.homes[0].1, lock, &mut bodies, &mut colliders);
+    let (o2, o2c) = robot(cfg.homes[1].0, cfg.homes[1].1, lock, &mut bodies, &mut colliders);
     let ball = bodies.insert(
         RigidBodyBuilder::dynamic()
             .translation(v2(0.0, 0.3))
@@ -776,25 +776,16 @@ impl ReflexController {
     /// goals, the own goals and the control steps taken.
     pub fn play(&self, cfg: PhysicsConfig, episodes: usize, rng: &mut Rng) -> Result<(usize, usize, usize)> {
         let mut env = PhysicsFootball::new(cfg)?;
+        let mut buf = utree::train::Buffers::default();
         let (mut goals, mut own, mut steps) = (0, 0, 0);
-        let mut obs = Vec::new();
         for _ in 0..episodes {
-            obs.clear();
-            env.reset(rng, &mut obs);
-            loop {
-                let a = self.act(&obs);
-                obs.clear();
-                let st = env.step(a, rng, &mut obs);
-                steps += 1;
-                if st.status == Status::Terminated {
-                    if st.reward > 0.0 {
-                        goals += 1;
-                    } else {
-                        own += 1;
-                    }
-                }
-                if st.status.is_done() {
-                    break;
+            let st = utree::train::run_greedy_episode(&mut env, self, rng, &mut buf, u32::MAX)?;
+            steps += st.moves as usize;
+            if st.status == Status::Terminated {
+                if st.last_reward > 0.0 {
+                    goals += 1;
+                } else {
+                    own += 1;
                 }
             }
         }
@@ -840,5 +831,28 @@ impl ReflexController {
             (false, true) => fwd,
             (false, false) => grab,
         }
+    }
+}
+
+/// The controller as an [`Agent`](utree::train::Agent) that acts and never
+/// learns, so the training and evaluation loops can run it.
+impl utree::train::Agent for ReflexController {
+    fn begin_episode(&mut self, obs: &[f64], _rng: &mut Rng) -> usize {
+        self.act(obs)
+    }
+    fn observe(&mut self, _obs: &[f64], _action: usize, _step: Step, next_obs: &[f64], _rng: &mut Rng) -> usize {
+        self.act(next_obs)
+    }
+    fn end_episode(&mut self, _rng: &mut Rng) -> Result<()> {
+        Ok(())
+    }
+    fn greedy_action(&self, obs: &[f64]) -> usize {
+        self.act(obs)
+    }
+    fn size(&self) -> usize {
+        0
+    }
+    fn epsilon(&self) -> f64 {
+        0.0
     }
 }

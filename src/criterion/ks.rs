@@ -26,7 +26,7 @@ struct State {
     offset: Vec<u32>,
     total: Vec<u32>,
     left: Vec<u32>,
-    /// Start of each action's bucket in `scratch`.
+    /// Bucket bounds of the actions in `scratch` (see `init`).
     cursor: Vec<u32>,
     scratch: Vec<(f64, u32)>,
 }
@@ -110,6 +110,8 @@ impl Criterion for Ks {
         st.total.clear();
         st.offset.push(0);
         // Bucket the samples by action (one pass), then rank each bucket.
+        // `cursor[a]` starts as bucket a's first slot and, as its write head,
+        // ends as bucket a + 1's first slot.
         st.cursor.clear();
         st.cursor.resize(n_actions + 1, 0);
         for &a in actions {
@@ -120,16 +122,14 @@ impl Criterion for Ks {
         }
         st.scratch.clear();
         st.scratch.resize(actions.len(), (0.0, 0));
-        {
-            let mut next = st.cursor.clone();
-            for (j, (&a, &v)) in actions.iter().zip(values).enumerate() {
-                let c = &mut next[a as usize];
-                st.scratch[*c as usize] = (v, j as u32);
-                *c += 1;
-            }
+        for (j, (&a, &v)) in actions.iter().zip(values).enumerate() {
+            let c = &mut st.cursor[a as usize];
+            st.scratch[*c as usize] = (v, j as u32);
+            *c += 1;
         }
         for a in 0..n_actions {
-            let bucket = &mut st.scratch[st.cursor[a] as usize..st.cursor[a + 1] as usize];
+            let start = if a == 0 { 0 } else { st.cursor[a - 1] as usize };
+            let bucket = &mut st.scratch[start..st.cursor[a] as usize];
             bucket.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             let base = *st.offset.last().unwrap();
             let mut rank = 0u32;
