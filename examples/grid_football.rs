@@ -39,6 +39,10 @@ struct Args {
     /// Trace decay of SARSA(lambda) (default 0: the paper's one-step SARSA)
     #[arg(long, default_value_t = 0.0)]
     lambda: f64,
+    /// Re-evaluate a full leaf only after this many new samples (default 1:
+    /// the spec's rule)
+    #[arg(long, default_value_t = 1)]
+    reevaluate_after: u32,
     /// Write the learned tree as Graphviz DOT to this file
     #[arg(long)]
     dot: Option<std::path::PathBuf>,
@@ -69,6 +73,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         cfg.utree.min_leaf_samples = n;
     }
     cfg.utree.lambda = args.lambda;
+    cfg.utree.reevaluate_after = args.reevaluate_after;
     cfg.sarsa.lambda = args.lambda;
     let pb = if args.quiet {
         ProgressBar::hidden()

@@ -94,6 +94,11 @@ struct Args {
     /// now replace theirs
     #[arg(long)]
     tuned: Option<PathBuf>,
+    /// Re-evaluation policy of the tree methods: evaluate a full leaf only
+    /// after this many new samples since its last evaluation (default 1:
+    /// the spec's rule, every processing phase after a new sample)
+    #[arg(long, default_value_t = 1)]
+    reevaluate_after: u32,
     /// No progress bar
     #[arg(long)]
     quiet: bool,
@@ -123,6 +128,13 @@ struct Record {
     /// Stopped early by --tune-stop-leaves (tuning only).
     #[serde(default)]
     stopped: bool,
+    /// Re-evaluation policy (`--reevaluate-after`; 1 = the spec's rule).
+    #[serde(default = "one")]
+    reevaluate_after: u32,
+}
+
+fn one() -> u32 {
+    1
 }
 
 impl Record {
@@ -146,8 +158,53 @@ impl Record {
             leaves_curve: res.leaves_curve,
             greedy_moves: None,
             stopped: res.stopped,
+            reevaluate_after: 1,
         }
     }
+}
+
+/// Rough relative cost of one run (seconds per run in the committed
+/// 30-run reproduction, spec re-evaluation rule), used only to schedule the
+/// longest runs first so that no core idles through a long tail.
+fn expected_cost(method: Method, kind: Opponents) -> f64 {
+    use Method::*;
+    let m = match method {
+        Sarsa => 1.0,
+        Ks | Smgr | Sands => 5.0,
+        Uks | Igr | Uigr => 15.0,
+    };
+    let k = match kind {
+        Opponents::Static => 1.0,
+        Opponents::Offender => 2.0,
+        Opponents::Midfielder if method == Sarsa => 18.0,
+        Opponents::Midfielder => 4.0,
+    };
+    m * k
+}
+
+/// Run `f` on every job on the rayon pool, longest expected job first (each
+/// worker takes the next job from a shared queue). Results come back in the
+/// jobs' order; they do not depend on the schedule (every run has its own
+/// seed).
+fn longest_first<J: Sync, R: Send>(jobs: &[J], cost: impl Fn(&J) -> f64, f: impl Fn(&J) -> R + Sync) -> Vec<R> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by(|&a, &b| cost(&jobs[b]).total_cmp(&cost(&jobs[a])).then(a.cmp(&b)));
+    let next = AtomicUsize::new(0);
+    let out: Vec<std::sync::Mutex<Option<R>>> = jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    (0..rayon::current_num_threads()).into_par_iter().for_each(|_| loop {
+        let i = next.fetch_add(1, Ordering::Relaxed);
+        let Some(&j) = order.get(i) else { break };
+        let r = f(&jobs[j]);
+        *out[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+    });
+    out.into_iter()
+        .map(|m| {
+            m.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .expect("every job ran")
+        })
+        .collect()
 }
 
 /// The paper's figures (tables 1-3), for comparison only.
@@ -385,15 +442,17 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 .open(&partial_path)
                 .map_err(|e| format!("cannot write {}: {e}", partial_path.display()))?,
         );
-        let mut records: Vec<Record> = jobs
-            .par_iter()
-            .map(|&(method, kind, r)| -> Result<Record, String> {
+        let mut records: Vec<Record> = longest_first(
+            &jobs,
+            |&(m, k, _)| expected_cost(m, k),
+            |&(method, kind, r)| -> Result<Record, String> {
                 let seed = derive_seed(args.seed, &format!("{method}/{kind}/{r}"));
                 let mut env = GridFootball::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
                 let mut cfg = RunConfig::new(method, args.episodes, seed);
                 let chosen = tuned.get(&kind).and_then(|t| t.get(&method));
                 cfg.threshold = thresholds.get(&method).copied().or(chosen.map(|c| c.0));
                 cfg.tau = taus.get(&method).copied().or(chosen.and_then(|c| c.1));
+                cfg.utree.reevaluate_after = args.reevaluate_after;
                 let (res, trained) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
                 let greedy_moves = match mdps.get(&kind) {
                     Some(mdp) if r < args.greedy_eval => {
@@ -411,6 +470,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 pb.inc(1);
                 pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
                 let mut rec = Record::new(method, kind, r, seed, res);
+                rec.reevaluate_after = args.reevaluate_after;
                 rec.leaves = leaves;
                 rec.greedy_moves = greedy_moves;
                 use std::io::Write as _;
@@ -421,8 +481,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                     .write_all(line.as_bytes())
                     .map_err(|e| e.to_string())?;
                 Ok(rec)
-            })
-            .collect::<Result<_, _>>()?;
+            },
+        )
+        .into_iter()
+        .collect::<Result<_, _>>()?;
         pb.finish_and_clear();
         records.extend(done);
         records.sort_by_key(|r| (r.opponents, r.method, r.run));
@@ -533,10 +595,12 @@ fn tune(
             cfg.threshold = Some(t);
             cfg.tau = tau;
             cfg.stop_above_size = (args.tune_stop_leaves > 0).then_some(args.tune_stop_leaves);
+            cfg.utree.reevaluate_after = args.reevaluate_after;
             let (res, _) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
             pb.inc(1);
             pb.set_message(format!("{method} {t} vs {kind}: {:.2}", res.moves_last));
             let mut rec = Record::new(method, kind, r, seed, res);
+            rec.reevaluate_after = args.reevaluate_after;
             rec.moves_curve.clear();
             rec.leaves_curve.clear();
             Ok(rec)

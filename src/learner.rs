@@ -23,7 +23,9 @@ use serde::{Deserialize, Serialize};
 /// `capacity = 360` samples per leaf, `min_leaf_samples = 240`,
 /// `min_side = 3`, `threshold = 0.01` (SANDS' tuned value; set it per
 /// criterion), children copy the parent's Q, a processing phase after every
-/// episode, no cap on thresholds or leaves, one-step SARSA (`lambda = 0`).
+/// episode that re-evaluates every leaf with a new sample
+/// (`reevaluate_after = 1`), no cap on thresholds or leaves, one-step SARSA
+/// (`lambda = 0`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UTreeParams {
     /// Learning rate, in `(0, 1]`.
@@ -51,6 +53,17 @@ pub struct UTreeParams {
     /// [`crate::trace`].
     #[serde(default)]
     pub lambda: f64,
+    /// Re-evaluation policy: a leaf is evaluated once it holds at least
+    /// `min_leaf_samples` and has received at least this many samples since
+    /// its last evaluation. 1 (the **default**) is the spec's rule: every
+    /// processing phase after a new sample. Larger values skip evaluations
+    /// of full leaves that gained only a few samples (**not in the paper**).
+    #[serde(default = "one")]
+    pub reevaluate_after: u32,
+}
+
+fn one() -> u32 {
+    1
 }
 
 impl Default for UTreeParams {
@@ -67,6 +80,7 @@ impl Default for UTreeParams {
             process_every: 1,
             max_leaves: None,
             lambda: 0.0,
+            reevaluate_after: 1,
         }
     }
 }
@@ -131,6 +145,12 @@ impl UTreeParams {
         self.lambda = lambda;
         self
     }
+    /// Set the re-evaluation policy (new samples between two evaluations of
+    /// a leaf; 1 = the spec's rule).
+    pub fn reevaluate_after(mut self, n: u32) -> Self {
+        self.reevaluate_after = n;
+        self
+    }
     /// Validate.
     pub fn check(self) -> Result<Checked<Self>> {
         check_td(self.alpha, self.gamma)?;
@@ -169,6 +189,13 @@ impl UTreeParams {
         }
         if self.split.max_thresholds == Some(0) {
             return Err(Error::param("max_thresholds", 0, "use None for no cap, or at least 1"));
+        }
+        if self.reevaluate_after == 0 {
+            return Err(Error::param(
+                "reevaluate_after",
+                0,
+                "a leaf needs at least 1 new sample to be re-evaluated (default 1)",
+            ));
         }
         if self.process_every == 0 {
             return Err(Error::param(
@@ -295,13 +322,13 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         let mut splits = 0;
         for &leaf in &pending {
             self.queued[leaf as usize] = false;
-            // A leaf below min_leaf_samples stays dirty and is queued again
-            // by its next sample.
+            // A leaf below min_leaf_samples or with too few fresh samples
+            // keeps its count and is queued again by its next sample.
             let l = self.tree.leaf(leaf);
-            if !l.dirty || l.samples.len() < self.params.min_leaf_samples {
+            if l.fresh < self.params.reevaluate_after || l.samples.len() < self.params.min_leaf_samples {
                 continue;
             }
-            self.tree.clear_dirty(leaf);
+            self.tree.mark_evaluated(leaf);
             let best = self.evaluate_leaf(leaf);
             if let Some(c) = best {
                 let room = self.params.max_leaves.is_none_or(|m| self.tree.n_leaves() < m);
@@ -350,8 +377,9 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     }
 }
 
-/// Version of the saved layout (3: compact sample blocks).
-const FORMAT: u32 = 3;
+/// Version of the saved layout (3: compact sample blocks; 4: fresh-sample
+/// counts per leaf).
+const FORMAT: u32 = 4;
 
 #[derive(Serialize, Deserialize)]
 struct Saved<T> {

@@ -341,3 +341,58 @@ impl Agent for Sarsa {
         self.eps
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::Feature;
+    use crate::rng::rng_from_seed;
+
+    fn spec(n_actions: usize) -> EnvSpec {
+        EnvSpec {
+            name: "t".into(),
+            features: vec![Feature::discrete("x", 0, 4), Feature::discrete("y", 0, 2)],
+            actions: (0..n_actions).map(|a| format!("a{a}")).collect(),
+        }
+    }
+
+    /// The same updates give the same Q-values in the dense and the sparse
+    /// table, bit for bit, whatever the number of actions.
+    #[test]
+    fn dense_and_sparse_tables_agree() {
+        for n_actions in [1, 6, 8, 9, 13] {
+            let spec = spec(n_actions);
+            let dense = SarsaParams::new().check().unwrap();
+            let mut sparse = SarsaParams::new();
+            sparse.dense_limit = 0;
+            let sparse = sparse.check().unwrap();
+            let mut agents = [Sarsa::new(&spec, dense).unwrap(), Sarsa::new(&spec, sparse).unwrap()];
+            assert!(matches!(agents[0].table, Table::Dense { .. }));
+            assert!(matches!(agents[1].table, Table::Sparse { .. }));
+            for agent in &mut agents {
+                let mut rng = rng_from_seed(5);
+                let mut obs = vec![0.0, 0.0];
+                let mut a = agent.begin_episode(&obs, &mut rng);
+                for t in 0..2000u32 {
+                    let next = vec![(t * 7 % 5) as f64, (t * 3 % 3) as f64];
+                    let step = if t % 97 == 96 {
+                        Step::terminated(1.0 + (a % 3) as f64)
+                    } else {
+                        Step::running(-0.01 * (a + 1) as f64)
+                    };
+                    a = agent.observe(&obs, a, step, &next, &mut rng);
+                    obs = next;
+                }
+            }
+            for x in 0..5 {
+                for y in 0..3 {
+                    let o = [x as f64, y as f64];
+                    let (d, s) = (agents[0].q_values(&o), agents[1].q_values(&o));
+                    assert_eq!(d.len(), n_actions);
+                    assert_eq!(d, s, "cell ({x}, {y}) with {n_actions} actions");
+                }
+            }
+            assert_eq!(agents[0].visited(), agents[1].visited());
+        }
+    }
+}

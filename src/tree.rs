@@ -49,8 +49,8 @@ pub struct Leaf<S> {
     pub samples: SampleBlock,
     /// Replacement policy of `samples`.
     pub store: S,
-    /// Whether the leaf received samples since it was last evaluated.
-    pub dirty: bool,
+    /// Samples received since the leaf was last evaluated (saturating).
+    pub fresh: u32,
 }
 
 /// How the children of a split start their Q-values.
@@ -104,7 +104,7 @@ impl<S: SampleStore> Tree<S> {
                 depth: 0,
                 samples: SampleBlock::new(&Coder::new(spec), capacity),
                 store: S::new(capacity, n_actions),
-                dirty: false,
+                fresh: 0,
             }],
             q: vec![0.0; n_actions],
             vmax: vec![0.0],
@@ -219,7 +219,7 @@ impl<S: SampleStore> Tree<S> {
         rng: &mut Rng,
     ) {
         let l = &mut self.leaves[leaf as usize];
-        l.dirty = true;
+        l.fresh = l.fresh.saturating_add(1);
         match l.store.admit(l.samples.len(), action, rng) {
             Admit::Append => {
                 l.store.appended(l.samples.len(), action);
@@ -309,14 +309,14 @@ impl<S: SampleStore> Tree<S> {
             depth,
             samples: lb,
             store: ls,
-            dirty: false,
+            fresh: 0,
         };
         self.leaves.push(Leaf {
             node: right_node,
             depth,
             samples: rb,
             store: rs,
-            dirty: false,
+            fresh: 0,
         });
         match child_q {
             ChildQ::CopyParent => {
@@ -333,9 +333,9 @@ impl<S: SampleStore> Tree<S> {
         Ok((leaf, right_leaf))
     }
 
-    /// Mark a leaf as evaluated.
-    pub fn clear_dirty(&mut self, leaf: LeafId) {
-        self.leaves[leaf as usize].dirty = false;
+    /// Mark a leaf as evaluated (no fresh samples).
+    pub fn mark_evaluated(&mut self, leaf: LeafId) {
+        self.leaves[leaf as usize].fresh = 0;
     }
 
     /// Size figures.

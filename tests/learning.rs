@@ -37,6 +37,31 @@ fn sands_learns_the_static_task_and_splits() {
     a.tree().check_invariants().unwrap();
 }
 
+/// The re-evaluation policy: a leaf is evaluated only once it gained
+/// `reevaluate_after` samples since its last evaluation. Evaluations drop,
+/// the tree still learns, and every leaf's fresh count stays below the
+/// trigger after a processing phase (or the leaf is too small to evaluate).
+#[test]
+fn reevaluate_after_skips_evaluations_of_leaves_with_few_new_samples() {
+    let run = |r: u32| {
+        let mut env = GridFootball::with_opponents(Opponents::Static);
+        let p = UTreeParams::new().threshold(0.01).reevaluate_after(r).check().unwrap();
+        let mut a = UTree::<_, UnbiasedStore>::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap();
+        let log = train(&mut env, &mut a, 15_000, 1, 1000, |_, _, _| {}).unwrap();
+        for l in 0..a.tree().n_leaves() as u32 {
+            let leaf = a.tree().leaf(l);
+            assert!(leaf.fresh < r || leaf.samples.len() < 240, "leaf {l}: {} fresh", leaf.fresh);
+        }
+        a.tree().check_invariants().unwrap();
+        (a.process_stats().evaluations, log.mean_moves_last(0.1), a.tree().n_leaves())
+    };
+    let (e1, m1, _) = run(1);
+    let (e12, m12, leaves12) = run(12);
+    assert!(e12 * 4 < e1, "evaluations {e12} vs {e1}");
+    assert!(leaves12 > 20, "{leaves12} leaves");
+    assert!(m1 < 30.0 && m12 < 30.0, "moves {m1} / {m12}");
+}
+
 #[test]
 fn flat_sarsa_learns_the_static_task() {
     let mut env = GridFootball::with_opponents(Opponents::Static);
@@ -185,6 +210,8 @@ fn bad_specs_and_params_are_clear_errors() {
     assert!(UTreeParams::new().gamma(1.0).check().is_err());
     assert!(UTreeParams::new().threshold(f64::NAN).check().is_err());
     assert!(UTreeParams::new().min_side(0).check().is_err());
+    let e = UTreeParams::new().reevaluate_after(0).check().unwrap_err();
+    assert!(e.to_string().contains("reevaluate_after"), "{e}");
     let eps = EpsilonSchedule {
         decay: 1.5,
         ..Default::default()

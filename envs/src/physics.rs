@@ -35,7 +35,10 @@ pub const ROBOT_MASS: f64 = 0.2;
 /// Dribbler zone: width across the face and reach in front of it, m.
 pub const DRIBBLER: (f64, f64) = (0.05, 0.03);
 
-/// The learner's actions, in index order.
+/// The learner's actions, in index order (spec table). `Grab` brakes to
+/// `(0, 0)` and catches for the whole control step: a free ball that touches
+/// the dribbler zone at any of the step's physics steps becomes held.
+/// `Kick` releases a held ball at the start of its step.
 pub const ACTIONS: [&str; 6] = ["Forward", "Backward", "TurnLeft", "TurnRight", "Grab", "Kick"];
 
 /// Wheel targets `(vl, vr)` of the six actions, m/s.
@@ -642,7 +645,12 @@ impl Env for PhysicsFootball {
             }
         }
         let mut goal = None;
-        for _ in 0..self.cfg.substeps {
+        for sub in 0..self.cfg.substeps {
+            // The dribbler catches for the whole Grab step: a ball that
+            // rolls (or is driven) into the zone during it becomes held.
+            if action == 4 && sub > 0 && !self.held && self.ball_in_dribbler() {
+                self.held = true;
+            }
             for i in 0..3 {
                 self.drive(i);
             }

@@ -123,6 +123,40 @@ fn grab_holds_the_ball_and_kick_releases_it_forward() {
 }
 
 #[test]
+fn grab_catches_a_ball_that_enters_the_zone_during_the_step() {
+    let gap = |env: &PhysicsFootball| {
+        let s = env.snapshot();
+        s.ball.0 - s.robots[0].0 - ROBOT_HALF - BALL_RADIUS
+    };
+    // Heading +x toward a ball on the x axis; three Forward steps cover
+    // about 0.09 m and leave the robot at ~0.6 m/s, ~0.06 m short of the
+    // ball: out of the zone (reach 0.03 m) when the Grab step starts; the
+    // step brakes over ~0.05 m and the ball touches the zone on the way.
+    let (mut env, mut rng, _) = fresh(Opponents::Static);
+    env.place((0.0, 0.0, 0.0), (0.215, 0.0));
+    for _ in 0..3 {
+        step(&mut env, FORWARD, &mut rng);
+    }
+    let g = gap(&env);
+    assert!(g > 0.04 && g < 0.08, "gap {g}");
+    assert!(!env.ball_in_dribbler());
+    step(&mut env, GRAB, &mut rng);
+    assert!(env.snapshot().held, "the Grab step catches the ball it rolls onto");
+    // A Forward step along the same path pushes the ball instead.
+    let (mut env, mut rng, _) = fresh(Opponents::Static);
+    env.place((0.0, 0.0, 0.0), (0.215, 0.0));
+    for _ in 0..4 {
+        step(&mut env, FORWARD, &mut rng);
+    }
+    assert!(!env.snapshot().held);
+    // At rest, a Grab step catches nothing out of reach.
+    let (mut env, mut rng, _) = fresh(Opponents::Static);
+    env.place((0.0, 0.0, 0.0), (ROBOT_HALF + BALL_RADIUS + 0.05, 0.0));
+    step(&mut env, GRAB, &mut rng);
+    assert!(!env.snapshot().held);
+}
+
+#[test]
 fn a_held_ball_falls_when_the_learner_hits_a_wall() {
     let (mut env, mut rng, _) = fresh(Opponents::Static);
     env.place((0.0, 0.5, std::f64::consts::FRAC_PI_2), (0.0, 0.5 + ROBOT_HALF + 0.015));
