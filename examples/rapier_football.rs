@@ -17,7 +17,7 @@ use std::time::Instant;
 use utree::criterion::Method;
 use utree::env::{Env, Status};
 use utree::experiment::{run, RunConfig, RunResult, Trained};
-use utree::policy::EpsilonSchedule;
+use utree::policy::{EpsilonSchedule, Persistence};
 use utree::rng::{derive_seed, rng_from_seed};
 use utree::train::{Agent, EpisodeStats};
 use utree_envs::grid::Opponents;
@@ -71,6 +71,30 @@ struct Args {
     /// Trace decay of SARSA(lambda) for every method (0 = the paper's one-step SARSA)
     #[arg(long, default_value_t = 0.0)]
     lambda: f64,
+    /// Hold exploratory actions for up to this many control steps
+    /// (epsilon-z-greedy with a zeta(2) hold length; 0 = one-step epsilon-greedy)
+    #[arg(long, default_value_t = 0)]
+    persist: u32,
+    /// Samples per leaf (the paper's 360; the unbiased store keeps
+    /// capacity / 6 per action)
+    #[arg(long, default_value_t = 360)]
+    capacity: usize,
+    /// Samples a leaf needs before it is evaluated (default: two thirds of
+    /// the capacity)
+    #[arg(long)]
+    min_leaf_samples: Option<usize>,
+    /// Initial Q-values of every learner: a number, or `pessimistic` for
+    /// -0.01 / (1 - gamma), the value of never scoring (default 0, the paper's)
+    #[arg(long, default_value = "0")]
+    q_init: String,
+    /// Steps per tree sample: k-step returns with a gamma^k bootstrap
+    /// (1 = the paper's one-step samples)
+    #[arg(long, default_value_t = 1)]
+    sample_steps: u8,
+    /// Re-evaluate a full leaf only after this many new samples (1 = the
+    /// spec's rule)
+    #[arg(long, default_value_t = 1)]
+    reevaluate_after: u32,
     /// Also observe the learner's wheel speeds (not in the spec's observation)
     #[arg(long)]
     odometry: bool,
@@ -93,32 +117,40 @@ fn main() {
 }
 
 /// The configuration of one method's run on the physics football.
-pub fn physics_run_config(
-    method: Method,
-    episodes: usize,
-    seed: u64,
-    bins: usize,
-    eps: (f64, f64),
-    gamma: f64,
-    lambda: f64,
-) -> RunConfig {
-    let mut cfg = RunConfig::new(method, episodes, seed);
-    cfg.utree.lambda = lambda;
-    cfg.sarsa.lambda = lambda;
-    cfg.utree.gamma = gamma;
-    cfg.sarsa.gamma = gamma;
+fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfig, String> {
+    let mut cfg = RunConfig::new(method, args.episodes, seed);
+    let q_init = match args.q_init.trim() {
+        "pessimistic" => -0.01 / (1.0 - args.gamma),
+        v => v
+            .parse::<f64>()
+            .map_err(|_| format!("--q-init takes a number or `pessimistic`, got `{v}`"))?,
+    };
+    cfg.utree.q_init = q_init;
+    cfg.sarsa.q_init = q_init;
+    cfg.utree.lambda = args.lambda;
+    cfg.sarsa.lambda = args.lambda;
+    cfg.utree.gamma = args.gamma;
+    cfg.sarsa.gamma = args.gamma;
     let eps = EpsilonSchedule {
-        start: eps.0,
-        decay: eps.1,
-        min: 0.02_f64.min(eps.0),
+        start: args.eps_start,
+        decay: args.eps_decay,
+        min: 0.02_f64.min(args.eps_start),
+        persistence: (args.persist > 0).then_some(Persistence {
+            mu: 2.0,
+            max_steps: args.persist,
+        }),
     };
     cfg.utree.epsilon = eps;
     cfg.sarsa.epsilon = eps;
-    cfg.sarsa.bins = bins;
+    cfg.sarsa.bins = args.bins;
+    cfg.utree.reevaluate_after = args.reevaluate_after;
+    cfg.utree.capacity = args.capacity;
+    cfg.utree.sample_steps = args.sample_steps;
+    cfg.utree.min_leaf_samples = args.min_leaf_samples.unwrap_or(args.capacity * 2 / 3);
     // Continuous features: score 24 quantile thresholds per feature.
     cfg.utree.split.max_thresholds = Some(24);
-    cfg.curve_every = (episodes / 50).max(1);
-    cfg
+    cfg.curve_every = (args.episodes / 50).max(1);
+    Ok(cfg)
 }
 
 struct Outcome {
@@ -190,15 +222,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             pb.set_prefix(method.name().to_uppercase());
             let mut env = PhysicsFootball::new(cfg).map_err(|e| e.to_string())?;
             let seed = derive_seed(args.seed, method.name());
-            let mut rc = physics_run_config(
-                method,
-                args.episodes,
-                seed,
-                args.bins,
-                (args.eps_start, args.eps_decay),
-                args.gamma,
-                args.lambda,
-            );
+            let mut rc = physics_run_config(method, seed, &args)?;
             rc.threshold = thresholds.get(&method).copied();
             rc.potential = potential.clone();
             let last_from = args.episodes - (args.episodes / 10).max(1);

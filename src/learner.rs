@@ -7,7 +7,7 @@ use crate::config::{check_td, Checked};
 use crate::criterion::Criterion;
 use crate::env::{EnvSpec, Status, Step};
 use crate::error::{Error, Result};
-use crate::policy::{argmax, epsilon_greedy, EpsilonSchedule};
+use crate::policy::{argmax, EpsilonSchedule, Explorer};
 use crate::rng::Rng;
 use crate::split::{Candidate, SplitParams, Splitter};
 use crate::store::SampleStore;
@@ -60,6 +60,26 @@ pub struct UTreeParams {
     /// of full leaves that gained only a few samples (**not in the paper**).
     #[serde(default = "one")]
     pub reevaluate_after: u32,
+    /// Steps per sample: with `k > 1` a sample holds the discounted return
+    /// of the next `k` steps and bootstraps with `gamma^k` from the
+    /// observation after them (shorter at the end of an episode). 1 (the
+    /// **default**) is the paper's one-step sample of eq. 1. The SARSA
+    /// update of the Q-values stays one-step. **Not in the paper**: for
+    /// tasks whose control step is short against the size of a leaf, where
+    /// most one-step transitions stay in their leaf.
+    #[serde(default = "one_u8")]
+    pub sample_steps: u8,
+    /// Q-values of the first leaf (**default** 0, the paper's). With a step
+    /// cost, 0 is optimistic and the greedy policy keeps trying the least
+    /// tried action; `-cost / (1 - gamma)`, the value of never reaching a
+    /// goal, is pessimistic and lets the first goals stand out. **Not in
+    /// the paper.**
+    #[serde(default)]
+    pub q_init: f64,
+}
+
+fn one_u8() -> u8 {
+    1
 }
 
 fn one() -> u32 {
@@ -81,6 +101,8 @@ impl Default for UTreeParams {
             max_leaves: None,
             lambda: 0.0,
             reevaluate_after: 1,
+            sample_steps: 1,
+            q_init: 0.0,
         }
     }
 }
@@ -151,6 +173,16 @@ impl UTreeParams {
         self.reevaluate_after = n;
         self
     }
+    /// Set the initial Q-values (0 = the paper's).
+    pub fn q_init(mut self, q: f64) -> Self {
+        self.q_init = q;
+        self
+    }
+    /// Set the steps per sample (1 = the paper's one-step samples).
+    pub fn sample_steps(mut self, k: u8) -> Self {
+        self.sample_steps = k;
+        self
+    }
     /// Validate.
     pub fn check(self) -> Result<Checked<Self>> {
         check_td(self.alpha, self.gamma)?;
@@ -189,6 +221,20 @@ impl UTreeParams {
         }
         if self.split.max_thresholds == Some(0) {
             return Err(Error::param("max_thresholds", 0, "use None for no cap, or at least 1"));
+        }
+        if !self.q_init.is_finite() {
+            return Err(Error::param(
+                "q_init",
+                self.q_init,
+                "the initial Q-value must be a finite number",
+            ));
+        }
+        if self.sample_steps == 0 {
+            return Err(Error::param(
+                "sample_steps",
+                0,
+                "a sample spans at least 1 step (default 1: the paper's eq. 1)",
+            ));
         }
         if self.reevaluate_after == 0 {
             return Err(Error::param(
@@ -239,12 +285,29 @@ pub struct UTree<C, S> {
     values: Vec<f64>,
     #[serde(skip)]
     traces: Traces,
+    #[serde(skip)]
+    explorer: Explorer,
+    /// Steps of the current episode not yet stored (`sample_steps > 1`).
+    #[serde(skip)]
+    pending: std::collections::VecDeque<Pending>,
+}
+
+/// A step waiting for the rest of its multi-step sample.
+#[derive(Debug, Clone)]
+struct Pending {
+    leaf: LeafId,
+    obs: Vec<f64>,
+    action: usize,
+    reward: f64,
 }
 
 impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// A one-leaf U-Tree for `spec`.
     pub fn new(spec: &EnvSpec, params: Checked<UTreeParams>, criterion: C) -> Result<Self> {
-        let tree = Tree::new(spec, params.capacity)?;
+        let mut tree = Tree::new(spec, params.capacity)?;
+        if params.q_init != 0.0 {
+            tree.set_q_row(0, &vec![params.q_init; spec.n_actions()]);
+        }
         if S::NAME == "unbiased" && params.capacity < spec.n_actions() {
             return Err(Error::param(
                 "capacity",
@@ -268,7 +331,65 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             splitter: Splitter::new(),
             values: Vec::new(),
             traces: Traces::default(),
+            explorer: Explorer::default(),
+            pending: Default::default(),
         })
+    }
+
+    /// Store a sample in `leaf` and queue the leaf for the processing phase.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn store(
+        &mut self,
+        leaf: LeafId,
+        obs: &[f64],
+        action: usize,
+        ret: f64,
+        next_obs: &[f64],
+        steps: u8,
+        next_node: u32,
+        rng: &mut Rng,
+    ) {
+        if !self.queued[leaf as usize] {
+            self.queued[leaf as usize] = true;
+            self.dirty.push(leaf);
+        }
+        self.tree
+            .add_sample_steps(leaf, obs, action, ret, next_obs, steps, next_node, rng);
+    }
+
+    /// Multi-step samples: queue this step and store the samples it
+    /// completes (all pending ones when the episode ends).
+    #[allow(clippy::too_many_arguments)]
+    fn store_multi_step(
+        &mut self,
+        leaf: LeafId,
+        obs: &[f64],
+        action: usize,
+        step: Step,
+        next_obs: &[f64],
+        next_node: u32,
+        rng: &mut Rng,
+    ) {
+        self.pending.push_back(Pending {
+            leaf,
+            obs: obs.to_vec(),
+            action,
+            reward: step.reward,
+        });
+        let ended = step.status != Status::Running;
+        let terminal = step.status == Status::Terminated;
+        let n = self.params.sample_steps as usize;
+        let gamma = self.params.gamma;
+        while self.pending.len() == n || (ended && !self.pending.is_empty()) {
+            let ret = self.pending.iter().rev().fold(0.0, |acc, p| p.reward + gamma * acc);
+            let k = if terminal { 0 } else { self.pending.len() as u8 };
+            let p = self.pending.pop_front().expect("not empty");
+            self.store(p.leaf, &p.obs, p.action, ret, next_obs, k, next_node, rng);
+            if !ended {
+                break;
+            }
+        }
     }
 
     /// The tree.
@@ -390,8 +511,11 @@ struct Saved<T> {
 impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
         self.traces.clear();
+        self.pending.clear();
         self.cur_leaf = self.tree.lookup(obs);
-        epsilon_greedy(self.tree.q(self.cur_leaf), self.eps, rng)
+        self.explorer.reset();
+        self.explorer
+            .act(self.tree.q(self.cur_leaf), self.eps, &self.params.epsilon, rng)
     }
 
     fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
@@ -402,16 +526,16 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         } else {
             let node = self.tree.descend(0, next_obs);
             let nl = self.tree.leaf_of_node(node);
-            let na = epsilon_greedy(self.tree.q(nl), self.eps, rng);
+            let na = self.explorer.act(self.tree.q(nl), self.eps, &self.params.epsilon, rng);
             self.cur_leaf = nl;
             (step.reward + self.params.gamma * self.tree.q(nl)[na], node, na)
         };
-        if !self.queued[leaf as usize] {
-            self.queued[leaf as usize] = true;
-            self.dirty.push(leaf);
+        if self.params.sample_steps == 1 {
+            let steps = if terminal { 0 } else { 1 };
+            self.store(leaf, obs, action, step.reward, next_obs, steps, next_node, rng);
+        } else {
+            self.store_multi_step(leaf, obs, action, step, next_obs, next_node, rng);
         }
-        self.tree
-            .add_sample(leaf, obs, action, step.reward, next_obs, terminal, next_node, rng);
         let alpha = self.params.alpha;
         let q = self.tree.q(leaf)[action];
         if self.params.lambda > 0.0 {
@@ -429,8 +553,11 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
     }
 
     fn end_episode(&mut self, _rng: &mut Rng) -> Result<()> {
-        // Leaf ids of traced pairs would not survive a split.
+        // Leaf ids of traced pairs would not survive a split; steps still
+        // pending (an episode cut short without a final status) have no
+        // next observation to bootstrap from.
         self.traces.clear();
+        self.pending.clear();
         self.episodes += 1;
         self.eps = self.params.epsilon.next(self.eps);
         if self.episodes % self.params.process_every as u64 == 0 {

@@ -156,8 +156,11 @@ pub struct SampleBlock {
     /// Uncoded features of `s'` (`ncont` per slot).
     next_cont: Vec<f64>,
     action: Vec<u16>,
+    /// Reward, or discounted return over `steps` steps.
     reward: Vec<f64>,
-    done: Vec<bool>,
+    /// Bootstrap exponent: `V(T) = reward + gamma^steps max_a Q(leaf(s'), a)`;
+    /// 0 when `s'` is terminal (`V(T) = reward`). 1 for the paper's samples.
+    steps: Vec<u8>,
     hint: Vec<u32>,
 }
 
@@ -179,7 +182,7 @@ impl SampleBlock {
             next_cont: Vec::with_capacity(ncont * cap),
             action: Vec::with_capacity(cap),
             reward: Vec::with_capacity(cap),
-            done: Vec::with_capacity(cap),
+            steps: Vec::with_capacity(cap),
             hint: Vec::with_capacity(cap),
         }
     }
@@ -239,7 +242,9 @@ impl SampleBlock {
         self.dim
     }
 
-    /// Append a sample.
+    /// Append a sample. `steps` is the bootstrap exponent of `V(T)`: 1 for
+    /// a one-step transition, `k` for a `k`-step return in `reward`, 0 when
+    /// `next_obs` is terminal.
     #[allow(clippy::too_many_arguments)]
     pub fn push(
         &mut self,
@@ -248,7 +253,7 @@ impl SampleBlock {
         action: usize,
         reward: f64,
         next_obs: &[f64],
-        done: bool,
+        steps: u8,
         hint: u32,
     ) {
         assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
@@ -261,7 +266,7 @@ impl SampleBlock {
         self.write(coder, i, obs, action, next_obs);
         self.action.push(action as u16);
         self.reward.push(reward);
-        self.done.push(done);
+        self.steps.push(steps);
         self.hint.push(hint);
     }
 
@@ -275,14 +280,14 @@ impl SampleBlock {
         action: usize,
         reward: f64,
         next_obs: &[f64],
-        done: bool,
+        steps: u8,
         hint: u32,
     ) {
         self.uncount(coder, i);
         self.write(coder, i, obs, action, next_obs);
         self.action[i] = action as u16;
         self.reward[i] = reward;
-        self.done[i] = done;
+        self.steps[i] = steps;
         self.hint[i] = hint;
     }
 
@@ -302,7 +307,7 @@ impl SampleBlock {
         self.next_cont.extend_from_slice(&other.next_cont[i * c..(i + 1) * c]);
         self.action.push(other.action[i]);
         self.reward.push(other.reward[i]);
-        self.done.push(other.done[i]);
+        self.steps.push(other.steps[i]);
         self.hint.push(other.hint[i]);
     }
 
@@ -375,7 +380,13 @@ impl SampleBlock {
     /// Whether `s'` of slot `i` is terminal.
     #[inline]
     pub fn done(&self, i: usize) -> bool {
-        self.done[i]
+        self.steps[i] == 0
+    }
+
+    /// Bootstrap exponent of slot `i` (0 when `s'` is terminal).
+    #[inline]
+    pub fn steps(&self, i: usize) -> u8 {
+        self.steps[i]
     }
 
     /// Node hint of slot `i`.

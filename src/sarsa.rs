@@ -9,7 +9,7 @@
 use crate::config::{check_td, Checked};
 use crate::env::{EnvSpec, FeatureKind, Status, Step};
 use crate::error::{Error, Result};
-use crate::policy::{epsilon_greedy, EpsilonSchedule};
+use crate::policy::{EpsilonSchedule, Explorer};
 use crate::rng::Rng;
 use crate::trace::{check_lambda, Traces};
 use crate::train::Agent;
@@ -37,6 +37,11 @@ pub struct SarsaParams {
     /// paper's one-step SARSA. **Not in the paper**: see [`crate::trace`].
     #[serde(default)]
     pub lambda: f64,
+    /// Q-value of every cell before its first update (**default** 0, the
+    /// paper's; see [`crate::learner::UTreeParams::q_init`]). **Not in the
+    /// paper.**
+    #[serde(default)]
+    pub q_init: f64,
 }
 
 impl Default for SarsaParams {
@@ -48,6 +53,7 @@ impl Default for SarsaParams {
             bins: 10,
             dense_limit: 4_000_000,
             lambda: 0.0,
+            q_init: 0.0,
         }
     }
 }
@@ -92,6 +98,13 @@ impl SarsaParams {
                 "bins",
                 self.bins,
                 "use at least one bin per continuous feature",
+            ));
+        }
+        if !self.q_init.is_finite() {
+            return Err(Error::param(
+                "q_init",
+                self.q_init,
+                "the initial Q-value must be a finite number",
             ));
         }
         Ok(Checked(self))
@@ -189,6 +202,8 @@ pub struct Sarsa {
     row: usize,
     #[serde(skip)]
     traces: Traces,
+    #[serde(skip)]
+    explorer: Explorer,
 }
 
 impl Sarsa {
@@ -198,7 +213,7 @@ impl Sarsa {
         let n_actions = spec.n_actions();
         let table = if disc.cells() <= params.dense_limit {
             Table::Dense {
-                q: vec![0.0; disc.cells() as usize * n_actions],
+                q: vec![params.q_init; disc.cells() as usize * n_actions],
                 visited: vec![0; (disc.cells() as usize).div_ceil(64)],
                 n_visited: 0,
             }
@@ -216,6 +231,7 @@ impl Sarsa {
             table,
             row: 0,
             traces: Traces::default(),
+            explorer: Explorer::default(),
         })
     }
 
@@ -245,7 +261,7 @@ impl Sarsa {
             Table::Dense { q, .. } => q[cell as usize * a..(cell as usize + 1) * a].to_vec(),
             Table::Sparse { rows, q } => match rows.get(&cell) {
                 Some(&r) => q[r as usize * a..(r as usize + 1) * a].to_vec(),
-                None => vec![0.0; a],
+                None => vec![self.params.q_init; a],
             },
         }
     }
@@ -268,7 +284,7 @@ impl Sarsa {
                 let next = rows.len() as u32;
                 let r = *rows.entry(cell).or_insert(next);
                 if r == next {
-                    q.extend(std::iter::repeat_n(0.0, self.n_actions));
+                    q.extend(std::iter::repeat_n(self.params.q_init, self.n_actions));
                 }
                 r as usize
             }
@@ -296,7 +312,11 @@ impl Agent for Sarsa {
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
         self.traces.clear();
         self.row = self.row_of(obs);
-        epsilon_greedy(self.q_row(self.row), self.eps, rng)
+        // (Explorer is Copy: act on a copy while the table is borrowed.)
+        let mut ex = Explorer::default();
+        let a = ex.act(self.q_row(self.row), self.eps, &self.params.epsilon, rng);
+        self.explorer = ex;
+        a
     }
 
     fn observe(&mut self, _obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
@@ -304,7 +324,9 @@ impl Agent for Sarsa {
             (step.reward, self.row, 0)
         } else {
             let nr = self.row_of(next_obs);
-            let na = epsilon_greedy(self.q_row(nr), self.eps, rng);
+            let mut ex = self.explorer;
+            let na = ex.act(self.q_row(nr), self.eps, &self.params.epsilon, rng);
+            self.explorer = ex;
             (step.reward + self.params.gamma * self.q_row(nr)[na], nr, na)
         };
         let alpha = self.params.alpha;

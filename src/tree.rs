@@ -218,22 +218,44 @@ impl<S: SampleStore> Tree<S> {
         next_node: NodeId,
         rng: &mut Rng,
     ) {
+        let steps = if done { 0 } else { 1 };
+        self.add_sample_steps(leaf, obs, action, reward, next_obs, steps, next_node, rng);
+    }
+
+    /// Store a multi-step sample in `leaf`: `ret` is the discounted return
+    /// of `steps` steps from `obs` (whose first action is `action`) and
+    /// `next_obs` the observation after them; `steps = 0` when `next_obs` is
+    /// terminal. `V(T) = ret + gamma^steps max_a Q(leaf(next_obs), a)`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn add_sample_steps(
+        &mut self,
+        leaf: LeafId,
+        obs: &[f64],
+        action: usize,
+        ret: f64,
+        next_obs: &[f64],
+        steps: u8,
+        next_node: NodeId,
+        rng: &mut Rng,
+    ) {
         let l = &mut self.leaves[leaf as usize];
         l.fresh = l.fresh.saturating_add(1);
         match l.store.admit(l.samples.len(), action, rng) {
             Admit::Append => {
                 l.store.appended(l.samples.len(), action);
                 l.samples
-                    .push(&self.coder, obs, action, reward, next_obs, done, next_node);
+                    .push(&self.coder, obs, action, ret, next_obs, steps, next_node);
             }
             Admit::Replace(i) => l
                 .samples
-                .overwrite(&self.coder, i, obs, action, reward, next_obs, done, next_node),
+                .overwrite(&self.coder, i, obs, action, ret, next_obs, steps, next_node),
         }
     }
 
     /// `V(T)` (eq. 1) of every sample of `leaf`, into `out`: `r` when `s'`
-    /// is terminal, else `r + gamma * max_a Q(leaf(s'), a)`. Refreshes the
+    /// is terminal, else `r + gamma * max_a Q(leaf(s'), a)` (`gamma^k` for
+    /// a `k`-step sample). Refreshes the
     /// samples' node hints.
     pub fn sample_values(&mut self, leaf: LeafId, gamma: f64, out: &mut Vec<f64>) {
         let nodes = &self.nodes;
@@ -243,7 +265,8 @@ impl<S: SampleStore> Tree<S> {
         out.clear();
         for i in 0..block.len() {
             let r = block.reward(i);
-            let v = if block.done(i) {
+            let steps = block.steps(i);
+            let v = if steps == 0 {
                 r
             } else {
                 let node = descend_with(nodes, block.hint(i), |f| block.next_feature(coder, i, f));
@@ -252,7 +275,8 @@ impl<S: SampleStore> Tree<S> {
                     Node::Leaf { leaf } => leaf as usize,
                     Node::Split { .. } => unreachable!(),
                 };
-                r + gamma * vmax[l]
+                let g = if steps == 1 { gamma } else { gamma.powi(steps as i32) };
+                r + g * vmax[l]
             };
             out.push(v);
         }

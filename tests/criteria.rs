@@ -59,7 +59,7 @@ fn block(feature: Feature, n_actions: usize, left: &[(usize, f64)], right: &[(us
     let mut values = Vec::new();
     for (x, side) in [(xs.0, left), (xs.1, right)] {
         for &(a, v) in side {
-            b.push(&coder, &[x], a, 0.0, &[x], true, 0);
+            b.push(&coder, &[x], a, 0.0, &[x], 0, 0);
             values.push(v);
         }
     }
@@ -200,8 +200,8 @@ fn histogram_and_sorted_sweeps_agree() {
         let x = (next() % 7) as f64;
         let y = (next() % 4) as f64;
         let a = (next() % 4) as usize;
-        bd.push(&cd, &[x, y], a, 0.0, &[x, y], true, 0);
-        bc.push(&cc, &[x, y], a, 0.0, &[x, y], true, 0);
+        bd.push(&cd, &[x, y], a, 0.0, &[x, y], 0, 0);
+        bc.push(&cc, &[x, y], a, 0.0, &[x, y], 0, 0);
         values.push(x * 0.1 * a as f64 - y * 0.05 + (next() % 100) as f64 * 0.001);
     }
     for tau in [0.05, 0.3] {

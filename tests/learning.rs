@@ -50,10 +50,18 @@ fn reevaluate_after_skips_evaluations_of_leaves_with_few_new_samples() {
         let log = train(&mut env, &mut a, 15_000, 1, 1000, |_, _, _| {}).unwrap();
         for l in 0..a.tree().n_leaves() as u32 {
             let leaf = a.tree().leaf(l);
-            assert!(leaf.fresh < r || leaf.samples.len() < 240, "leaf {l}: {} fresh", leaf.fresh);
+            assert!(
+                leaf.fresh < r || leaf.samples.len() < 240,
+                "leaf {l}: {} fresh",
+                leaf.fresh
+            );
         }
         a.tree().check_invariants().unwrap();
-        (a.process_stats().evaluations, log.mean_moves_last(0.1), a.tree().n_leaves())
+        (
+            a.process_stats().evaluations,
+            log.mean_moves_last(0.1),
+            a.tree().n_leaves(),
+        )
     };
     let (e1, m1, _) = run(1);
     let (e12, m12, leaves12) = run(12);
@@ -386,6 +394,7 @@ fn sarsa_lambda_carries_a_goal_back_to_the_start_in_one_episode() {
             start: 0.0,
             decay: 1.0,
             min: 0.0,
+            persistence: None,
         };
         let p = SarsaParams::new()
             .gamma(0.99)
@@ -424,4 +433,102 @@ fn utree_lambda_is_deterministic_and_learns() {
     assert_eq!(m1.to_bits(), m2.to_bits());
     assert_eq!(t1, t2);
     assert!(m1 < 40.0, "{m1}");
+}
+
+/// Multi-step samples (`sample_steps`, not in the paper): each stored
+/// sample holds the discounted return of the next k steps and bootstraps
+/// with gamma^k; at the end of an episode the last samples are shorter,
+/// terminal (0) or bootstrapping from the final observation (truncation).
+#[test]
+fn multi_step_samples_hold_k_step_returns() {
+    for truncated in [false, true] {
+        let spec = EnvSpec {
+            name: "line".into(),
+            features: vec![Feature::discrete("t", 0, 10)],
+            actions: vec!["a".into(), "b".into()],
+        };
+        let p = UTreeParams::new()
+            .gamma(0.5)
+            .sample_steps(3)
+            .epsilon(EpsilonSchedule {
+                start: 0.0,
+                decay: 1.0,
+                min: 0.0,
+                persistence: None,
+            })
+            .check()
+            .unwrap();
+        let mut agent = UTree::<_, UnbiasedStore>::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();
+        let mut rng = utree::rng::rng_from_seed(1);
+        agent.begin_episode(&[0.0], &mut rng);
+        for t in 0..5 {
+            let r = (t + 1) as f64;
+            let step = match (t, truncated) {
+                (4, false) => Step::terminated(r),
+                (4, true) => Step::truncated(r),
+                _ => Step::running(r),
+            };
+            agent.observe(&[t as f64], 1, step, &[(t + 1) as f64], &mut rng);
+        }
+        let tree = agent.tree();
+        let b = &tree.leaf(0).samples;
+        let got: Vec<(f64, f64, u8, f64)> = (0..b.len())
+            .map(|i| {
+                (
+                    b.obs(tree.coder(), i)[0],
+                    b.reward(i),
+                    b.steps(i),
+                    b.next_obs(tree.coder(), i)[0],
+                )
+            })
+            .collect();
+        let want = if truncated {
+            vec![
+                (0.0, 2.75, 3, 3.0),
+                (1.0, 4.5, 3, 4.0),
+                (2.0, 6.25, 3, 5.0),
+                (3.0, 6.5, 2, 5.0),
+                (4.0, 5.0, 1, 5.0),
+            ]
+        } else {
+            vec![
+                (0.0, 2.75, 3, 3.0),
+                (1.0, 4.5, 3, 4.0),
+                (2.0, 6.25, 0, 5.0),
+                (3.0, 6.5, 0, 5.0),
+                (4.0, 5.0, 0, 5.0),
+            ]
+        };
+        assert_eq!(got, want, "truncated: {truncated}");
+    }
+    assert!(UTreeParams::new().sample_steps(0).check().is_err());
+}
+
+/// `q_init` (not in the paper) sets the Q-values of the first leaf and of
+/// every table cell before its first update; children copy their parent.
+#[test]
+fn q_init_sets_the_starting_q_values() {
+    let env = GridFootball::with_opponents(Opponents::Static);
+    let p = UTreeParams::new().q_init(-0.2).check().unwrap();
+    let t = UTree::<_, UnbiasedStore>::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap();
+    assert_eq!(t.tree().q(0), &[-0.2; 6]);
+    let mut sp = SarsaParams::new();
+    sp.q_init = -0.2;
+    let s = Sarsa::new(env.spec(), sp.check().unwrap()).unwrap();
+    assert_eq!(
+        s.q_values(&[1.0, 1.0, 2.0, 2.0, 0.0, 3.0, 2.0, 3.0, 4.0]),
+        vec![-0.2; 6]
+    );
+    let mut sparse = SarsaParams::new();
+    sparse.q_init = -0.2;
+    sparse.dense_limit = 0;
+    let s = Sarsa::new(env.spec(), sparse.check().unwrap()).unwrap();
+    assert_eq!(
+        s.q_values(&[1.0, 1.0, 2.0, 2.0, 0.0, 3.0, 2.0, 3.0, 4.0]),
+        vec![-0.2; 6]
+    );
+    assert!(UTreeParams::new().q_init(f64::NAN).check().is_err());
+    let mut bad = SarsaParams::new();
+    bad.q_init = f64::INFINITY;
+    assert!(bad.check().is_err());
 }
