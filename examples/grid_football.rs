@@ -66,15 +66,13 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let opponents = Opponents::parse(&args.opponents)?;
     let method = Method::parse(&args.method)?;
     let mut env = GridFootball::new(GridConfig::new(opponents))?;
-    let mut cfg = RunConfig::new(method, args.episodes, args.seed);
+    let mut cfg = RunConfig::new(method, args.episodes, args.seed).lambda(args.lambda);
     cfg.threshold = args.threshold;
     cfg.tau = args.tau;
     if let Some(n) = args.min_leaf_samples {
         cfg.utree.min_leaf_samples = n;
     }
-    cfg.utree.lambda = args.lambda;
     cfg.utree.reevaluate_after = args.reevaluate_after;
-    cfg.sarsa.lambda = args.lambda;
     let pb = if args.quiet {
         ProgressBar::hidden()
     } else {

@@ -118,19 +118,12 @@ fn main() {
 
 /// The configuration of one method's run on the physics football.
 fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfig, String> {
-    let mut cfg = RunConfig::new(method, args.episodes, seed);
     let q_init = match args.q_init.trim() {
         "pessimistic" => -0.01 / (1.0 - args.gamma),
         v => v
             .parse::<f64>()
             .map_err(|_| format!("--q-init takes a number or `pessimistic`, got `{v}`"))?,
     };
-    cfg.utree.q_init = q_init;
-    cfg.sarsa.q_init = q_init;
-    cfg.utree.lambda = args.lambda;
-    cfg.sarsa.lambda = args.lambda;
-    cfg.utree.gamma = args.gamma;
-    cfg.sarsa.gamma = args.gamma;
     let eps = EpsilonSchedule {
         start: args.eps_start,
         decay: args.eps_decay,
@@ -140,8 +133,11 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
             max_steps: args.persist,
         }),
     };
-    cfg.utree.epsilon = eps;
-    cfg.sarsa.epsilon = eps;
+    let mut cfg = RunConfig::new(method, args.episodes, seed)
+        .gamma(args.gamma)
+        .lambda(args.lambda)
+        .epsilon(eps)
+        .q_init(q_init);
     cfg.sarsa.bins = args.bins;
     cfg.utree.reevaluate_after = args.reevaluate_after;
     cfg.utree.capacity = args.capacity;

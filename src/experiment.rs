@@ -7,6 +7,7 @@ use crate::criterion::{AnyCriterion, Method};
 use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::learner::{UTree, UTreeParams};
+use crate::policy::EpsilonSchedule;
 use crate::sarsa::{Sarsa, SarsaParams};
 use crate::shaping::{Potential, Shaped};
 use crate::store::{BiasedStore, UnbiasedStore};
@@ -72,6 +73,31 @@ impl RunConfig {
     /// The temperature in effect.
     pub fn tau(&self) -> f64 {
         self.tau.unwrap_or(self.method.default_tau())
+    }
+    /// Set the discount of both learners (tree and table), so that a
+    /// comparison runs them alike.
+    pub fn gamma(mut self, gamma: f64) -> Self {
+        self.utree.gamma = gamma;
+        self.sarsa.gamma = gamma;
+        self
+    }
+    /// Set the trace decay of both learners (0 = one-step SARSA).
+    pub fn lambda(mut self, lambda: f64) -> Self {
+        self.utree.lambda = lambda;
+        self.sarsa.lambda = lambda;
+        self
+    }
+    /// Set the exploration schedule of both learners.
+    pub fn epsilon(mut self, epsilon: EpsilonSchedule) -> Self {
+        self.utree.epsilon = epsilon;
+        self.sarsa.epsilon = epsilon;
+        self
+    }
+    /// Set the initial Q-values of both learners.
+    pub fn q_init(mut self, q: f64) -> Self {
+        self.utree.q_init = q;
+        self.sarsa.q_init = q;
+        self
     }
 }
 
