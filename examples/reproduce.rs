@@ -881,16 +881,40 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
     let _ = writeln!(out, "\nSum of run times: {total:.0} s over {} runs.", records.len());
     let _ = writeln!(out, "\n### Settings\n");
     for &m in &methods {
-        let r = g.iter().find(|((_, mm), _)| *mm == m).map(|(_, v)| v[0]);
-        if let Some(r) = r {
-            let t = r
-                .threshold
-                .map(|t| format!("threshold {t}"))
-                .unwrap_or_else(|| "flat table".into());
-            let tau = r.tau.map(|t| format!(", tau {t}")).unwrap_or_default();
-            let _ = writeln!(out, "- {}: {t}{tau}", m.name().to_uppercase());
+        // Thresholds are tuned per opponent kind: one entry per kind.
+        let per_kind: Vec<(Opponents, String)> = kinds
+            .iter()
+            .filter_map(|&k| g.get(&(k, m)).map(|v| (k, v[0])))
+            .map(|(k, r)| {
+                let t = r
+                    .threshold
+                    .map(|t| format!("threshold {t}"))
+                    .unwrap_or_else(|| "flat table".into());
+                let tau = r.tau.map(|t| format!(", tau {t}")).unwrap_or_default();
+                (k, format!("{t}{tau}"))
+            })
+            .collect();
+        let text = if per_kind.windows(2).all(|w| w[0].1 == w[1].1) {
+            per_kind.first().map(|p| p.1.clone())
+        } else {
+            Some(
+                per_kind
+                    .iter()
+                    .map(|(k, t)| format!("{k} {t}"))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            )
+        };
+        if let Some(text) = text {
+            let _ = writeln!(out, "- {}: {text}", m.name().to_uppercase());
         }
     }
+    let policies: std::collections::BTreeSet<u32> = records.iter().map(|r| r.reevaluate_after).collect();
+    let _ = writeln!(
+        out,
+        "- re-evaluation of full leaves: after {} new sample(s) (1 = the spec's rule)",
+        policies.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(" / ")
+    );
     out.push_str(&claims(&g, &kinds));
     out
 }
