@@ -138,7 +138,7 @@ fn one() -> u32 {
 }
 
 impl Record {
-    fn new(method: Method, opponents: Opponents, run: usize, seed: u64, res: RunResult) -> Self {
+    fn new(method: Method, opponents: Opponents, run: usize, seed: u64, res: RunResult, reevaluate_after: u32) -> Self {
         Record {
             method,
             opponents,
@@ -158,7 +158,7 @@ impl Record {
             leaves_curve: res.leaves_curve,
             greedy_moves: None,
             stopped: res.stopped,
-            reevaluate_after: 1,
+            reevaluate_after,
         }
     }
 }
@@ -469,8 +469,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 };
                 pb.inc(1);
                 pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
-                let mut rec = Record::new(method, kind, r, seed, res);
-                rec.reevaluate_after = args.reevaluate_after;
+                let mut rec = Record::new(method, kind, r, seed, res, args.reevaluate_after);
                 rec.leaves = leaves;
                 rec.greedy_moves = greedy_moves;
                 use std::io::Write as _;
@@ -599,8 +598,7 @@ fn tune(
             let (res, _) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
             pb.inc(1);
             pb.set_message(format!("{method} {t} vs {kind}: {:.2}", res.moves_last));
-            let mut rec = Record::new(method, kind, r, seed, res);
-            rec.reevaluate_after = args.reevaluate_after;
+            let mut rec = Record::new(method, kind, r, seed, res, args.reevaluate_after);
             rec.moves_curve.clear();
             rec.leaves_curve.clear();
             Ok(rec)

@@ -292,18 +292,26 @@ impl Sarsa {
     }
 
     #[inline]
-    fn q_row(&self, row: usize) -> &[f64] {
-        let a = self.n_actions;
-        match &self.table {
-            Table::Dense { q, .. } | Table::Sparse { q, .. } => &q[row * a..(row + 1) * a],
+    fn q_mut(&mut self, row: usize, action: usize) -> &mut f64 {
+        &mut self.table.q_mut()[row * self.n_actions + action]
+    }
+}
+
+impl Table {
+    /// The Q-values of `row` (a method of the table alone, so that it can be
+    /// borrowed beside the agent's other fields).
+    #[inline]
+    fn row(&self, row: usize, n_actions: usize) -> &[f64] {
+        match self {
+            Table::Dense { q, .. } | Table::Sparse { q, .. } => &q[row * n_actions..(row + 1) * n_actions],
         }
     }
 
+    /// All Q-values, row-major.
     #[inline]
-    fn q_mut(&mut self, row: usize, action: usize) -> &mut f64 {
-        let a = self.n_actions;
-        match &mut self.table {
-            Table::Dense { q, .. } | Table::Sparse { q, .. } => &mut q[row * a + action],
+    fn q_mut(&mut self) -> &mut [f64] {
+        match self {
+            Table::Dense { q, .. } | Table::Sparse { q, .. } => q,
         }
     }
 }
@@ -312,11 +320,9 @@ impl Agent for Sarsa {
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
         self.traces.clear();
         self.row = self.row_of(obs);
-        // (Explorer is Copy: act on a copy while the table is borrowed.)
-        let mut ex = Explorer::default();
-        let a = ex.act(self.q_row(self.row), self.eps, &self.params.epsilon, rng);
-        self.explorer = ex;
-        a
+        self.explorer.reset();
+        let q = self.table.row(self.row, self.n_actions);
+        self.explorer.act(q, self.eps, &self.params.epsilon, rng)
     }
 
     fn observe(&mut self, _obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
@@ -324,19 +330,18 @@ impl Agent for Sarsa {
             (step.reward, self.row, 0)
         } else {
             let nr = self.row_of(next_obs);
-            let mut ex = self.explorer;
-            let na = ex.act(self.q_row(nr), self.eps, &self.params.epsilon, rng);
-            self.explorer = ex;
-            (step.reward + self.params.gamma * self.q_row(nr)[na], nr, na)
+            let q = self.table.row(nr, self.n_actions);
+            let na = self.explorer.act(q, self.eps, &self.params.epsilon, rng);
+            (step.reward + self.params.gamma * q[na], nr, na)
         };
         let alpha = self.params.alpha;
         if self.params.lambda > 0.0 {
             let delta = target - *self.q_mut(self.row, action);
             self.traces.visit(self.row as u32, action);
             let decay = self.params.gamma * self.params.lambda;
-            let mut traces = std::mem::take(&mut self.traces);
-            traces.apply(alpha * delta, decay, |r, a, d| *self.q_mut(r as usize, a) += d);
-            self.traces = traces;
+            let (q, a) = (self.table.q_mut(), self.n_actions);
+            self.traces
+                .apply(alpha * delta, decay, |r, b, d| q[r as usize * a + b] += d);
         } else {
             let q = self.q_mut(self.row, action);
             *q += alpha * (target - *q);

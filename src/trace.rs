@@ -49,13 +49,11 @@ impl Traces {
     /// pair, then decay the weights by `decay` (`gamma * lambda`) and drop
     /// the pairs below [`Traces::CUTOFF`].
     pub fn apply(&mut self, step: f64, decay: f64, mut apply: impl FnMut(u32, usize, f64)) {
-        for &(s, a, e) in &self.items {
-            apply(s, a as usize, step * e);
-        }
-        for it in &mut self.items {
-            it.2 *= decay;
-        }
-        self.items.retain(|it| it.2 >= Self::CUTOFF);
+        self.items.retain_mut(|(s, a, e)| {
+            apply(*s, *a as usize, step * *e);
+            *e *= decay;
+            *e >= Self::CUTOFF
+        });
     }
 }
 

@@ -625,10 +625,8 @@ impl Env for PhysicsFootball {
 
     fn step(&mut self, action: usize, rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
         self.targets[0] = action_targets(action);
-        match action {
-            4 if !self.held && self.ball_in_dribbler() => self.held = true,
-            5 if self.held => self.release(self.cfg.kick_speed),
-            _ => {}
+        if action == 5 && self.held {
+            self.release(self.cfg.kick_speed);
         }
         let kind = self.cfg.opponents;
         for i in 1..3 {
@@ -645,10 +643,10 @@ impl Env for PhysicsFootball {
             }
         }
         let mut goal = None;
-        for sub in 0..self.cfg.substeps {
-            // The dribbler catches for the whole Grab step: a ball that
-            // rolls (or is driven) into the zone during it becomes held.
-            if action == 4 && sub > 0 && !self.held && self.ball_in_dribbler() {
+        for _ in 0..self.cfg.substeps {
+            // The dribbler catches for the whole Grab step: a ball in the
+            // zone, or one that rolls (or is driven) into it, becomes held.
+            if action == 4 && !self.held && self.ball_in_dribbler() {
                 self.held = true;
             }
             for i in 0..3 {
