@@ -169,22 +169,44 @@ impl SampleBlock {
     pub fn new(coder: &Coder, cap: usize) -> Self {
         let dim = coder.dim();
         let ncont = coder.n_cont;
-        // Every column at full capacity up front: leaves fill up, and growing
-        // them sample by sample would reallocate and copy.
+        // Columns grow with the samples (doubling, never past `cap`): most
+        // leaves of a large tree hold few samples, and reserving every
+        // leaf's full capacity up front costs memory and page clearing.
         SampleBlock {
             dim,
             cap,
             ncont,
-            keys: Vec::with_capacity(dim * cap),
+            keys: Vec::new(),
             counts: vec![0; coder.table],
-            cont: Vec::with_capacity(ncont * cap),
-            next_codes: Vec::with_capacity(dim * cap),
-            next_cont: Vec::with_capacity(ncont * cap),
-            action: Vec::with_capacity(cap),
-            reward: Vec::with_capacity(cap),
-            steps: Vec::with_capacity(cap),
-            hint: Vec::with_capacity(cap),
+            cont: Vec::new(),
+            next_codes: Vec::new(),
+            next_cont: Vec::new(),
+            action: Vec::new(),
+            reward: Vec::new(),
+            steps: Vec::new(),
+            hint: Vec::new(),
         }
+    }
+
+    /// Make room for one more sample: capacity doubles (from 8), capped at
+    /// the block's capacity, and every column grows alike.
+    #[inline]
+    fn reserve_one(&mut self) {
+        let n = self.action.len();
+        if n < self.action.capacity() {
+            return;
+        }
+        let target = (2 * n).max(8).min(self.cap).max(n + 1);
+        let extra = target - n;
+        let (d, c) = (self.dim, self.ncont);
+        self.keys.reserve_exact(extra * d);
+        self.next_codes.reserve_exact(extra * d);
+        self.cont.reserve_exact(extra * c);
+        self.next_cont.reserve_exact(extra * c);
+        self.action.reserve_exact(extra);
+        self.reward.reserve_exact(extra);
+        self.steps.reserve_exact(extra);
+        self.hint.reserve_exact(extra);
     }
 
     /// Capacity.
@@ -257,13 +279,18 @@ impl SampleBlock {
         hint: u32,
     ) {
         assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
-        let i = self.len();
-        let (d, c) = (self.dim, self.ncont);
-        self.keys.resize((i + 1) * d, 0);
-        self.next_codes.resize((i + 1) * d, 0);
-        self.cont.resize((i + 1) * c, 0.0);
-        self.next_cont.resize((i + 1) * c, 0.0);
-        self.write(coder, i, obs, action, next_obs);
+        self.reserve_one();
+        for f in 0..self.dim {
+            let k = coder.code(f, obs[f]) * coder.n_actions as u16 + action as u16;
+            self.keys.push(k);
+            self.next_codes.push(coder.code(f, next_obs[f]));
+            if coder.range[f] > 0 {
+                self.counts[coder.offset[f] + k as usize] += 1;
+            } else {
+                self.cont.push(obs[f]);
+                self.next_cont.push(next_obs[f]);
+            }
+        }
         self.action.push(action as u16);
         self.reward.push(reward);
         self.steps.push(steps);
@@ -296,6 +323,7 @@ impl SampleBlock {
         let (d, c) = (self.dim, self.ncont);
         assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
         debug_assert_eq!((self.dim, self.ncont), (other.dim, other.ncont));
+        self.reserve_one();
         for (f, &k) in other.keys[i * d..(i + 1) * d].iter().enumerate() {
             if coder.range[f] > 0 {
                 self.counts[coder.offset[f] + k as usize] += 1;

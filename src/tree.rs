@@ -78,11 +78,37 @@ pub struct TreeStats {
     pub samples: usize,
 }
 
+/// The hot copy of a node that lookups walk: 16 bytes (half a [`Node`]),
+/// so that the descent of a large tree stays in cache. A split's children
+/// are always allocated side by side: `right = left + 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Link {
+    threshold: f64,
+    /// Feature index, or [`Link::LEAF`].
+    feature: u32,
+    /// Left child of a split; the leaf's id for a leaf.
+    left: NodeId,
+}
+
+impl Link {
+    const LEAF: u32 = u32::MAX;
+    const fn leaf(leaf: LeafId) -> Self {
+        Link {
+            threshold: 0.0,
+            feature: Link::LEAF,
+            left: leaf,
+        }
+    }
+}
+
 /// The tree: nodes, leaves, Q-values (`leaves x actions`, row-major) and samples.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Tree<S> {
     spec: EnvSpec,
     nodes: Vec<Node>,
+    /// `nodes` as lookups walk them (rebuilt after loading).
+    #[serde(skip)]
+    links: Vec<Link>,
     leaves: Vec<Leaf<S>>,
     q: Vec<f64>,
     /// `max_a Q(leaf, a)` per leaf, kept in step with `q`.
@@ -99,6 +125,7 @@ impl<S: SampleStore> Tree<S> {
         Ok(Tree {
             spec: spec.clone(),
             nodes: vec![Node::Leaf { leaf: 0 }],
+            links: vec![Link::leaf(0)],
             leaves: vec![Leaf {
                 node: 0,
                 depth: 0,
@@ -151,16 +178,15 @@ impl<S: SampleStore> Tree<S> {
     /// The leaf-holding node reached from `from` by following `obs`.
     #[inline]
     pub fn descend(&self, from: NodeId, obs: &[f64]) -> NodeId {
-        descend(&self.nodes, from, obs)
+        descend_links(&self.links, from, |f| obs[f])
     }
 
     /// The leaf of a node returned by [`Tree::descend`].
     #[inline]
     pub fn leaf_of_node(&self, node: NodeId) -> LeafId {
-        match self.nodes[node as usize] {
-            Node::Leaf { leaf } => leaf,
-            Node::Split { .. } => panic!("node {node} is not a leaf"),
-        }
+        let l = self.links[node as usize];
+        assert!(l.feature == Link::LEAF, "node {node} is not a leaf");
+        l.left
     }
 
     /// The leaf (abstract state) of an observation.
@@ -258,7 +284,7 @@ impl<S: SampleStore> Tree<S> {
     /// a `k`-step sample). Refreshes the
     /// samples' node hints.
     pub fn sample_values(&mut self, leaf: LeafId, gamma: f64, out: &mut Vec<f64>) {
-        let nodes = &self.nodes;
+        let links = &self.links;
         let vmax = &self.vmax;
         let coder = &self.coder;
         let block = &mut self.leaves[leaf as usize].samples;
@@ -269,12 +295,9 @@ impl<S: SampleStore> Tree<S> {
             let v = if steps == 0 {
                 r
             } else {
-                let node = descend_with(nodes, block.hint(i), |f| block.next_feature(coder, i, f));
+                let node = descend_links(links, block.hint(i), |f| block.next_feature(coder, i, f));
                 block.set_hint(i, node);
-                let l = match nodes[node as usize] {
-                    Node::Leaf { leaf } => leaf as usize,
-                    Node::Split { .. } => unreachable!(),
-                };
+                let l = links[node as usize].left as usize;
                 let g = if steps == 1 { gamma } else { gamma.powi(steps as i32) };
                 r + g * vmax[l]
             };
@@ -327,6 +350,13 @@ impl<S: SampleStore> Tree<S> {
         };
         self.nodes.push(Node::Leaf { leaf });
         self.nodes.push(Node::Leaf { leaf: right_leaf });
+        self.links[node as usize] = Link {
+            threshold,
+            feature: feature as u32,
+            left: left_node,
+        };
+        self.links.push(Link::leaf(leaf));
+        self.links.push(Link::leaf(right_leaf));
         let depth = pdepth + 1;
         self.leaves[leaf as usize] = Leaf {
             node: left_node,
@@ -428,6 +458,37 @@ impl<S: SampleStore> Tree<S> {
         false
     }
 
+    /// Rebuild the lookup links from the nodes (after deserialising): fails
+    /// when a split's children are not side by side or point past the arena.
+    pub(crate) fn rebuild_links(&mut self) -> Result<()> {
+        self.links = self.links_from_nodes()?;
+        Ok(())
+    }
+
+    fn links_from_nodes(&self) -> Result<Vec<Link>> {
+        let n = self.nodes.len() as NodeId;
+        self.nodes
+            .iter()
+            .map(|node| match *node {
+                Node::Leaf { leaf } => Ok(Link::leaf(leaf)),
+                Node::Split {
+                    feature,
+                    threshold,
+                    left,
+                    right,
+                    ..
+                } if right == left + 1 && right < n && (feature as usize) < self.spec.n_features() => Ok(Link {
+                    threshold,
+                    feature,
+                    left,
+                }),
+                Node::Split { left, right, .. } => Err(Error::Load(format!(
+                    "corrupt tree: a split's children {left}, {right} are not adjacent nodes of the {n}"
+                ))),
+            })
+            .collect()
+    }
+
     /// Check the structural invariants: every node is reached exactly once,
     /// leaf records point at their nodes, every sample lies in the region of
     /// the leaf that holds it, stores respect their capacity.
@@ -450,6 +511,9 @@ impl<S: SampleStore> Tree<S> {
         }
         if let Some(i) = seen.iter().position(|&s| s != 1) {
             return Err(format!("node {i} is reached {} times", seen[i]));
+        }
+        if self.links_from_nodes().map_err(|e| e.to_string())? != self.links {
+            return Err("the lookup links disagree with the nodes".into());
         }
         for (li, l) in self.leaves.iter().enumerate() {
             l.store
@@ -483,6 +547,24 @@ impl<S: SampleStore> Tree<S> {
 #[inline]
 pub fn descend(nodes: &[Node], from: NodeId, obs: &[f64]) -> NodeId {
     descend_with(nodes, from, |f| obs[f])
+}
+
+/// The leaf-holding node reached from `from` over the hot links, reading
+/// feature `f` as `value(f)` (same decisions as [`descend_with`]).
+#[inline]
+fn descend_links(links: &[Link], mut from: NodeId, value: impl Fn(usize) -> f64) -> NodeId {
+    loop {
+        let l = links[from as usize];
+        if l.feature == Link::LEAF {
+            return from;
+        }
+        // `v <= t` goes left, anything else (a NaN too) right, as in `descend_with`.
+        from = if value(l.feature as usize) <= l.threshold {
+            l.left
+        } else {
+            l.left + 1
+        };
+    }
 }
 
 /// [`descend`] reading feature `f` of the observation as `value(f)` (only

@@ -116,6 +116,13 @@ fn tree_survives_save_and_load() {
     let e = UTree::<Sands, UnbiasedStore>::from_json(&bad).unwrap_err();
     assert!(e.to_string().contains("format 99"), "{e}");
     assert!(UTree::<Sands, UnbiasedStore>::from_json("{}").is_err());
+    // A split whose children are not side by side is a corrupt save (the
+    // lookup links need `right = left + 1`), not a silent mis-lookup.
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let root = &mut v["model"]["tree"]["nodes"][0]["Split"];
+    root["right"] = root["left"].clone();
+    let e = UTree::<Sands, UnbiasedStore>::from_json(&v.to_string()).unwrap_err();
+    assert!(e.to_string().contains("not adjacent"), "{e}");
 }
 
 /// An environment that misbehaves in a chosen way.
