@@ -3,7 +3,7 @@
 //! with SANDS and compared with flat SARSA.
 //!
 //! ```text
-//! cargo run --release --example custom_robot -- [--episodes 4000] [--seed 1]
+//! cargo run --release --example custom_robot -- [--episodes 4000] [--seed 1] [--child-q mean|copy|zero]
 //! ```
 //!
 //! The robot lives in a 2 m x 2 m room (walls at |x|, |y| = 1 m) with the
@@ -139,6 +139,10 @@ struct Args {
     /// Seed
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Q-values of a split's children: `mean` (each side's sample means,
+    /// the default here), `copy` (the parent's, the paper's) or `zero`
+    #[arg(long, default_value = "mean")]
+    child_q: String,
 }
 
 fn main() -> utree::Result<()> {
@@ -157,12 +161,18 @@ fn main() -> utree::Result<()> {
     let mut sarsa = Sarsa::new(env.spec(), SarsaParams::new().bins(8).epsilon(eps).check()?)?;
     let log_s = train(&mut env, &mut sarsa, args.episodes, args.seed, 100, |_, _, _| {})?;
     let t_s = t0.elapsed().as_secs_f64();
-    // SANDS on the unbiased store; continuous features score 24 quantile thresholds.
+    // SANDS on the unbiased store; continuous features score 24 quantile
+    // thresholds. A split's children start from their own side's sample
+    // means, not the parent's Q: on a continuous task a copied Q keeps a
+    // child's untried actions at the parent's values, and whole regions
+    // stay at the never-docking value (docked 0.64 with copies, 0.98 with
+    // sample means; 8 seeds).
     let t0 = Instant::now();
     let params = UTreeParams::new()
         .threshold(0.001)
         .epsilon(eps)
         .max_thresholds(Some(24))
+        .child_q(args.child_q.parse()?)
         .check()?;
     let mut tree: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), params, Sands::new(0.1)?)?;
     let log_t = train(&mut env, &mut tree, args.episodes, args.seed, 100, |_, _, _| {})?;

@@ -43,6 +43,10 @@ struct Args {
     /// the spec's rule)
     #[arg(long, default_value_t = 1)]
     reevaluate_after: u32,
+    /// Q-values of a split's children: `copy` (the parent's, the paper's
+    /// default), `zero` or `mean` (each side's sample means of V(T) per action)
+    #[arg(long, default_value = "copy")]
+    child_q: String,
     /// Write the learned tree as Graphviz DOT to this file
     #[arg(long)]
     dot: Option<std::path::PathBuf>,
@@ -73,6 +77,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         cfg.utree.min_leaf_samples = n;
     }
     cfg.utree.reevaluate_after = args.reevaluate_after;
+    cfg.utree.child_q = args.child_q.parse()?;
     let pb = if args.quiet {
         ProgressBar::hidden()
     } else {

@@ -95,6 +95,10 @@ struct Args {
     /// spec's rule)
     #[arg(long, default_value_t = 1)]
     reevaluate_after: u32,
+    /// Q-values of a split's children: `copy` (the parent's, the paper's
+    /// default), `zero` or `mean` (each side's sample means of V(T) per action)
+    #[arg(long, default_value = "copy")]
+    child_q: String,
     /// Also observe the learner's wheel speeds (not in the spec's observation)
     #[arg(long)]
     odometry: bool,
@@ -140,6 +144,7 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
         .q_init(q_init);
     cfg.sarsa.bins = args.bins;
     cfg.utree.reevaluate_after = args.reevaluate_after;
+    cfg.utree.child_q = args.child_q.parse().map_err(|e: utree::Error| e.to_string())?;
     cfg.utree.capacity = args.capacity;
     cfg.utree.sample_steps = args.sample_steps;
     cfg.utree.min_leaf_samples = args.min_leaf_samples.unwrap_or(args.capacity * 2 / 3);

@@ -434,6 +434,32 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         )
     }
 
+    /// Per side of candidate `c` of `leaf` and per action, the mean of the
+    /// sample values just computed (`None` below `min_side` samples).
+    fn side_means(&self, leaf: LeafId, c: &Candidate) -> [Vec<Option<f64>>; 2] {
+        let a = self.tree.n_actions();
+        let block = &self.tree.leaf(leaf).samples;
+        let coder = self.tree.coder();
+        let (mut sum, mut n) = (vec![[0.0; 2]; a], vec![[0usize; 2]; a]);
+        for (i, &v) in self.values.iter().enumerate() {
+            let side = if block.feature(coder, i, c.feature) <= c.threshold {
+                0
+            } else {
+                1
+            };
+            let act = block.action(i);
+            sum[act][side] += v;
+            n[act][side] += 1;
+        }
+        let min = self.params.split.min_side.max(1);
+        let side = |k: usize| {
+            (0..a)
+                .map(|x| (n[x][k] >= min).then(|| sum[x][k] / n[x][k] as f64))
+                .collect()
+        };
+        [side(0), side(1)]
+    }
+
     /// The processing phase: evaluate every leaf that received samples since
     /// its last evaluation and holds at least `min_leaf_samples`; split it
     /// when its best score exceeds the threshold. Returns the splits made.
@@ -454,8 +480,22 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             if let Some(c) = best {
                 let room = self.params.max_leaves.is_none_or(|m| self.tree.n_leaves() < m);
                 if c.score.value > self.params.threshold && room {
-                    self.tree
+                    let means = (self.params.child_q == ChildQ::SampleMean).then(|| self.side_means(leaf, &c));
+                    let (l, r) = self
+                        .tree
                         .split(leaf, c.feature, c.threshold, c.score.value, self.params.child_q)?;
+                    if let Some([ml, mr]) = means {
+                        for (child, m) in [(l, ml), (r, mr)] {
+                            let row: Vec<f64> = self
+                                .tree
+                                .q(child)
+                                .iter()
+                                .zip(&m)
+                                .map(|(&q, m)| m.unwrap_or(q))
+                                .collect();
+                            self.tree.set_q_row(child, &row);
+                        }
+                    }
                     self.queued.push(false);
                     splits += 1;
                 }

@@ -61,6 +61,29 @@ pub enum ChildQ {
     CopyParent,
     /// Start at zero.
     Zero,
+    /// Each child's `Q(a)` is the mean `V(T)` of the parent's samples of
+    /// action `a` on its side, where it holds at least `min_side` of them
+    /// (the parent's `Q(a)` otherwise). **Not in the paper**; the spec's
+    /// measurements found it worse than copying on the grid (~13.4-13.9
+    /// against ~13.0 moves, midfielder).
+    SampleMean,
+}
+
+impl std::str::FromStr for ChildQ {
+    type Err = Error;
+    /// `copy`, `zero` or `mean` (case-insensitive).
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "copy" | "copyparent" | "copy-parent" => Ok(ChildQ::CopyParent),
+            "zero" => Ok(ChildQ::Zero),
+            "mean" | "samplemean" | "sample-mean" => Ok(ChildQ::SampleMean),
+            _ => Err(Error::param(
+                "child_q",
+                s,
+                "use `copy` (the parent's Q, default), `zero` or `mean` (each side's sample means)",
+            )),
+        }
+    }
 }
 
 /// Size figures of a tree.
@@ -373,7 +396,8 @@ impl<S: SampleStore> Tree<S> {
             fresh: 0,
         });
         match child_q {
-            ChildQ::CopyParent => {
+            // The learner overwrites the sample-mean rows after the split.
+            ChildQ::CopyParent | ChildQ::SampleMean => {
                 let row: Vec<f64> = self.q(leaf).to_vec();
                 self.q.extend_from_slice(&row);
                 self.vmax.push(self.vmax[leaf as usize]);

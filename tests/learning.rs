@@ -539,3 +539,66 @@ fn q_init_sets_the_starting_q_values() {
     bad.q_init = f64::INFINITY;
     assert!(bad.check().is_err());
 }
+
+/// With `ChildQ::SampleMean`, each child of a split starts with the mean
+/// `V(T)` of its side's samples per action (terminal samples: `V(T) = r`),
+/// and keeps the parent's `Q(a)` for an action with fewer than `min_side`
+/// samples on its side.
+#[test]
+fn sample_mean_children_start_at_their_sides_sample_means() {
+    let spec = EnvSpec {
+        name: "line".into(),
+        features: vec![Feature::continuous("x", 0.0, 1.0)],
+        actions: vec!["a".into(), "b".into()],
+    };
+    let p = UTreeParams::new()
+        .threshold(-1.0)
+        .capacity(60)
+        .min_leaf_samples(40)
+        .child_q(ChildQ::SampleMean)
+        .check()
+        .unwrap();
+    let mut agent: UTree<Sands, BiasedStore> = UTree::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();
+    let mut rng = rng_from_seed(3);
+    // Action 0 pays x below 0.5 and 2x above; action 1 is taken twice only
+    // (fewer than `min_side` on any side), so both children keep Q(1).
+    let sample = |i: usize| {
+        let x = (i as f64 + 0.5) / 50.0;
+        let a = usize::from(i >= 48);
+        (x, a, if x < 0.5 { x } else { 2.0 * x } + a as f64)
+    };
+    for i in 0..50 {
+        let (x, a, r) = sample(i);
+        agent.begin_episode(&[x], &mut rng);
+        agent.observe(&[x], a, Step::terminated(r), &[x], &mut rng);
+    }
+    let parent_q1 = agent.tree().q(0)[1];
+    let best = agent.evaluate_leaf(0).expect("a candidate");
+    let mut expect = [[(0.0, 0usize); 2]; 2];
+    for i in 0..50 {
+        let (x, a, r) = sample(i);
+        let side = usize::from(x > best.threshold);
+        expect[side][a].0 += r;
+        expect[side][a].1 += 1;
+    }
+    assert_eq!(agent.process().unwrap(), 1);
+    let (l, r) = (agent.tree().lookup(&[0.0]), agent.tree().lookup(&[1.0]));
+    assert_ne!(l, r);
+    for (side, leaf) in [(0, l), (1, r)] {
+        for (a, &(sum, n)) in expect[side].iter().enumerate() {
+            let q = agent.tree().q(leaf)[a];
+            if n >= 3 {
+                assert!(
+                    (q - sum / n as f64).abs() < 1e-12,
+                    "side {side} action {a}: {q} vs {}",
+                    sum / n as f64
+                );
+            } else {
+                assert_eq!(q, parent_q1, "side {side} action {a} keeps the parent's Q");
+            }
+        }
+    }
+    assert!("mean".parse::<ChildQ>().unwrap() == ChildQ::SampleMean);
+    let e = "average".parse::<ChildQ>().unwrap_err().to_string();
+    assert!(e.contains("`copy`"), "{e}");
+}
