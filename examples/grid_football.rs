@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use utree::criterion::Method;
 use utree::experiment::{run, RunConfig, Trained};
 use utree::export;
+use utree::policy::EpsilonSchedule;
 use utree_envs::grid::{GridConfig, GridFootball, Opponents};
 
 #[derive(Parser, Debug)]
@@ -47,6 +48,10 @@ struct Args {
     /// default), `zero` or `mean` (each side's sample means of V(T) per action)
     #[arg(long, default_value = "copy")]
     child_q: String,
+    /// Exploration: `start,decay,min` of the epsilon schedule (default the
+    /// paper's 0.2,0.99999,0)
+    #[arg(long, default_value = "0.2,0.99999,0")]
+    epsilon: String,
     /// Write the learned tree as Graphviz DOT to this file
     #[arg(long)]
     dot: Option<std::path::PathBuf>,
@@ -70,7 +75,29 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let opponents = Opponents::parse(&args.opponents)?;
     let method = Method::parse(&args.method)?;
     let mut env = GridFootball::new(GridConfig::new(opponents))?;
-    let mut cfg = RunConfig::new(method, args.episodes, args.seed).lambda(args.lambda);
+    let e: Vec<f64> = args
+        .epsilon
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            format!(
+                "--epsilon takes start,decay,min (e.g. 0.2,0.99999,0), got `{}`",
+                args.epsilon
+            )
+        })?;
+    let [start, decay, min] = e[..] else {
+        return Err(format!("--epsilon takes three numbers start,decay,min, got `{}`", args.epsilon).into());
+    };
+    let eps = EpsilonSchedule {
+        start,
+        decay,
+        min,
+        persistence: None,
+    };
+    let mut cfg = RunConfig::new(method, args.episodes, args.seed)
+        .lambda(args.lambda)
+        .epsilon(eps);
     cfg.threshold = args.threshold;
     cfg.tau = args.tau;
     if let Some(n) = args.min_leaf_samples {

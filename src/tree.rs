@@ -321,7 +321,7 @@ impl<S: SampleStore> Tree<S> {
                 let node = descend_links(links, block.hint(i), |f| block.next_feature(coder, i, f));
                 block.set_hint(i, node);
                 let l = links[node as usize].left as usize;
-                let g = if steps == 1 { gamma } else { gamma.powi(steps as i32) };
+                let g = if steps == 1 { gamma } else { discount(gamma, steps) };
                 r + g * vmax[l]
             };
             out.push(v);
@@ -571,6 +571,14 @@ impl<S: SampleStore> Tree<S> {
 #[inline]
 pub fn descend(nodes: &[Node], from: NodeId, obs: &[f64]) -> NodeId {
     descend_with(nodes, from, |f| obs[f])
+}
+
+/// `gamma^steps` for a multi-step sample, out of line so that the one-step
+/// path does not compute it speculatively.
+#[cold]
+#[inline(never)]
+fn discount(gamma: f64, steps: u8) -> f64 {
+    gamma.powi(steps as i32)
 }
 
 /// The leaf-holding node reached from `from` over the hot links, reading
