@@ -25,6 +25,7 @@ use utree::criterion::Method;
 use utree::exact::Mdp;
 use utree::experiment::{run, RunConfig, RunResult, Trained};
 use utree::rng::derive_seed;
+use utree::tree::ChildQ;
 use utree_envs::grid::{GridConfig, GridFootball, GridModel, GridState, Opponents};
 
 #[derive(Parser, Debug, Clone)]
@@ -99,6 +100,10 @@ struct Args {
     /// the spec's rule, every processing phase after a new sample)
     #[arg(long, default_value_t = 1)]
     reevaluate_after: u32,
+    /// Q-values of a split's children: `copy` (the parent's, the spec's
+    /// default), `zero` or `mean` (each side's sample means of V(T))
+    #[arg(long, default_value = "copy")]
+    child_q: String,
     /// No progress bar
     #[arg(long)]
     quiet: bool,
@@ -131,6 +136,9 @@ struct Record {
     /// Re-evaluation policy (`--reevaluate-after`; 1 = the spec's rule).
     #[serde(default = "one")]
     reevaluate_after: u32,
+    /// Q-values of a split's children (`--child-q`; copy = the spec's).
+    #[serde(default)]
+    child_q: ChildQ,
 }
 
 fn one() -> u32 {
@@ -138,7 +146,8 @@ fn one() -> u32 {
 }
 
 impl Record {
-    fn new(method: Method, opponents: Opponents, run: usize, seed: u64, res: RunResult, reevaluate_after: u32) -> Self {
+    /// The record of a run made with `cfg`.
+    fn new(method: Method, opponents: Opponents, run: usize, seed: u64, res: RunResult, cfg: &RunConfig) -> Self {
         Record {
             method,
             opponents,
@@ -158,7 +167,8 @@ impl Record {
             leaves_curve: res.leaves_curve,
             greedy_moves: None,
             stopped: res.stopped,
-            reevaluate_after,
+            reevaluate_after: cfg.utree.reevaluate_after,
+            child_q: cfg.utree.child_q,
         }
     }
 }
@@ -358,6 +368,7 @@ fn main() {
 
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
+    let child_q: ChildQ = args.child_q.parse()?;
     let kinds = parse_list(&args.opponents, Opponents::parse)?;
     let methods = parse_list(&args.methods, Method::parse)?;
     let thresholds = parse_overrides(&args.thresholds, "thresholds")?;
@@ -453,6 +464,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 cfg.threshold = thresholds.get(&method).copied().or(chosen.map(|c| c.0));
                 cfg.tau = taus.get(&method).copied().or(chosen.and_then(|c| c.1));
                 cfg.utree.reevaluate_after = args.reevaluate_after;
+                cfg.utree.child_q = child_q;
                 let (res, trained) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
                 let greedy_moves = match mdps.get(&kind) {
                     Some(mdp) if r < args.greedy_eval => {
@@ -469,7 +481,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 };
                 pb.inc(1);
                 pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
-                let mut rec = Record::new(method, kind, r, seed, res, args.reevaluate_after);
+                let mut rec = Record::new(method, kind, r, seed, res, &cfg);
                 rec.leaves = leaves;
                 rec.greedy_moves = greedy_moves;
                 use std::io::Write as _;
@@ -564,6 +576,7 @@ fn tune(
     base: Tuned,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
+    let child_q: ChildQ = args.child_q.parse()?;
     let grid_of = |m: Method| grid.get(&m).cloned().unwrap_or_else(|| tuning_grid(m));
     let mut jobs = Vec::new();
     for &k in kinds {
@@ -595,10 +608,11 @@ fn tune(
             cfg.tau = tau;
             cfg.stop_above_size = (args.tune_stop_leaves > 0).then_some(args.tune_stop_leaves);
             cfg.utree.reevaluate_after = args.reevaluate_after;
+            cfg.utree.child_q = child_q;
             let (res, _) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
             pb.inc(1);
             pb.set_message(format!("{method} {t} vs {kind}: {:.2}", res.moves_last));
-            let mut rec = Record::new(method, kind, r, seed, res, args.reevaluate_after);
+            let mut rec = Record::new(method, kind, r, seed, res, &cfg);
             rec.moves_curve.clear();
             rec.leaves_curve.clear();
             Ok(rec)
@@ -912,6 +926,12 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
         out,
         "- re-evaluation of full leaves: after {} new sample(s) (1 = the spec's rule)",
         policies.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(" / ")
+    );
+    let children: std::collections::BTreeSet<String> = records.iter().map(|r| format!("{:?}", r.child_q)).collect();
+    let _ = writeln!(
+        out,
+        "- Q-values of a split's children: {} (CopyParent = the spec's rule)",
+        children.into_iter().collect::<Vec<_>>().join(" / ")
     );
     out.push_str(&claims(&g, &kinds));
     out
