@@ -531,7 +531,6 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         }
         let mut m = v.model;
         m.params = m.params.into_inner().check()?;
-        m.tree.rebuild_links()?;
         m.tree
             .check_invariants()
             .map_err(|e| Error::Load(format!("corrupt tree: {e}")))?;

@@ -126,10 +126,11 @@ impl Link {
 
 /// The tree: nodes, leaves, Q-values (`leaves x actions`, row-major) and samples.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "TreeData<S>", bound(deserialize = "S: Deserialize<'de>"))]
 pub struct Tree<S> {
     spec: EnvSpec,
     nodes: Vec<Node>,
-    /// `nodes` as lookups walk them (rebuilt after loading).
+    /// `nodes` as lookups walk them (not saved: rebuilt on loading).
     #[serde(skip)]
     links: Vec<Link>,
     leaves: Vec<Leaf<S>>,
@@ -138,6 +139,64 @@ pub struct Tree<S> {
     vmax: Vec<f64>,
     capacity: usize,
     coder: Coder,
+}
+
+/// A saved tree as it is read, before its lookup links are rebuilt.
+#[derive(Deserialize)]
+struct TreeData<S> {
+    spec: EnvSpec,
+    nodes: Vec<Node>,
+    leaves: Vec<Leaf<S>>,
+    q: Vec<f64>,
+    vmax: Vec<f64>,
+    capacity: usize,
+    coder: Coder,
+}
+
+impl<S> TryFrom<TreeData<S>> for Tree<S> {
+    type Error = Error;
+    fn try_from(d: TreeData<S>) -> Result<Self> {
+        let mut t = Tree {
+            spec: d.spec,
+            nodes: d.nodes,
+            links: Vec::new(),
+            leaves: d.leaves,
+            q: d.q,
+            vmax: d.vmax,
+            capacity: d.capacity,
+            coder: d.coder,
+        };
+        t.links = t.links_from_nodes()?;
+        Ok(t)
+    }
+}
+
+impl<S> Tree<S> {
+    /// The lookup links of the nodes: fails when a split's children are not
+    /// side by side or point past the arena.
+    fn links_from_nodes(&self) -> Result<Vec<Link>> {
+        let n = self.nodes.len() as NodeId;
+        self.nodes
+            .iter()
+            .map(|node| match *node {
+                Node::Leaf { leaf } => Ok(Link::leaf(leaf)),
+                Node::Split {
+                    feature,
+                    threshold,
+                    left,
+                    right,
+                    ..
+                } if right == left + 1 && right < n && (feature as usize) < self.spec.n_features() => Ok(Link {
+                    threshold,
+                    feature,
+                    left,
+                }),
+                Node::Split { left, right, .. } => Err(Error::Load(format!(
+                    "corrupt tree: a split's children {left}, {right} are not adjacent nodes of the {n}"
+                ))),
+            })
+            .collect()
+    }
 }
 
 impl<S: SampleStore> Tree<S> {
@@ -480,37 +539,6 @@ impl<S: SampleStore> Tree<S> {
         }
         path.pop();
         false
-    }
-
-    /// Rebuild the lookup links from the nodes (after deserialising): fails
-    /// when a split's children are not side by side or point past the arena.
-    pub(crate) fn rebuild_links(&mut self) -> Result<()> {
-        self.links = self.links_from_nodes()?;
-        Ok(())
-    }
-
-    fn links_from_nodes(&self) -> Result<Vec<Link>> {
-        let n = self.nodes.len() as NodeId;
-        self.nodes
-            .iter()
-            .map(|node| match *node {
-                Node::Leaf { leaf } => Ok(Link::leaf(leaf)),
-                Node::Split {
-                    feature,
-                    threshold,
-                    left,
-                    right,
-                    ..
-                } if right == left + 1 && right < n && (feature as usize) < self.spec.n_features() => Ok(Link {
-                    threshold,
-                    feature,
-                    left,
-                }),
-                Node::Split { left, right, .. } => Err(Error::Load(format!(
-                    "corrupt tree: a split's children {left}, {right} are not adjacent nodes of the {n}"
-                ))),
-            })
-            .collect()
     }
 
     /// Check the structural invariants: every node is reached exactly once,
