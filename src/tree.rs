@@ -390,6 +390,9 @@ impl<S: SampleStore> Tree<S> {
     /// Replace `leaf` by an internal node testing `feature <= threshold`.
     /// The left child keeps the leaf's id, the right child gets a new one;
     /// each takes the parent's samples on its side. Returns `(left, right)`.
+    /// `ChildQ::SampleMean` copies the parent's Q here, like `CopyParent`:
+    /// the sample values live in the learner, which then sets the rows
+    /// (`UTree::process`).
     pub fn split(
         &mut self,
         leaf: LeafId,
