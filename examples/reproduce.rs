@@ -387,7 +387,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     };
     if args.tune {
         let grid = parse_grid(&args.grid)?;
-        return tune(&args, &kinds, &methods, &grid, tuned);
+        return tune(&args, child_q, &kinds, &methods, &grid, tuned);
     }
     let mut exact: BTreeMap<Opponents, Exact> = BTreeMap::new();
     if !args.merge {
@@ -570,13 +570,13 @@ fn parse_grid(s: &str) -> Result<Grid, Box<dyn std::error::Error>> {
 
 fn tune(
     args: &Args,
+    child_q: ChildQ,
     kinds: &[Opponents],
     methods: &[Method],
     grid: &Grid,
     base: Tuned,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
-    let child_q: ChildQ = args.child_q.parse()?;
     let grid_of = |m: Method| grid.get(&m).cloned().unwrap_or_else(|| tuning_grid(m));
     let mut jobs = Vec::new();
     for &k in kinds {

@@ -280,17 +280,13 @@ impl SampleBlock {
     ) {
         assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
         self.reserve_one();
-        for f in 0..self.dim {
-            let k = coder.code(f, obs[f]) * coder.n_actions as u16 + action as u16;
-            self.keys.push(k);
-            self.next_codes.push(coder.code(f, next_obs[f]));
-            if coder.range[f] > 0 {
-                self.counts[coder.offset[f] + k as usize] += 1;
-            } else {
-                self.cont.push(obs[f]);
-                self.next_cont.push(next_obs[f]);
-            }
-        }
+        let i = self.len();
+        let (d, c) = (self.dim, self.ncont);
+        self.keys.resize((i + 1) * d, 0);
+        self.next_codes.resize((i + 1) * d, 0);
+        self.cont.resize((i + 1) * c, 0.0);
+        self.next_cont.resize((i + 1) * c, 0.0);
+        self.write(coder, i, obs, action, next_obs);
         self.action.push(action as u16);
         self.reward.push(reward);
         self.steps.push(steps);

@@ -598,12 +598,6 @@ impl<S: SampleStore> Tree<S> {
     }
 }
 
-/// The leaf-holding node reached from `from` by following `obs`.
-#[inline]
-pub fn descend(nodes: &[Node], from: NodeId, obs: &[f64]) -> NodeId {
-    descend_with(nodes, from, |f| obs[f])
-}
-
 /// `gamma^steps` for a multi-step sample, out of line so that the one-step
 /// path does not compute it speculatively.
 #[cold]
@@ -612,8 +606,8 @@ fn discount(gamma: f64, steps: u8) -> f64 {
     gamma.powi(steps as i32)
 }
 
-/// The leaf-holding node reached from `from` over the hot links, reading
-/// feature `f` as `value(f)` (same decisions as [`descend_with`]).
+/// The leaf-holding node reached from `from` over the lookup links, reading
+/// feature `f` as `value(f)` (only the features tested on the way are read).
 #[inline]
 fn descend_links(links: &[Link], mut from: NodeId, value: impl Fn(usize) -> f64) -> NodeId {
     loop {
@@ -621,35 +615,11 @@ fn descend_links(links: &[Link], mut from: NodeId, value: impl Fn(usize) -> f64)
         if l.feature == Link::LEAF {
             return from;
         }
-        // `v <= t` goes left, anything else (a NaN too) right, as in `descend_with`.
+        // `v <= t` goes left, anything else (a NaN too) right.
         from = if value(l.feature as usize) <= l.threshold {
             l.left
         } else {
             l.left + 1
         };
-    }
-}
-
-/// [`descend`] reading feature `f` of the observation as `value(f)` (only
-/// the features tested on the way are read).
-#[inline]
-pub fn descend_with(nodes: &[Node], mut from: NodeId, value: impl Fn(usize) -> f64) -> NodeId {
-    loop {
-        match nodes[from as usize] {
-            Node::Split {
-                feature,
-                threshold,
-                left,
-                right,
-                ..
-            } => {
-                from = if value(feature as usize) <= threshold {
-                    left
-                } else {
-                    right
-                };
-            }
-            Node::Leaf { .. } => return from,
-        }
     }
 }
