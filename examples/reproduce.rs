@@ -90,6 +90,11 @@ struct Args {
     /// trees cost minutes and lose anyway. 0 = never stop
     #[arg(long, default_value_t = 30_000)]
     tune_stop_leaves: usize,
+    /// When tuning, stop a run once a block of 1000 episodes after the
+    /// first 10% averages more moves than this (stuck near the episode
+    /// cap) and count it as 1000 moves, like a runaway tree. 0 = never stop
+    #[arg(long, default_value_t = 500.0)]
+    tune_stop_moves: f64,
     /// Use the thresholds and temperatures chosen by a tuning run (its
     /// tuning.json). With --tune: the settings to start from; methods tuned
     /// now replace theirs
@@ -101,9 +106,15 @@ struct Args {
     #[arg(long, default_value_t = 1)]
     reevaluate_after: u32,
     /// Q-values of a split's children: `copy` (the parent's, the spec's
-    /// default), `zero` or `mean` (each side's sample means of V(T))
-    #[arg(long, default_value = "copy")]
-    child_q: String,
+    /// default), `zero` or `mean` (each side's sample means of V(T)).
+    /// Given, it applies to every tree method; otherwise each method takes
+    /// the choice of `--tuned` (copy where it has none)
+    #[arg(long)]
+    child_q: Option<String>,
+    /// When tuning: try every grid setting with each of these child
+    /// Q-value rules (comma-separated; default: `--child-q`, or copy)
+    #[arg(long)]
+    tune_child_q: Option<String>,
     /// No progress bar
     #[arg(long)]
     quiet: bool,
@@ -356,8 +367,61 @@ fn tuning_grid(m: Method) -> Vec<(f64, Option<f64>)> {
     }
 }
 
+/// A tuned setting: threshold, softmax temperature and, when it was tuned
+/// too, the children's Q-value rule. A tuning.json stores it as
+/// `[threshold, tau]` or `[threshold, tau, child_q]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(from = "SettingRepr", into = "SettingRepr")]
+struct Setting {
+    threshold: f64,
+    tau: Option<f64>,
+    child_q: Option<ChildQ>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum SettingRepr {
+    WithChildren(f64, Option<f64>, ChildQ),
+    Plain(f64, Option<f64>),
+}
+
+impl From<SettingRepr> for Setting {
+    fn from(r: SettingRepr) -> Self {
+        match r {
+            SettingRepr::WithChildren(threshold, tau, c) => Setting {
+                threshold,
+                tau,
+                child_q: Some(c),
+            },
+            SettingRepr::Plain(threshold, tau) => Setting {
+                threshold,
+                tau,
+                child_q: None,
+            },
+        }
+    }
+}
+
+impl From<Setting> for SettingRepr {
+    fn from(s: Setting) -> Self {
+        match s.child_q {
+            Some(c) => SettingRepr::WithChildren(s.threshold, s.tau, c),
+            None => SettingRepr::Plain(s.threshold, s.tau),
+        }
+    }
+}
+
+/// Short name of a child Q-value rule, as `--child-q` spells it.
+fn child_name(c: ChildQ) -> &'static str {
+    match c {
+        ChildQ::CopyParent => "copy",
+        ChildQ::Zero => "zero",
+        ChildQ::SampleMean => "mean",
+    }
+}
+
 /// A chosen setting per opponent kind and method.
-type Tuned = BTreeMap<Opponents, BTreeMap<Method, (f64, Option<f64>)>>;
+type Tuned = BTreeMap<Opponents, BTreeMap<Method, Setting>>;
 
 fn main() {
     if let Err(e) = real_main() {
@@ -368,7 +432,7 @@ fn main() {
 
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let child_q: ChildQ = args.child_q.parse()?;
+    let child_q: Option<ChildQ> = args.child_q.as_deref().map(str::parse).transpose()?;
     let kinds = parse_list(&args.opponents, Opponents::parse)?;
     let methods = parse_list(&args.methods, Method::parse)?;
     let thresholds = parse_overrides(&args.thresholds, "thresholds")?;
@@ -387,7 +451,11 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     };
     if args.tune {
         let grid = parse_grid(&args.grid)?;
-        return tune(&args, child_q, &kinds, &methods, &grid, tuned);
+        let children: Vec<ChildQ> = match &args.tune_child_q {
+            Some(list) => list.split(',').map(str::parse).collect::<Result<_, _>>()?,
+            None => vec![child_q.unwrap_or_default()],
+        };
+        return tune(&args, &children, &kinds, &methods, &grid, tuned);
     }
     let mut exact: BTreeMap<Opponents, Exact> = BTreeMap::new();
     if !args.merge {
@@ -461,10 +529,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 let mut env = GridFootball::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
                 let mut cfg = RunConfig::new(method, args.episodes, seed);
                 let chosen = tuned.get(&kind).and_then(|t| t.get(&method));
-                cfg.threshold = thresholds.get(&method).copied().or(chosen.map(|c| c.0));
-                cfg.tau = taus.get(&method).copied().or(chosen.and_then(|c| c.1));
+                cfg.threshold = thresholds.get(&method).copied().or(chosen.map(|c| c.threshold));
+                cfg.tau = taus.get(&method).copied().or(chosen.and_then(|c| c.tau));
                 cfg.utree.reevaluate_after = args.reevaluate_after;
-                cfg.utree.child_q = child_q;
+                cfg.utree.child_q = child_q.or(chosen.and_then(|c| c.child_q)).unwrap_or_default();
                 let (res, trained) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
                 let greedy_moves = match mdps.get(&kind) {
                     Some(mdp) if r < args.greedy_eval => {
@@ -535,11 +603,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-/// The tuning sweep.
-/// Parse `--grid`: `method=t[:tau]/t[:tau],...`.
 /// Tuning settings per method: `(threshold, tau)` pairs.
 type Grid = BTreeMap<Method, Vec<(f64, Option<f64>)>>;
 
+/// Parse `--grid`: `method=t[:tau]/t[:tau],...`.
 fn parse_grid(s: &str) -> Result<Grid, Box<dyn std::error::Error>> {
     let mut out = BTreeMap::new();
     for item in s.split(',').map(str::trim).filter(|x| !x.is_empty()) {
@@ -568,9 +635,11 @@ fn parse_grid(s: &str) -> Result<Grid, Box<dyn std::error::Error>> {
     Ok(out)
 }
 
+/// The tuning sweep: every grid setting (crossed with each child rule) on
+/// tuning seeds; writes tuning.md, tuning.json, tuning.jsonl and tuning.svg.
 fn tune(
     args: &Args,
-    child_q: ChildQ,
+    children: &[ChildQ],
     kinds: &[Opponents],
     methods: &[Method],
     grid: &Grid,
@@ -582,8 +651,12 @@ fn tune(
     for &k in kinds {
         for &m in methods {
             for (t, tau) in grid_of(m) {
-                for r in 0..args.tune_runs {
-                    jobs.push((k, m, t, tau, r));
+                // SARSA has no tree: one child rule is enough.
+                let cs = if m == Method::Sarsa { &children[..1] } else { children };
+                for &c in cs {
+                    for r in 0..args.tune_runs {
+                        jobs.push((k, m, t, tau, c, r));
+                    }
                 }
             }
         }
@@ -599,14 +672,16 @@ fn tune(
     );
     let recs: Vec<Record> = jobs
         .par_iter()
-        .map(|&(kind, method, t, tau, r)| -> Result<Record, String> {
-            // Tuning seeds: a stream of their own, never used for reported runs.
+        .map(|&(kind, method, t, tau, child_q, r)| -> Result<Record, String> {
+            // Tuning seeds: a stream of their own, never used for reported
+            // runs; the same for every child rule of a setting (paired runs).
             let seed = derive_seed(args.seed, &format!("tune/{method}/{kind}/{t}/{tau:?}/{r}"));
             let mut env = GridFootball::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
             let mut cfg = RunConfig::new(method, args.episodes, seed);
             cfg.threshold = Some(t);
             cfg.tau = tau;
             cfg.stop_above_size = (args.tune_stop_leaves > 0).then_some(args.tune_stop_leaves);
+            cfg.stop_above_moves = (args.tune_stop_moves > 0.0).then_some(args.tune_stop_moves);
             cfg.utree.reevaluate_after = args.reevaluate_after;
             cfg.utree.child_q = child_q;
             let (res, _) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
@@ -630,52 +705,85 @@ fn tune(
     for &k in kinds {
         for &m in methods {
             for (t, tau) in grid_of(m) {
-                let v: Vec<&Record> = recs
-                    .iter()
-                    .filter(|r| r.opponents == k && r.method == m && r.threshold == Some(t) && r.tau == tau)
-                    .collect();
-                // A stopped (runaway) run counts as the episode cap.
-                let mv = v
-                    .iter()
-                    .map(|r| if r.stopped { 1000.0 } else { r.moves_last })
-                    .sum::<f64>()
-                    / v.len() as f64;
-                let lv = v.iter().map(|r| r.leaves as f64).sum::<f64>() / v.len() as f64;
-                by.entry((k, m)).or_default().push((t, tau, mv, lv));
+                for &c in children {
+                    let v: Vec<&Record> = recs
+                        .iter()
+                        .filter(|r| {
+                            r.opponents == k
+                                && r.method == m
+                                && r.threshold == Some(t)
+                                && r.tau == tau
+                                && r.child_q == c
+                        })
+                        .collect();
+                    if v.is_empty() {
+                        continue;
+                    }
+                    // A stopped (runaway) run counts as the episode cap.
+                    let mv = v
+                        .iter()
+                        .map(|r| if r.stopped { 1000.0 } else { r.moves_last })
+                        .sum::<f64>()
+                        / v.len() as f64;
+                    let lv = v.iter().map(|r| r.leaves as f64).sum::<f64>() / v.len() as f64;
+                    by.entry((k, m)).or_default().push((t, tau, c, mv, lv));
+                }
             }
         }
     }
     let mut chosen: Tuned = base;
     let stopped = recs.iter().filter(|r| r.stopped).count();
     let mut md = format!(
-        "Threshold tuning: {} runs per setting, {} episodes, tuning seeds only (never reported). Mean moves over the last 10% / mean leaves; the chosen setting (fewest moves) is marked *. {}\n\n| opponents | method | threshold | tau | moves | leaves |\n|---|---|---|---|---|---|\n",
+        "Threshold tuning: {} runs per setting, {} episodes, tuning seeds only (never reported). Mean moves over the last 10% / mean leaves; the chosen setting (fewest moves) is marked *. {}\n\n| opponents | method | threshold | tau | children | moves | leaves |\n|---|---|---|---|---|---|---|\n",
         args.tune_runs,
         args.episodes,
-        if args.tune_stop_leaves > 0 {
-            format!(
-                "A run whose tree grew past {} leaves was stopped and counts as 1000 moves ({stopped} of {} runs).",
-                args.tune_stop_leaves,
-                recs.len()
-            )
-        } else {
-            String::new()
+        {
+            let mut why = Vec::new();
+            if args.tune_stop_leaves > 0 {
+                why.push(format!("whose tree grew past {} leaves", args.tune_stop_leaves));
+            }
+            if args.tune_stop_moves > 0.0 {
+                why.push(format!(
+                    "that averaged over {} moves in a block of 1000 episodes after the first 10%",
+                    args.tune_stop_moves
+                ));
+            }
+            if why.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "A run {} was stopped and counts as 1000 moves ({stopped} of {} runs).",
+                    why.join(" or "),
+                    recs.len()
+                )
+            }
         }
     );
     for ((k, m), v) in &by {
         let best = v
             .iter()
-            .min_by(|a, b| a.2.total_cmp(&b.2).then(a.3.total_cmp(&b.3)))
+            .min_by(|a, b| a.3.total_cmp(&b.3).then(a.4.total_cmp(&b.4)))
             .unwrap();
-        chosen.entry(*k).or_default().insert(*m, (best.0, best.1));
+        // The child rule is recorded only when more than one was tried.
+        let child_q = (children.len() > 1 && *m != Method::Sarsa).then_some(best.2);
+        chosen.entry(*k).or_default().insert(
+            *m,
+            Setting {
+                threshold: best.0,
+                tau: best.1,
+                child_q,
+            },
+        );
         for e in v {
             let star = if std::ptr::eq(e, best) { " *" } else { "" };
             let tau = e.1.map(|t| t.to_string()).unwrap_or("-".into());
             md.push_str(&format!(
-                "| {k} | {} | {}{star} | {tau} | {:.2} | {:.0} |\n",
+                "| {k} | {} | {}{star} | {tau} | {} | {:.2} | {:.0} |\n",
                 m.name().to_uppercase(),
                 e.0,
-                e.2,
-                e.3
+                child_name(e.2),
+                e.3,
+                e.4
             ));
         }
     }
@@ -692,7 +800,11 @@ fn tune(
     Ok(())
 }
 
-type TuneRows = BTreeMap<(Opponents, Method), Vec<(f64, Option<f64>, f64, f64)>>;
+/// Points `(threshold, value)` of one line of the tuning plot.
+type Curve = Vec<(f64, f64)>;
+
+/// Per (opponents, method): threshold, tau, child rule, mean moves, mean leaves.
+type TuneRows = BTreeMap<(Opponents, Method), Vec<(f64, Option<f64>, ChildQ, f64, f64)>>;
 
 /// Moves and leaves against threshold, one panel pair per opponent kind
 /// (settings at each method's default temperature).
@@ -708,24 +820,34 @@ fn tuning_plot(by: &TuneRows, path: &Path) -> Result<(), Box<dyn std::error::Err
     let colors = [&BLACK, &RED, &MAGENTA, &BLUE, &CYAN, &GREEN, &RGBColor(230, 140, 0)];
     for (i, &k) in kinds.iter().enumerate() {
         for (j, what) in ["moves", "leaves"].iter().enumerate() {
-            let pts: Vec<(Method, Vec<(f64, f64)>)> = by
-                .iter()
-                .filter(|((kk, _), _)| *kk == k)
-                .map(|((_, m), v)| {
-                    let tau0 = Some(m.default_tau()).filter(|_| matches!(m, Method::Sands | Method::Smgr));
+            // One line per method and child rule (dashed: not the spec's copy).
+            let several = by.values().flatten().any(|e| e.2 != ChildQ::CopyParent);
+            let mut pts: Vec<(Method, ChildQ, Curve)> = Vec::new();
+            for ((_, m), v) in by.iter().filter(|((kk, _), _)| *kk == k) {
+                let tau0 = Some(m.default_tau()).filter(|_| matches!(m, Method::Sands | Method::Smgr));
+                let rules: std::collections::BTreeSet<String> = v.iter().map(|e| child_name(e.2).to_string()).collect();
+                for rule in rules {
+                    let cq: ChildQ = rule.parse().expect("a rule name parses");
                     let mut p: Vec<(f64, f64)> = v
                         .iter()
-                        .filter(|e| e.1 == tau0)
-                        .map(|e| (e.0, if j == 0 { e.2 } else { e.3.max(1.0) }))
+                        .filter(|e| e.1 == tau0 && e.2 == cq)
+                        .map(|e| (e.0, if j == 0 { e.3 } else { e.4.max(1.0) }))
                         .collect();
                     p.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    (*m, p)
-                })
-                .collect();
-            let ys = pts.iter().flat_map(|p| p.1.iter().map(|x| x.1));
+                    pts.push((*m, cq, p));
+                }
+            }
+            let ys = pts.iter().flat_map(|p| p.2.iter().map(|x| x.1));
             let (ylo, yhi) = ys.fold((f64::INFINITY, 1.0f64), |(l, h), y| (l.min(y), h.max(y)));
             let mut c = ChartBuilder::on(&rows[i * 2 + j])
-                .caption(format!("{what} vs threshold ({k})"), ("sans-serif", 18))
+                .caption(
+                    if several {
+                        format!("{what} vs threshold ({k}; dashed: children at sample means)")
+                    } else {
+                        format!("{what} vs threshold ({k})")
+                    },
+                    ("sans-serif", 18),
+                )
                 .margin(10)
                 .x_label_area_size(35)
                 .y_label_area_size(55)
@@ -736,14 +858,27 @@ fn tuning_plot(by: &TuneRows, path: &Path) -> Result<(), Box<dyn std::error::Err
                 .y_label_formatter(&|v| format!("{v:.0}"))
                 .x_label_formatter(&|v| format!("{v}"))
                 .draw()?;
-            for (m, p) in &pts {
+            // One legend entry per method: its first line (solid when the
+            // spec's copy rule was tried).
+            let mut labelled = Vec::new();
+            for (m, cq, p) in &pts {
                 let col = colors[Method::ALL.iter().position(|x| x == m).unwrap_or(0) % colors.len()];
-                c.draw_series(LineSeries::new(p.iter().copied(), col))?
-                    .label(m.name().to_uppercase())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+                let series = if *cq == ChildQ::CopyParent {
+                    c.draw_series(LineSeries::new(p.iter().copied(), col))?
+                } else {
+                    c.draw_series(DashedLineSeries::new(p.iter().copied(), 6, 4, col.into()))?
+                };
+                if !labelled.contains(m) {
+                    labelled.push(*m);
+                    series
+                        .label(m.name().to_uppercase())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+                }
                 c.draw_series(p.iter().map(|&q| Circle::new(q, 3, col.filled())))?;
             }
             c.configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .label_font(("sans-serif", 12))
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .draw()?;
@@ -903,7 +1038,11 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
                     .map(|t| format!("threshold {t}"))
                     .unwrap_or_else(|| "flat table".into());
                 let tau = r.tau.map(|t| format!(", tau {t}")).unwrap_or_default();
-                (k, format!("{t}{tau}"))
+                let children = match (m, r.child_q) {
+                    (Method::Sarsa, _) | (_, ChildQ::CopyParent) => String::new(),
+                    (_, c) => format!(", children {}", child_name(c)),
+                };
+                (k, format!("{t}{tau}{children}"))
             })
             .collect();
         let text = if per_kind.windows(2).all(|w| w[0].1 == w[1].1) {
@@ -927,10 +1066,14 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
         "- re-evaluation of full leaves: after {} new sample(s) (1 = the spec's rule)",
         policies.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(" / ")
     );
-    let children: std::collections::BTreeSet<String> = records.iter().map(|r| format!("{:?}", r.child_q)).collect();
+    let children: std::collections::BTreeSet<&str> = records
+        .iter()
+        .filter(|r| r.method != Method::Sarsa)
+        .map(|r| child_name(r.child_q))
+        .collect();
     let _ = writeln!(
         out,
-        "- Q-values of a split's children: {} (CopyParent = the spec's rule)",
+        "- Q-values of a split's children: {} (copy = the spec's rule; `children mean` above marks the cells that start each child at its side's sample means)",
         children.into_iter().collect::<Vec<_>>().join(" / ")
     );
     out.push_str(&claims(&g, &kinds));

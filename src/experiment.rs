@@ -42,6 +42,12 @@ pub struct RunConfig {
     /// anyway), never for reported runs. Default: `None` (run to the end).
     #[serde(default)]
     pub stop_above_size: Option<usize>,
+    /// Stop the run once a block of `curve_every` episodes, after the first
+    /// 10% of the episodes, averages more moves than this (a run stuck at
+    /// the episode cap); the result is then marked [`RunResult::stopped`].
+    /// For screening settings, never for reported runs. Default: `None`.
+    #[serde(default)]
+    pub stop_above_moves: Option<f64>,
     /// Potential-based reward shaping of the learner (see
     /// [`crate::shaping`]; not serialised). Default: `None` (the task's
     /// reward, as in the paper).
@@ -63,6 +69,7 @@ impl RunConfig {
             igr_bins: 10,
             curve_every: 1000,
             stop_above_size: None,
+            stop_above_moves: None,
             potential: None,
         }
     }
@@ -138,7 +145,8 @@ pub struct RunResult {
     pub steps: u64,
     /// Wall time, seconds.
     pub wall_s: f64,
-    /// Whether [`RunConfig::stop_above_size`] stopped the run before
+    /// Whether [`RunConfig::stop_above_size`] or
+    /// [`RunConfig::stop_above_moves`] stopped the run before
     /// `RunConfig::episodes` (then `episodes` is the number actually run).
     #[serde(default)]
     pub stopped: bool,
@@ -191,7 +199,7 @@ fn finish<A: Agent>(log: &TrainLog, cfg: &RunConfig, env: String, agent: &A, wal
 }
 
 /// Train `agent` as `cfg` says (shaped when `cfg.potential` is set), stopping
-/// early past `cfg.stop_above_size`.
+/// early past `cfg.stop_above_size` or `cfg.stop_above_moves`.
 fn train_agent<E: Env + ?Sized, A: Agent>(
     env: &mut E,
     agent: A,
@@ -205,9 +213,20 @@ fn train_agent<E: Env + ?Sized, A: Agent>(
         cfg: &RunConfig,
         cb: &mut impl FnMut(usize, &EpisodeStats),
     ) -> Result<TrainLog> {
-        train_while(env, a, cfg.episodes, cfg.seed, cfg.curve_every.max(1), |e, s, a| {
+        let every = cfg.curve_every.max(1);
+        let mut block = 0u64;
+        train_while(env, a, cfg.episodes, cfg.seed, every, |e, s, a| {
             cb(e, s);
-            cfg.stop_above_size.is_none_or(|m| a.size() <= m)
+            block += s.moves as u64;
+            let mut go_on = cfg.stop_above_size.is_none_or(|m| a.size() <= m);
+            if (e + 1) % every == 0 {
+                let stuck = cfg
+                    .stop_above_moves
+                    .is_some_and(|m| e + 1 >= cfg.episodes / 10 && block as f64 / every as f64 > m);
+                go_on &= !stuck;
+                block = 0;
+            }
+            go_on
         })
     }
     match &cfg.potential {

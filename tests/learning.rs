@@ -1,6 +1,7 @@
 //! End-to-end learning behaviour: determinism, save/load, checks on what an
 //! environment returns, parameter validation, and the examples' quick modes.
 
+use utree::experiment::{run, RunConfig};
 use utree::prelude::*;
 use utree::train::run_greedy_episode;
 use utree_envs::grid::{GridFootball, Opponents};
@@ -601,4 +602,23 @@ fn sample_mean_children_start_at_their_sides_sample_means() {
     assert!("mean".parse::<ChildQ>().unwrap() == ChildQ::SampleMean);
     let e = "average".parse::<ChildQ>().unwrap_err().to_string();
     assert!(e.contains("`copy`"), "{e}");
+}
+
+#[test]
+fn screening_stops_a_run_stuck_at_the_episode_cap() {
+    // Above KS's start-up barrier the tree stays one leaf and nearly every
+    // static-task episode runs to the cap: a screening run stops at the
+    // first block of `curve_every` episodes after the first 10%.
+    let mut env = GridFootball::with_opponents(Opponents::Static);
+    let mut cfg = RunConfig::new(Method::Uks, 400, 3);
+    cfg.threshold = Some(0.999);
+    cfg.curve_every = 20;
+    cfg.stop_above_moves = Some(500.0);
+    let (res, _) = run(&mut env, &cfg, |_, _| {}).unwrap();
+    assert!(res.stopped);
+    assert_eq!(res.episodes, 40, "stopped at the first block past 10% of 400 episodes");
+    // The same run without the rule goes to the end.
+    cfg.stop_above_moves = None;
+    let (full, _) = run(&mut env, &cfg, |_, _| {}).unwrap();
+    assert!(!full.stopped && full.episodes == 400 && full.moves_last > 500.0);
 }

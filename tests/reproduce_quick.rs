@@ -81,3 +81,74 @@ fn quick_reproduction_is_deterministic_across_threads_and_shards() {
     assert!(!o.status.success());
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// Tuning over child Q-value rules records the chosen rule per method, an
+/// older two-field tuning.json still loads, and `--tuned` runs each method
+/// with its chosen rule unless `--child-q` overrides it.
+#[test]
+fn tuned_child_rules_are_recorded_and_applied() {
+    let base = std::env::temp_dir().join(format!("utree-tune-{}", std::process::id()));
+    let (t, r, o) = (base.join("tune"), base.join("runs"), base.join("override"));
+    let tune = Command::new(example("reproduce"))
+        .args([
+            "--tune",
+            "--tune-runs",
+            "1",
+            "--episodes",
+            "300",
+            "--opponents",
+            "static",
+        ])
+        .args([
+            "--methods",
+            "sarsa,uks",
+            "--grid",
+            "uks=0.6",
+            "--tune-child-q",
+            "copy,mean",
+            "--quiet",
+        ])
+        .arg("--out")
+        .arg(&t)
+        .output()
+        .unwrap();
+    assert!(tune.status.success(), "{}", String::from_utf8_lossy(&tune.stderr));
+    let md = std::fs::read_to_string(t.join("tuning.md")).unwrap();
+    assert!(md.contains("| static | UKS | 0.6") && md.contains("| copy |") && md.contains("| mean |"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.join("tuning.json")).unwrap()).unwrap();
+    let uks = json["static"]["uks"].as_array().unwrap();
+    assert_eq!(uks.len(), 3, "threshold, tau and the chosen child rule: {uks:?}");
+    let rule = uks[2].as_str().unwrap().to_string();
+    assert!(rule == "CopyParent" || rule == "SampleMean", "{rule}");
+    // An older tuning.json without child rules still loads.
+    let old = base.join("old.json");
+    std::fs::write(&old, r#"{"static": {"uks": [0.6, null]}}"#).unwrap();
+    let tuned = t.join("tuning.json");
+    for (out, file, extra) in [(&r, &tuned, None), (&o, &old, Some("mean"))] {
+        let mut c = Command::new(example("reproduce"));
+        c.args([
+            "--runs",
+            "1",
+            "--episodes",
+            "300",
+            "--opponents",
+            "static",
+            "--methods",
+            "uks",
+        ])
+        .args(["--greedy-eval", "0", "--quiet", "--tuned"])
+        .arg(file)
+        .arg("--out")
+        .arg(out);
+        if let Some(e) = extra {
+            c.args(["--child-q", e]);
+        }
+        let res = c.output().unwrap();
+        assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    }
+    let got = |d: &Path| records(d)[0]["child_q"].as_str().unwrap().to_string();
+    assert_eq!(got(&r), rule);
+    assert_eq!(got(&o), "SampleMean");
+    let _ = std::fs::remove_dir_all(&base);
+}
