@@ -141,6 +141,9 @@ struct Record {
     leaves_curve: Vec<usize>,
     /// Exact expected moves of the final greedy policy (capped at 1000).
     greedy_moves: Option<f64>,
+    /// Seconds spent on that exact evaluation (not in `wall_s`).
+    #[serde(default)]
+    greedy_s: Option<f64>,
     /// Stopped early by --tune-stop-leaves (tuning only).
     #[serde(default)]
     stopped: bool,
@@ -177,6 +180,7 @@ impl Record {
             moves_curve: res.moves_curve,
             leaves_curve: res.leaves_curve,
             greedy_moves: None,
+            greedy_s: None,
             stopped: res.stopped,
             reevaluate_after: cfg.utree.reevaluate_after,
             child_q: cfg.utree.child_q,
@@ -534,6 +538,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 cfg.utree.reevaluate_after = args.reevaluate_after;
                 cfg.utree.child_q = child_q.or(chosen.and_then(|c| c.child_q)).unwrap_or_default();
                 let (res, trained) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
+                let t_greedy = Instant::now();
                 let greedy_moves = match mdps.get(&kind) {
                     Some(mdp) if r < args.greedy_eval => {
                         let model = GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
@@ -543,6 +548,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                     }
                     _ => None,
                 };
+                let greedy_s = greedy_moves.map(|_| t_greedy.elapsed().as_secs_f64());
                 let leaves = match &trained {
                     Trained::Sarsa(s) => s.table_cells() as usize + 2,
                     _ => res.leaves,
@@ -552,6 +558,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 let mut rec = Record::new(method, kind, r, seed, res, &cfg);
                 rec.leaves = leaves;
                 rec.greedy_moves = greedy_moves;
+                rec.greedy_s = greedy_s;
                 use std::io::Write as _;
                 let line = serde_json::to_string(&rec).map_err(|e| e.to_string())? + "\n";
                 partial
@@ -1026,6 +1033,15 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
     }
     let total: f64 = records.iter().map(|r| r.wall_s).sum();
     let _ = writeln!(out, "\nSum of run times: {total:.0} s over {} runs.", records.len());
+    let greedy: Vec<f64> = records.iter().filter_map(|r| r.greedy_s).collect();
+    if !greedy.is_empty() {
+        let _ = writeln!(
+            out,
+            "Exact greedy-policy evaluations (not in the run times): {:.0} s over {} runs.",
+            greedy.iter().sum::<f64>(),
+            greedy.len()
+        );
+    }
     let _ = writeln!(out, "\n### Settings\n");
     for &m in &methods {
         // Thresholds are tuned per opponent kind: one entry per kind.
