@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use utree::criterion::Method;
 use utree::experiment::{run, RunConfig, Trained};
 use utree::export;
-use utree::policy::EpsilonSchedule;
+use utree::policy::{EpsilonSchedule, Persistence};
 use utree_envs::grid::{GridConfig, GridFootball, Opponents};
 
 #[derive(Parser, Debug)]
@@ -52,6 +52,11 @@ struct Args {
     /// paper's 0.2,0.99999,0)
     #[arg(long, default_value = "0.2,0.99999,0")]
     epsilon: String,
+    /// Exploration persistence (not in the paper): hold each exploratory
+    /// action for a zeta(2)-distributed number of steps, at most this many
+    /// (0 = off: the paper's one-step exploration)
+    #[arg(long, default_value_t = 0)]
+    persist: u32,
     /// Write the learned tree as Graphviz DOT to this file
     #[arg(long)]
     dot: Option<std::path::PathBuf>,
@@ -93,7 +98,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         start,
         decay,
         min,
-        persistence: None,
+        persistence: (args.persist > 0).then_some(Persistence {
+            mu: 2.0,
+            max_steps: args.persist,
+        }),
     };
     let mut cfg = RunConfig::new(method, args.episodes, args.seed)
         .lambda(args.lambda)

@@ -827,7 +827,7 @@ fn tuning_plot(by: &TuneRows, path: &Path) -> Result<(), Box<dyn std::error::Err
     let colors = [&BLACK, &RED, &MAGENTA, &BLUE, &CYAN, &GREEN, &RGBColor(230, 140, 0)];
     for (i, &k) in kinds.iter().enumerate() {
         for (j, what) in ["moves", "leaves"].iter().enumerate() {
-            // One line per method and child rule (dashed: not the spec's copy).
+            // One line per method and child rule (solid: the spec's copy).
             let several = by.values().flatten().any(|e| e.2 != ChildQ::CopyParent);
             let mut pts: Vec<(Method, ChildQ, Curve)> = Vec::new();
             for ((_, m), v) in by.iter().filter(|((kk, _), _)| *kk == k) {
@@ -849,7 +849,7 @@ fn tuning_plot(by: &TuneRows, path: &Path) -> Result<(), Box<dyn std::error::Err
             let mut c = ChartBuilder::on(&rows[i * 2 + j])
                 .caption(
                     if several {
-                        format!("{what} vs threshold ({k}; dashed: children at sample means)")
+                        format!("{what} vs threshold ({k}; dashed: sample-mean children, dotted: zero)")
                     } else {
                         format!("{what} vs threshold ({k})")
                     },
@@ -870,10 +870,10 @@ fn tuning_plot(by: &TuneRows, path: &Path) -> Result<(), Box<dyn std::error::Err
             let mut labelled = Vec::new();
             for (m, cq, p) in &pts {
                 let col = colors[Method::ALL.iter().position(|x| x == m).unwrap_or(0) % colors.len()];
-                let series = if *cq == ChildQ::CopyParent {
-                    c.draw_series(LineSeries::new(p.iter().copied(), col))?
-                } else {
-                    c.draw_series(DashedLineSeries::new(p.iter().copied(), 6, 4, col.into()))?
+                let series = match cq {
+                    ChildQ::CopyParent => c.draw_series(LineSeries::new(p.iter().copied(), col))?,
+                    ChildQ::SampleMean => c.draw_series(DashedLineSeries::new(p.iter().copied(), 6, 4, col.into()))?,
+                    ChildQ::Zero => c.draw_series(DashedLineSeries::new(p.iter().copied(), 2, 3, col.into()))?,
                 };
                 if !labelled.contains(m) {
                     labelled.push(*m);
@@ -1037,7 +1037,7 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
     if !greedy.is_empty() {
         let _ = writeln!(
             out,
-            "Exact greedy-policy evaluations (not in the run times): {:.0} s over {} runs.",
+            "Exact greedy-policy evaluations (not in the run times): {:.1} s over the {} runs that timed them.",
             greedy.iter().sum::<f64>(),
             greedy.len()
         );
@@ -1089,7 +1089,7 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
         .collect();
     let _ = writeln!(
         out,
-        "- Q-values of a split's children: {} (copy = the spec's rule; `children mean` above marks the cells that start each child at its side's sample means)",
+        "- Q-values of a split's children: {} (copy = the spec's rule; `children mean` / `children zero` above mark the cells whose children start at their side's sample means / at zero)",
         children.into_iter().collect::<Vec<_>>().join(" / ")
     );
     out.push_str(&claims(&g, &kinds));

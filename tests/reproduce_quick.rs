@@ -33,7 +33,7 @@ fn run(out: &Path, extra: &[&str]) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// Records without their wall times, sorted.
+/// Records without their timings (`wall_s`, `greedy_s`), sorted.
 fn records(dir: &Path) -> Vec<serde_json::Value> {
     let mut v = Vec::new();
     for e in std::fs::read_dir(dir).unwrap() {
@@ -42,7 +42,9 @@ fn records(dir: &Path) -> Vec<serde_json::Value> {
         if name.starts_with("runs") && name.ends_with(".jsonl") {
             for line in std::fs::read_to_string(&p).unwrap().lines() {
                 let mut r: serde_json::Value = serde_json::from_str(line).unwrap();
-                r.as_object_mut().unwrap().remove("wall_s");
+                let o = r.as_object_mut().unwrap();
+                o.remove("wall_s");
+                o.remove("greedy_s");
                 v.push(r);
             }
         }
