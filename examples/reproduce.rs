@@ -58,7 +58,8 @@ struct Args {
     /// Worker threads (default: all cores)
     #[arg(long)]
     threads: Option<usize>,
-    /// Only build the tables from the JSON lines already in --out
+    /// Only build the tables from the JSON lines already in --out (with
+    /// --tune: the tuning tables, choice and plot from its tuning.jsonl)
     #[arg(long)]
     merge: bool,
     /// Keep the runs an interrupted sweep already finished (its
@@ -677,6 +678,17 @@ fn tune(
         ProgressStyle::with_template("{spinner} tuning [{bar:30}] {pos}/{len} runs ({elapsed}, eta {eta}) {msg}")
             .unwrap(),
     );
+    if args.merge {
+        // Rebuild the tables, the choice and the plot from a finished sweep.
+        let path = args.out.join("tuning.jsonl");
+        let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let recs: Vec<Record> = text
+            .lines()
+            .map(serde_json::from_str)
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{} is not a tuning.jsonl: {e}", path.display()))?;
+        return tune_report(args, &recs, base, t0);
+    }
     let recs: Vec<Record> = jobs
         .par_iter()
         .map(|&(kind, method, t, tau, child_q, r)| -> Result<Record, String> {
@@ -707,43 +719,67 @@ fn tune(
         text.push('\n');
     }
     std::fs::write(args.out.join("tuning.jsonl"), text)?;
-    // Mean per setting; the chosen setting has the fewest moves.
+    tune_report(args, &recs, base, t0)
+}
+
+/// The tuning tables, choice and plot from the runs of a sweep: the mean
+/// per setting (threshold, tau, child rule) of each opponent kind and
+/// method; the chosen setting has the fewest moves.
+fn tune_report(args: &Args, recs: &[Record], base: Tuned, t0: Instant) -> Result<(), Box<dyn std::error::Error>> {
+    let mut groups: BTreeMap<(Opponents, Method), Vec<&Record>> = BTreeMap::new();
+    for r in recs {
+        groups.entry((r.opponents, r.method)).or_default().push(r);
+    }
+    let rule_order = |c: ChildQ| {
+        [ChildQ::CopyParent, ChildQ::SampleMean, ChildQ::Zero]
+            .iter()
+            .position(|&x| x == c)
+    };
     let mut by: TuneRows = BTreeMap::new();
-    for &k in kinds {
-        for &m in methods {
-            for (t, tau) in grid_of(m) {
-                for &c in children {
-                    let v: Vec<&Record> = recs
-                        .iter()
-                        .filter(|r| {
-                            r.opponents == k
-                                && r.method == m
-                                && r.threshold == Some(t)
-                                && r.tau == tau
-                                && r.child_q == c
-                        })
-                        .collect();
-                    if v.is_empty() {
-                        continue;
-                    }
-                    // A stopped (runaway) run counts as the episode cap.
-                    let mv = v
-                        .iter()
-                        .map(|r| if r.stopped { 1000.0 } else { r.moves_last })
-                        .sum::<f64>()
-                        / v.len() as f64;
-                    let lv = v.iter().map(|r| r.leaves as f64).sum::<f64>() / v.len() as f64;
-                    by.entry((k, m)).or_default().push((t, tau, c, mv, lv));
-                }
-            }
+    for (&(k, m), rs) in &groups {
+        let mut settings: Vec<(f64, Option<f64>, ChildQ)> = rs
+            .iter()
+            .filter_map(|r| r.threshold.map(|t| (t, r.tau, r.child_q)))
+            .collect();
+        settings.sort_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then(a.1.unwrap_or(0.0).total_cmp(&b.1.unwrap_or(0.0)))
+                .then(rule_order(a.2).cmp(&rule_order(b.2)))
+        });
+        settings.dedup();
+        for (t, tau, c) in settings {
+            let v: Vec<&&Record> = rs
+                .iter()
+                .filter(|r| r.threshold == Some(t) && r.tau == tau && r.child_q == c)
+                .collect();
+            // A stopped (runaway or stuck) run counts as the episode cap.
+            let mv = v
+                .iter()
+                .map(|r| if r.stopped { 1000.0 } else { r.moves_last })
+                .sum::<f64>()
+                / v.len() as f64;
+            let lv = v.iter().map(|r| r.leaves as f64).sum::<f64>() / v.len() as f64;
+            by.entry((k, m)).or_default().push((t, tau, c, mv, lv));
         }
     }
+    let several_rules = recs.iter().any(|r| r.child_q != recs[0].child_q);
+    let per_setting = groups
+        .values()
+        .flat_map(|rs| {
+            rs.iter().map(|r| {
+                rs.iter()
+                    .filter(|x| (x.threshold, x.tau, x.child_q) == (r.threshold, r.tau, r.child_q))
+                    .count()
+            })
+        })
+        .max()
+        .unwrap_or(0);
     let mut chosen: Tuned = base;
     let stopped = recs.iter().filter(|r| r.stopped).count();
     let mut md = format!(
         "Threshold tuning: {} runs per setting, {} episodes, tuning seeds only (never reported). Mean moves over the last 10% / mean leaves; the chosen setting (fewest moves) is marked *. {}\n\n| opponents | method | threshold | tau | children | moves | leaves |\n|---|---|---|---|---|---|---|\n",
-        args.tune_runs,
-        args.episodes,
+        per_setting,
+        recs.iter().map(|r| r.episodes).max().unwrap_or(0),
         {
             let mut why = Vec::new();
             if args.tune_stop_leaves > 0 {
@@ -772,7 +808,7 @@ fn tune(
             .min_by(|a, b| a.3.total_cmp(&b.3).then(a.4.total_cmp(&b.4)))
             .unwrap();
         // The child rule is recorded only when more than one was tried.
-        let child_q = (children.len() > 1 && *m != Method::Sarsa).then_some(best.2);
+        let child_q = (several_rules && *m != Method::Sarsa).then_some(best.2);
         chosen.entry(*k).or_default().insert(
             *m,
             Setting {

@@ -123,6 +123,17 @@ fn tuned_child_rules_are_recorded_and_applied() {
     assert_eq!(uks.len(), 3, "threshold, tau and the chosen child rule: {uks:?}");
     let rule = uks[2].as_str().unwrap().to_string();
     assert!(rule == "CopyParent" || rule == "SampleMean", "{rule}");
+    // `--tune --merge` rebuilds the same choice from tuning.jsonl alone.
+    let first = std::fs::read_to_string(t.join("tuning.json")).unwrap();
+    let merged = Command::new(example("reproduce"))
+        .args(["--tune", "--merge", "--quiet"])
+        .arg("--out")
+        .arg(&t)
+        .output()
+        .unwrap();
+    assert!(merged.status.success(), "{}", String::from_utf8_lossy(&merged.stderr));
+    assert_eq!(std::fs::read_to_string(t.join("tuning.json")).unwrap(), first);
+    assert_eq!(std::fs::read_to_string(t.join("tuning.md")).unwrap(), md);
     // An older tuning.json without child rules still loads.
     let old = base.join("old.json");
     std::fs::write(&old, r#"{"static": {"uks": [0.6, null]}}"#).unwrap();
