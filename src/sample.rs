@@ -125,13 +125,26 @@ impl Coder {
     }
 }
 
+/// What a sample keeps besides its observations and action.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+struct Meta {
+    /// Reward, or discounted return over `steps` steps.
+    reward: f64,
+    /// The deepest node known to lie on the path to the leaf of `s'`.
+    hint: u32,
+    /// Bootstrap exponent: `V(T) = reward + gamma^steps max_a Q(leaf(s'), a)`;
+    /// 0 when `s'` is terminal (`V(T) = reward`). 1 for the paper's samples.
+    steps: u8,
+}
+
 /// Structure-of-arrays storage of one leaf's samples. Slot `i` holds one
 /// transition.
 ///
 /// Compact by construction: a coded feature (see [`Coder`]) is stored only
 /// as its 16-bit code, in `s` (inside the histogram key) and in `s'`; only
 /// uncoded (continuous) features are kept as `f64`. A grid-football sample
-/// takes 51 bytes instead of 177, so big trees stay in cache and memory.
+/// takes 54 bytes (the per-slot record is padded to 16) instead of 177, so
+/// big trees stay in cache and memory.
 ///
 /// Besides the transition each sample keeps `hint`, the deepest node known
 /// to lie on the path from the root to the leaf of `s'`. Trees only grow, so
@@ -156,12 +169,9 @@ pub struct SampleBlock {
     /// Uncoded features of `s'` (`ncont` per slot).
     next_cont: Vec<f64>,
     action: Vec<u16>,
-    /// Reward, or discounted return over `steps` steps.
-    reward: Vec<f64>,
-    /// Bootstrap exponent: `V(T) = reward + gamma^steps max_a Q(leaf(s'), a)`;
-    /// 0 when `s'` is terminal (`V(T) = reward`). 1 for the paper's samples.
-    steps: Vec<u8>,
-    hint: Vec<u32>,
+    /// Reward, bootstrap exponent and node hint of each slot, side by side
+    /// (an insertion touches one line for the three).
+    meta: Vec<Meta>,
 }
 
 impl SampleBlock {
@@ -182,9 +192,7 @@ impl SampleBlock {
             next_codes: Vec::new(),
             next_cont: Vec::new(),
             action: Vec::new(),
-            reward: Vec::new(),
-            steps: Vec::new(),
-            hint: Vec::new(),
+            meta: Vec::new(),
         }
     }
 
@@ -204,9 +212,7 @@ impl SampleBlock {
         self.cont.reserve_exact(extra * c);
         self.next_cont.reserve_exact(extra * c);
         self.action.reserve_exact(extra);
-        self.reward.reserve_exact(extra);
-        self.steps.reserve_exact(extra);
-        self.hint.reserve_exact(extra);
+        self.meta.reserve_exact(extra);
     }
 
     /// Capacity.
@@ -288,9 +294,7 @@ impl SampleBlock {
         self.next_cont.resize((i + 1) * c, 0.0);
         self.write(coder, i, obs, action, next_obs);
         self.action.push(action as u16);
-        self.reward.push(reward);
-        self.steps.push(steps);
-        self.hint.push(hint);
+        self.meta.push(Meta { reward, hint, steps });
     }
 
     /// Overwrite slot `i` with a new transition (sample replacement).
@@ -309,9 +313,7 @@ impl SampleBlock {
         self.uncount(coder, i);
         self.write(coder, i, obs, action, next_obs);
         self.action[i] = action as u16;
-        self.reward[i] = reward;
-        self.steps[i] = steps;
-        self.hint[i] = hint;
+        self.meta[i] = Meta { reward, hint, steps };
     }
 
     /// Copy slot `i` of `other` (coded by the same `coder`) to the end of this block.
@@ -330,9 +332,7 @@ impl SampleBlock {
         self.cont.extend_from_slice(&other.cont[i * c..(i + 1) * c]);
         self.next_cont.extend_from_slice(&other.next_cont[i * c..(i + 1) * c]);
         self.action.push(other.action[i]);
-        self.reward.push(other.reward[i]);
-        self.steps.push(other.steps[i]);
-        self.hint.push(other.hint[i]);
+        self.meta.push(other.meta[i]);
     }
 
     /// Feature `f` of the observation `s` of slot `i`.
@@ -398,30 +398,30 @@ impl SampleBlock {
     /// Reward of slot `i`.
     #[inline]
     pub fn reward(&self, i: usize) -> f64 {
-        self.reward[i]
+        self.meta[i].reward
     }
 
     /// Whether `s'` of slot `i` is terminal.
     #[inline]
     pub fn done(&self, i: usize) -> bool {
-        self.steps[i] == 0
+        self.meta[i].steps == 0
     }
 
     /// Bootstrap exponent of slot `i` (0 when `s'` is terminal).
     #[inline]
     pub fn steps(&self, i: usize) -> u8 {
-        self.steps[i]
+        self.meta[i].steps
     }
 
     /// Node hint of slot `i`.
     #[inline]
     pub fn hint(&self, i: usize) -> u32 {
-        self.hint[i]
+        self.meta[i].hint
     }
 
     /// Set the node hint of slot `i`.
     #[inline]
     pub fn set_hint(&mut self, i: usize, node: u32) {
-        self.hint[i] = node;
+        self.meta[i].hint = node;
     }
 }
