@@ -654,6 +654,20 @@ fn tune(
     base: Tuned,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
+    if args.merge {
+        // Rebuild the tables, the choice and the plot from a finished sweep.
+        let path = args.out.join("tuning.jsonl");
+        let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let recs: Vec<Record> = text
+            .lines()
+            .map(serde_json::from_str)
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{} is not a tuning.jsonl: {e}", path.display()))?;
+        if recs.is_empty() {
+            return Err(format!("{} holds no tuning runs", path.display()).into());
+        }
+        return tune_report(args, &recs, base, t0);
+    }
     let grid_of = |m: Method| grid.get(&m).cloned().unwrap_or_else(|| tuning_grid(m));
     let mut jobs = Vec::new();
     for &k in kinds {
@@ -678,17 +692,6 @@ fn tune(
         ProgressStyle::with_template("{spinner} tuning [{bar:30}] {pos}/{len} runs ({elapsed}, eta {eta}) {msg}")
             .unwrap(),
     );
-    if args.merge {
-        // Rebuild the tables, the choice and the plot from a finished sweep.
-        let path = args.out.join("tuning.jsonl");
-        let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let recs: Vec<Record> = text
-            .lines()
-            .map(serde_json::from_str)
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("{} is not a tuning.jsonl: {e}", path.display()))?;
-        return tune_report(args, &recs, base, t0);
-    }
     let recs: Vec<Record> = jobs
         .par_iter()
         .map(|&(kind, method, t, tau, child_q, r)| -> Result<Record, String> {
@@ -762,7 +765,9 @@ fn tune_report(args: &Args, recs: &[Record], base: Tuned, t0: Instant) -> Result
             by.entry((k, m)).or_default().push((t, tau, c, mv, lv));
         }
     }
-    let several_rules = recs.iter().any(|r| r.child_q != recs[0].child_q);
+    let several_rules = recs
+        .first()
+        .is_some_and(|f| recs.iter().any(|r| r.child_q != f.child_q));
     let per_setting = groups
         .values()
         .flat_map(|rs| {
