@@ -416,6 +416,9 @@ impl From<Setting> for SettingRepr {
     }
 }
 
+/// The child Q-value rules, in the order tables and plots list them.
+const CHILD_RULES: [ChildQ; 3] = [ChildQ::CopyParent, ChildQ::SampleMean, ChildQ::Zero];
+
 /// Short name of a child Q-value rule, as `--child-q` spells it.
 fn child_name(c: ChildQ) -> &'static str {
     match c {
@@ -733,11 +736,7 @@ fn tune_report(args: &Args, recs: &[Record], base: Tuned, t0: Instant) -> Result
     for r in recs {
         groups.entry((r.opponents, r.method)).or_default().push(r);
     }
-    let rule_order = |c: ChildQ| {
-        [ChildQ::CopyParent, ChildQ::SampleMean, ChildQ::Zero]
-            .iter()
-            .position(|&x| x == c)
-    };
+    let rule_order = |c: ChildQ| CHILD_RULES.iter().position(|&x| x == c);
     let mut by: TuneRows = BTreeMap::new();
     for (&(k, m), rs) in &groups {
         let mut settings: Vec<(f64, Option<f64>, ChildQ)> = rs
@@ -866,21 +865,22 @@ fn tuning_plot(by: &TuneRows, path: &Path) -> Result<(), Box<dyn std::error::Err
     root.fill(&WHITE)?;
     let rows = root.split_evenly((kinds.len().max(1), 2));
     let colors = [&BLACK, &RED, &MAGENTA, &BLUE, &CYAN, &GREEN, &RGBColor(230, 140, 0)];
+    let several = by.values().flatten().any(|e| e.2 != ChildQ::CopyParent);
     for (i, &k) in kinds.iter().enumerate() {
         for (j, what) in ["moves", "leaves"].iter().enumerate() {
             // One line per method and child rule (solid: the spec's copy).
-            let several = by.values().flatten().any(|e| e.2 != ChildQ::CopyParent);
             let mut pts: Vec<(Method, ChildQ, Curve)> = Vec::new();
             for ((_, m), v) in by.iter().filter(|((kk, _), _)| *kk == k) {
                 let tau0 = Some(m.default_tau()).filter(|_| matches!(m, Method::Sands | Method::Smgr));
-                let rules: std::collections::BTreeSet<String> = v.iter().map(|e| child_name(e.2).to_string()).collect();
-                for rule in rules {
-                    let cq: ChildQ = rule.parse().expect("a rule name parses");
+                for cq in CHILD_RULES {
                     let mut p: Vec<(f64, f64)> = v
                         .iter()
                         .filter(|e| e.1 == tau0 && e.2 == cq)
                         .map(|e| (e.0, if j == 0 { e.3 } else { e.4.max(1.0) }))
                         .collect();
+                    if p.is_empty() {
+                        continue;
+                    }
                     p.sort_by(|a, b| a.0.total_cmp(&b.0));
                     pts.push((*m, cq, p));
                 }
