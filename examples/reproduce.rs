@@ -145,7 +145,7 @@ struct Record {
     /// Seconds spent on that exact evaluation (not in `wall_s`).
     #[serde(default)]
     greedy_s: Option<f64>,
-    /// Stopped early by --tune-stop-leaves (tuning only).
+    /// Stopped early by --tune-stop-leaves or --tune-stop-moves (tuning only).
     #[serde(default)]
     stopped: bool,
     /// Re-evaluation policy (`--reevaluate-after`; 1 = the spec's rule).
@@ -413,18 +413,6 @@ impl From<Setting> for SettingRepr {
             Some(c) => SettingRepr::WithChildren(s.threshold, s.tau, c),
             None => SettingRepr::Plain(s.threshold, s.tau),
         }
-    }
-}
-
-/// The child Q-value rules, in the order tables and plots list them.
-const CHILD_RULES: [ChildQ; 3] = [ChildQ::CopyParent, ChildQ::SampleMean, ChildQ::Zero];
-
-/// Short name of a child Q-value rule, as `--child-q` spells it.
-fn child_name(c: ChildQ) -> &'static str {
-    match c {
-        ChildQ::CopyParent => "copy",
-        ChildQ::Zero => "zero",
-        ChildQ::SampleMean => "mean",
     }
 }
 
@@ -736,7 +724,7 @@ fn tune_report(args: &Args, recs: &[Record], base: Tuned, t0: Instant) -> Result
     for r in recs {
         groups.entry((r.opponents, r.method)).or_default().push(r);
     }
-    let rule_order = |c: ChildQ| CHILD_RULES.iter().position(|&x| x == c);
+    let rule_order = |c: ChildQ| ChildQ::ALL.iter().position(|&x| x == c);
     let mut by: TuneRows = BTreeMap::new();
     for (&(k, m), rs) in &groups {
         let mut settings: Vec<(f64, Option<f64>, ChildQ)> = rs
@@ -828,7 +816,7 @@ fn tune_report(args: &Args, recs: &[Record], base: Tuned, t0: Instant) -> Result
                 "| {k} | {} | {}{star} | {tau} | {} | {:.2} | {:.0} |\n",
                 m.name().to_uppercase(),
                 e.0,
-                child_name(e.2),
+                e.2.name(),
                 e.3,
                 e.4
             ));
@@ -872,7 +860,7 @@ fn tuning_plot(by: &TuneRows, path: &Path) -> Result<(), Box<dyn std::error::Err
             let mut pts: Vec<(Method, ChildQ, Curve)> = Vec::new();
             for ((_, m), v) in by.iter().filter(|((kk, _), _)| *kk == k) {
                 let tau0 = Some(m.default_tau()).filter(|_| matches!(m, Method::Sands | Method::Smgr));
-                for cq in CHILD_RULES {
+                for cq in ChildQ::ALL {
                     let mut p: Vec<(f64, f64)> = v
                         .iter()
                         .filter(|e| e.1 == tau0 && e.2 == cq)
@@ -1097,7 +1085,7 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
                 let tau = r.tau.map(|t| format!(", tau {t}")).unwrap_or_default();
                 let children = match (m, r.child_q) {
                     (Method::Sarsa, _) | (_, ChildQ::CopyParent) => String::new(),
-                    (_, c) => format!(", children {}", child_name(c)),
+                    (_, c) => format!(", children {}", c.name()),
                 };
                 (k, format!("{t}{tau}{children}"))
             })
@@ -1126,7 +1114,7 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
     let children: std::collections::BTreeSet<&str> = records
         .iter()
         .filter(|r| r.method != Method::Sarsa)
-        .map(|r| child_name(r.child_q))
+        .map(|r| r.child_q.name())
         .collect();
     let _ = writeln!(
         out,

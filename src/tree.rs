@@ -69,6 +69,21 @@ pub enum ChildQ {
     SampleMean,
 }
 
+impl ChildQ {
+    /// Every rule, the spec's default first.
+    pub const ALL: [ChildQ; 3] = [ChildQ::CopyParent, ChildQ::SampleMean, ChildQ::Zero];
+
+    /// Short name, as [`FromStr`](std::str::FromStr) reads it: `copy`,
+    /// `zero` or `mean`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ChildQ::CopyParent => "copy",
+            ChildQ::Zero => "zero",
+            ChildQ::SampleMean => "mean",
+        }
+    }
+}
+
 impl std::str::FromStr for ChildQ {
     type Err = Error;
     /// `copy`, `zero` or `mean` (case-insensitive).
