@@ -50,12 +50,18 @@ pub trait Model {
 pub struct ExpectedMoves {
     /// Expected moves from the start distribution.
     pub moves: f64,
-    /// `Some(P(T >= cap))` when the policy can loop and was evaluated by
-    /// propagation over the capped horizon; `None` when solved exactly.
+    /// Probability that an episode enters a state from which the policy can
+    /// never end it (such an episode runs to the cap); when propagated, the
+    /// probability that it does so within the cap.
+    pub never_ends: f64,
+    /// `Some(P(T >= cap))` when evaluated by propagation over the capped
+    /// horizon; `None` when solved.
     pub capped_fraction: Option<f64>,
-    /// Upper bound on `P(T > cap)` for a solved policy (Markov's inequality).
+    /// For a solved policy, an upper bound on how many moves the cap would
+    /// cut from the episodes that end after it (`E[T^4; ends] / cap^3`);
+    /// `0` when propagated.
     pub tail_bound: f64,
-    /// Sweeps (solved) or steps (propagated) made.
+    /// Gauss-Seidel sweeps (solved) or propagation steps made.
     pub sweeps: usize,
 }
 
@@ -106,6 +112,9 @@ pub struct Mdp<S> {
     prob: Vec<f32>,
     /// Expected immediate reward per (state, action).
     reward: Vec<f64>,
+    /// Whether (state, action) can end the episode (a terminal outcome of
+    /// positive probability).
+    ends: Vec<bool>,
 }
 
 impl<S: Copy> Mdp<S> {
@@ -153,6 +162,7 @@ impl<S: Copy> Mdp<S> {
         let mut next = Vec::new();
         let mut prob = Vec::new();
         let mut reward = Vec::new();
+        let mut ends = Vec::new();
         let mut outs = Vec::new();
         let mut merged: Vec<(u32, f64)> = Vec::new();
         let mut i = 0;
@@ -162,9 +172,11 @@ impl<S: Copy> Mdp<S> {
                 outs.clear();
                 model.outcomes(&s, a, &mut outs);
                 let mut r = 0.0;
+                let mut end = false;
                 merged.clear();
                 for o in &outs {
                     r += o.prob * o.reward;
+                    end |= o.terminal && o.prob > 0.0;
                     if !o.terminal {
                         let id = intern(o.next, &mut states);
                         match merged.iter_mut().find(|(n, _)| *n == id) {
@@ -174,6 +186,7 @@ impl<S: Copy> Mdp<S> {
                     }
                 }
                 reward.push(r);
+                ends.push(end);
                 for &(n, p) in &merged {
                     next.push(n);
                     prob.push(p as f32);
@@ -195,6 +208,7 @@ impl<S: Copy> Mdp<S> {
         let mut next2 = Vec::with_capacity(next.len());
         let mut prob2 = Vec::with_capacity(prob.len());
         let mut reward2 = Vec::with_capacity(reward.len());
+        let mut ends2 = Vec::with_capacity(ends.len());
         row2.push(0u64);
         for &old in &perm {
             for a in 0..n_actions {
@@ -204,6 +218,7 @@ impl<S: Copy> Mdp<S> {
                     prob2.push(prob[j]);
                 }
                 reward2.push(reward[k]);
+                ends2.push(ends[k]);
                 row2.push(next2.len() as u64);
             }
         }
@@ -217,6 +232,7 @@ impl<S: Copy> Mdp<S> {
             next: next2,
             prob: prob2,
             reward: reward2,
+            ends: ends2,
         })
     }
 
@@ -370,123 +386,245 @@ impl<S: Copy> Mdp<S> {
         seen
     }
 
+    /// Call `f(s, t, p)` for every transition `s -> t` of probability `p`
+    /// (action weight times outcome probability) that `policy` takes from a
+    /// state `s` with `from[s]`.
+    fn for_each_edge(&self, policy: &Policy, from: &[bool], mut f: impl FnMut(usize, usize, f64)) {
+        let na = self.n_actions;
+        for s in (0..self.n_states()).filter(|&s| from[s]) {
+            for a in 0..na {
+                let w = Self::weight(policy, s, a, na);
+                if w == 0.0 {
+                    continue;
+                }
+                let k = s * na + a;
+                for j in self.row[k] as usize..self.row[k + 1] as usize {
+                    f(s, self.next[j] as usize, w * self.prob[j] as f64);
+                }
+            }
+        }
+    }
+
+    /// The transitions of `policy` among the states with `keep`, reversed
+    /// into compressed rows: for each state its predecessors and the
+    /// transition probabilities, `(offsets, predecessors, probabilities)`.
+    fn reversed(&self, policy: &Policy, keep: &[bool]) -> (Vec<u64>, Vec<u32>, Vec<f64>) {
+        let n = self.n_states();
+        let mut off = vec![0u64; n + 1];
+        self.for_each_edge(policy, keep, |_, t, _| {
+            if keep[t] {
+                off[t + 1] += 1
+            }
+        });
+        for t in 0..n {
+            off[t + 1] += off[t];
+        }
+        let mut fill = off.clone();
+        let mut pred = vec![0u32; off[n] as usize];
+        let mut prob = vec![0.0f64; off[n] as usize];
+        self.for_each_edge(policy, keep, |s, t, p| {
+            if keep[t] {
+                pred[fill[t] as usize] = s as u32;
+                prob[fill[t] as usize] = p;
+                fill[t] += 1;
+            }
+        });
+        (off, pred, prob)
+    }
+
+    /// The states (among those `policy` reaches) from which it can end the
+    /// episode: a breadth-first search back from the states where it can
+    /// end. The other reached states are *doomed*: every episode that
+    /// enters one runs to the cap.
+    fn live_states(&self, policy: &Policy, reach: &[bool]) -> Vec<bool> {
+        let (n, na) = (self.n_states(), self.n_actions);
+        let mut live = vec![false; n];
+        let mut queue: Vec<u32> = Vec::new();
+        for s in (0..n).filter(|&s| reach[s]) {
+            if (0..na).any(|a| self.ends[s * na + a] && Self::weight(policy, s, a, na) > 0.0) {
+                live[s] = true;
+                queue.push(s as u32);
+            }
+        }
+        let (off, pred, _) = self.reversed(policy, reach);
+        let mut i = 0;
+        while i < queue.len() {
+            let t = queue[i] as usize;
+            for &p in &pred[off[t] as usize..off[t + 1] as usize] {
+                if !live[p as usize] {
+                    live[p as usize] = true;
+                    queue.push(p);
+                }
+            }
+            i += 1;
+        }
+        live
+    }
+
     /// Exact expected number of moves of `policy` from the start
     /// distribution, episodes cut at `cap` moves.
     ///
-    /// First the expected steps to termination `M = 1 + P_pi M` are solved
-    /// by Gauss-Seidel over the states the policy reaches; when that
-    /// converges (the policy terminates from everywhere it goes) the result
-    /// is `E[T]`, which equals `E[min(T, cap)]` up to the tail
-    /// `E[(T - cap)^+]` (reported as [`ExpectedMoves::tail_bound`]: `P(T >
-    /// cap)` is at most `E[T] / cap`, so the tail is tiny for policies that
-    /// end in tens of moves). A policy that can loop forever is instead
-    /// evaluated by propagating the state distribution for `cap` steps,
-    /// which is exact for the capped episodes.
+    /// An episode that enters a *doomed* state (one from which the policy
+    /// can never end it) runs to the cap, so `E[min(T, cap)] = cap *
+    /// P(doomed) + E[T; ends] - E[(T - cap)^+; ends]`. The first two terms
+    /// solve linear equations over the states that can still end, by
+    /// Gauss-Seidel sweeps in state-code order. The last term, the moves the
+    /// cap cuts from episodes that end after it, is bounded from the fourth
+    /// moment of the time `tau` to leave those states (solved alongside):
+    /// from any state `P(tau > m) <= K4 / m^4` with `K4 = max_s
+    /// E_s[tau^4]`, so by the Markov property `P(tau > j m) <= (K4 /
+    /// m^4)^j`, summed over `t >= cap` ([`ExpectedMoves::tail_bound`]).
+    ///
+    /// When that bound exceeds `1e-6` moves (some state needs hundreds of
+    /// moves to end), or the sweeps would take longer than `cap / 4` to
+    /// converge (judged from their rate), the state distribution is
+    /// propagated over the `cap` steps instead, which is exact for the
+    /// capped episodes (see [`ExpectedMoves::capped_fraction`]).
     pub fn expected_moves(&self, policy: &Policy, cap: usize) -> ExpectedMoves {
-        let n = self.n_states();
-        let na = self.n_actions;
+        let (n, na) = (self.n_states(), self.n_actions);
         let reach = self.reachable_under(policy);
-        let active: Vec<usize> = (0..n).filter(|&s| reach[s]).collect();
-        let mut m = vec![0.0f64; n];
-        // Some state needs more than `cap` moves on average (or never ends):
-        // the cap matters, so the capped horizon is propagated instead.
-        let limit = cap as f64;
-        for sweep in 0..20_000 {
-            let mut delta = 0.0f64;
-            let mut top = 0.0f64;
-            for &s in &active {
-                let mut acc = 1.0;
+        let live = self.live_states(policy, &reach);
+        let c = cap as f64;
+        // Per state: [P(doomed), E[T; ends], E[tau], E[tau^2], E[tau^3],
+        // E[tau^4]]; doomed states stay at [1, 0, 0, 0, 0, 0].
+        let mut x = vec![[0.0f64; 6]; n];
+        for s in (0..n).filter(|&s| reach[s] && !live[s]) {
+            x[s][0] = 1.0;
+        }
+        let budget = (cap / 4).max(50);
+        let (mut solved, mut earlier) = (None, f64::NAN);
+        for sweep in 0..budget {
+            let (mut delta, mut delta4, mut top) = (0.0f64, 0.0f64, 0.0f64);
+            for s in (0..n).filter(|&s| live[s]) {
+                let mut e = [0.0f64; 6];
                 for a in 0..na {
                     let w = Self::weight(policy, s, a, na);
                     if w == 0.0 {
                         continue;
                     }
                     let k = s * na + a;
-                    let mut e = 0.0;
                     for j in self.row[k] as usize..self.row[k + 1] as usize {
-                        e += self.prob[j] as f64 * m[self.next[j] as usize];
-                    }
-                    acc += w * e;
-                }
-                delta = delta.max((acc - m[s]).abs());
-                top = top.max(acc);
-                m[s] = acc;
-            }
-            if top > limit {
-                break;
-            }
-            if delta < 1e-11 * top.max(1.0) {
-                let moves: f64 = self.start.iter().map(|&(s, p)| p * m[s as usize]).sum();
-                return ExpectedMoves {
-                    moves,
-                    capped_fraction: None,
-                    tail_bound: moves / cap as f64,
-                    sweeps: sweep + 1,
-                };
-            }
-        }
-        let (moves, left) = self.propagate(policy, cap);
-        ExpectedMoves {
-            moves,
-            capped_fraction: Some(left),
-            tail_bound: 0.0,
-            sweeps: cap,
-        }
-    }
-
-    /// `sum_{t < cap} P(T > t)` and `P(T >= cap)` by propagating the state
-    /// distribution over its support (stops early once the mass is below
-    /// `1e-14`).
-    fn propagate(&self, policy: &Policy, cap: usize) -> (f64, f64) {
-        let n = self.n_states();
-        let na = self.n_actions;
-        let mut d = vec![0.0f64; n];
-        let mut nd = vec![0.0f64; n];
-        let mut mark = vec![false; n];
-        let mut active: Vec<u32> = Vec::new();
-        let mut next_active: Vec<u32> = Vec::new();
-        for &(s, p) in &self.start {
-            if !mark[s as usize] {
-                mark[s as usize] = true;
-                active.push(s);
-            }
-            d[s as usize] += p;
-        }
-        let mut moves = 0.0;
-        let mut mass: f64 = active.iter().map(|&s| d[s as usize]).sum();
-        let mut t = 0;
-        while t < cap && mass > 1e-14 {
-            moves += mass;
-            for &s in &active {
-                mark[s as usize] = false;
-            }
-            for &s in &active {
-                let s = s as usize;
-                let ps = std::mem::replace(&mut d[s], 0.0);
-                for a in 0..na {
-                    let w = Self::weight(policy, s, a, na) * ps;
-                    if w == 0.0 {
-                        continue;
-                    }
-                    let k = s * na + a;
-                    for j in self.row[k] as usize..self.row[k + 1] as usize {
-                        let ns = self.next[j] as usize;
-                        nd[ns] += w * self.prob[j] as f64;
-                        if !mark[ns] {
-                            mark[ns] = true;
-                            next_active.push(ns as u32);
+                        let p = w * self.prob[j] as f64;
+                        for (ei, yi) in e.iter_mut().zip(&x[self.next[j] as usize]) {
+                            *ei += p * yi;
                         }
                     }
                 }
+                // One move, then T' (tau') more: E[(1 + T')^k] expands
+                // binomially; the episodes that end from here carry
+                // probability 1 - h.
+                let h = e[0].min(1.0);
+                let nx = [
+                    h,
+                    (1.0 - h) + e[1],
+                    1.0 + e[2],
+                    1.0 + 2.0 * e[2] + e[3],
+                    1.0 + 3.0 * e[2] + 3.0 * e[3] + e[4],
+                    1.0 + 4.0 * e[2] + 6.0 * e[3] + 4.0 * e[4] + e[5],
+                ];
+                let m = c * nx[0] + nx[1];
+                delta = delta.max((m - (c * x[s][0] + x[s][1])).abs());
+                delta4 = delta4.max((nx[5] - x[s][5]).abs() / nx[5]);
+                top = top.max(nx[5]);
+                x[s] = nx;
+            }
+            let tol = 1e-12 * c;
+            if !delta.is_finite() || !delta4.is_finite() {
+                break;
+            }
+            if delta < tol && delta4 < 1e-6 {
+                solved = Some((sweep + 1, top));
+                break;
+            }
+            // Every 10 sweeps: give up when the observed rate of
+            // convergence would not reach the tolerance within the budget.
+            if sweep % 10 == 9 {
+                if earlier.is_finite() && delta < earlier {
+                    let rate = (delta / earlier).powf(0.1);
+                    let needed = (tol / delta).ln() / rate.ln();
+                    if (sweep + 1) as f64 + needed > budget as f64 {
+                        break;
+                    }
+                }
+                earlier = delta;
+            }
+        }
+        let at_start = |i: usize| -> f64 { self.start.iter().map(|&(s, p)| p * x[s as usize][i]).sum() };
+        if let Some((sweeps, k4)) = solved {
+            let tail_bound = tail_bound(k4, cap);
+            if tail_bound <= 1e-6 {
+                let never_ends = at_start(0);
+                return ExpectedMoves {
+                    moves: c * never_ends + at_start(1),
+                    never_ends,
+                    capped_fraction: None,
+                    tail_bound,
+                    sweeps,
+                };
+            }
+        }
+        self.propagate(policy, cap, &reach, &live)
+    }
+
+    /// `E[min(T, cap)] = sum_{t < cap} P(T > t)` by propagating the state
+    /// distribution over the live states (pulling each state's mass from its
+    /// predecessors). Mass that enters a doomed state runs to the cap and is
+    /// counted at once; propagation stops early once the live mass `L_t`
+    /// can add less than `1e-12` moves (`L_t (cap - t)`).
+    fn propagate(&self, policy: &Policy, cap: usize, reach: &[bool], live: &[bool]) -> ExpectedMoves {
+        let n = self.n_states();
+        let doomed = |s: usize| reach[s] && !live[s];
+        let (off, pred, prob) = self.reversed(policy, live);
+        // The probability of entering a doomed state from each live state.
+        let mut to_doom = vec![0.0f64; n];
+        self.for_each_edge(policy, live, |s, t, p| {
+            if doomed(t) {
+                to_doom[s] += p
+            }
+        });
+        let (mut d, mut nd) = (vec![0.0f64; n], vec![0.0f64; n]);
+        let (mut moves, mut stuck) = (0.0f64, 0.0f64);
+        for &(s, p) in &self.start {
+            if doomed(s as usize) {
+                moves += p * cap as f64;
+                stuck += p;
+            } else {
+                d[s as usize] += p;
+            }
+        }
+        let states: Vec<u32> = (0..n as u32).filter(|&s| live[s as usize]).collect();
+        let mut mass: f64 = states.iter().map(|&s| d[s as usize]).sum();
+        let mut t = 0;
+        while t < cap && mass * (cap - t) as f64 >= 1e-12 {
+            moves += mass;
+            let entering: f64 = states.iter().map(|&s| d[s as usize] * to_doom[s as usize]).sum();
+            let mut next_mass = 0.0;
+            for &s in &states {
+                let s = s as usize;
+                let (lo, hi) = (off[s] as usize, off[s + 1] as usize);
+                let v: f64 = pred[lo..hi]
+                    .iter()
+                    .zip(&prob[lo..hi])
+                    .map(|(&q, &p)| p * d[q as usize])
+                    .sum();
+                nd[s] = v;
+                next_mass += v;
             }
             std::mem::swap(&mut d, &mut nd);
-            std::mem::swap(&mut active, &mut next_active);
-            next_active.clear();
-            active.sort_unstable();
-            mass = active.iter().map(|&s| d[s as usize]).sum();
             t += 1;
+            // Entered a doomed state after `t` moves: `cap - t` more.
+            moves += entering * (cap - t) as f64;
+            stuck += entering;
+            mass = next_mass;
         }
-        (moves, if t >= cap { mass } else { 0.0 })
+        let never_ends = stuck;
+        ExpectedMoves {
+            moves,
+            never_ends,
+            capped_fraction: Some(stuck + if t >= cap { mass } else { 0.0 }),
+            tail_bound: 0.0,
+            sweeps: t,
+        }
     }
 
     /// The deterministic policy an agent's greedy action function gives on
@@ -503,5 +641,36 @@ impl<S: Copy> Mdp<S> {
                 })
                 .collect(),
         )
+    }
+}
+
+/// An upper bound on `sum_{t >= cap} P(tau > t)` when every state has
+/// `E[tau^4] <= k4`: `P(tau > t) <= min_j (k4 / floor(t / j)^4)^j` (Markov's
+/// inequality on each of `j` blocks of `floor(t / j)` moves, chained by the
+/// Markov property). Infinite when no block length gives a useful bound.
+fn tail_bound(k4: f64, cap: usize) -> f64 {
+    let bound_at = |t: usize| -> f64 {
+        (1..=t.min(256))
+            .map(|j| {
+                let m = (t / j) as f64;
+                (k4 / (m * m * m * m)).min(1.0).powi(j as i32)
+            })
+            .fold(1.0, f64::min)
+    };
+    let mut sum = 0.0;
+    let mut t = cap.max(1);
+    loop {
+        let b = bound_at(t);
+        if b >= 1.0 {
+            return f64::INFINITY;
+        }
+        sum += b;
+        if b < 1e-12 * sum.max(1e-300) || b < 1e-30 {
+            return sum;
+        }
+        t += 1;
+        if t > 64 * cap.max(1) {
+            return f64::INFINITY;
+        }
     }
 }

@@ -415,6 +415,77 @@ fn exact_optimum_static_and_offender() {
         // A policy that never scores is evaluated over the capped horizon.
         let stay = mdp.expected_moves(&Policy::Deterministic(vec![5; mdp.n_states()]), 1000);
         assert!((stay.moves - 1000.0).abs() < 1e-9, "{}", stay.moves);
-        assert!(stay.capped_fraction.unwrap() > 0.999);
+        assert!(stay.never_ends > 0.999, "{stay:?}");
+    }
+}
+
+/// `E[min(T, cap)]` of a deterministic policy by brute force: the state
+/// distribution stepped `cap` times through the model itself (no `Mdp`).
+fn brute_force_moves(model: &utree_envs::grid::GridModel, act: &dyn Fn(&GridState) -> usize, cap: usize) -> f64 {
+    use std::collections::HashMap;
+    use utree::exact::Model;
+    let mut dist: HashMap<u64, (GridState, f64)> = HashMap::new();
+    for (s, p) in model.start_distribution() {
+        dist.entry(model.code(&s)).or_insert((s, 0.0)).1 += p;
+    }
+    let (mut moves, mut outs) = (0.0, Vec::new());
+    for _ in 0..cap {
+        moves += dist.values().map(|&(_, p)| p).sum::<f64>();
+        let mut next: HashMap<u64, (GridState, f64)> = HashMap::new();
+        for (s, p) in dist.values() {
+            outs.clear();
+            model.outcomes(s, act(s), &mut outs);
+            for o in outs.iter().filter(|o| !o.terminal) {
+                next.entry(model.code(&o.next)).or_insert((o.next, 0.0)).1 += p * o.prob;
+            }
+        }
+        // Mass below 1e-30 changes the moves by less than 1e-24.
+        next.retain(|_, e| e.1 > 1e-30);
+        dist = next;
+    }
+    moves
+}
+
+#[test]
+fn exact_policy_evaluation_matches_brute_force_on_looping_and_slow_policies() {
+    use rand::RngExt;
+    use utree::exact::{Mdp, Model, Policy};
+    use utree_envs::grid::GridModel;
+    let all = [0.0, 0.05, 0.3, 1.0];
+    for (kind, cap, shares) in [
+        (Opponents::Static, 1000, &all[..]),
+        (Opponents::Offender, 150, &all[..]),
+        (Opponents::Offender, 1000, &all[..2]),
+    ] {
+        let model = GridModel::new(GridConfig::new(kind)).unwrap();
+        let mdp = Mdp::build(&model).unwrap();
+        let index: std::collections::HashMap<u64, usize> =
+            mdp.states.iter().enumerate().map(|(i, s)| (model.code(s), i)).collect();
+        let (q, _) = mdp.solve(0.95, 0.0, 1e-12, 10_000);
+        let best = mdp.greedy(&q, 1e-9);
+        let mut rng = rng_from_seed(7);
+        // The optimal policy with a share of its states' actions replaced at
+        // random: 0 ends fast, larger shares give slow and looping policies
+        // (doomed states, slow escapes), which take the propagation path.
+        for &share in shares {
+            let pol: Vec<u16> = best
+                .iter()
+                .map(|&a| {
+                    if rng.random_bool(share) {
+                        rng.random_range(0..6)
+                    } else {
+                        a
+                    }
+                })
+                .collect();
+            let exact = mdp.expected_moves(&Policy::Deterministic(pol.clone()), cap);
+            let act = |s: &GridState| pol[index[&model.code(s)]] as usize;
+            let brute = brute_force_moves(&model, &act, cap);
+            assert!(
+                (exact.moves - brute).abs() < 1e-7 * brute.max(1.0),
+                "{kind}, share {share}: exact {} ({exact:?}) vs brute force {brute}",
+                exact.moves
+            );
+        }
     }
 }
