@@ -481,7 +481,13 @@ impl Env for GridFootball {
 
     fn step(&mut self, action: usize, rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
         let kind = self.cfg.opponents;
-        let (reward, terminal) = match self.state.apply_learner(Action::ALL[action]) {
+        // The state is stepped in a local copy (a few bytes, kept in
+        // registers) and written back once: reading fields back from memory
+        // right after byte-sized stores to them stalls on store forwarding,
+        // which behind a learner's cache-missing stores costs far more than
+        // the step itself.
+        let mut state = self.state;
+        let (reward, terminal) = match state.apply_learner(Action::ALL[action]) {
             Some(r) => (r, true),
             None => {
                 // Opponent randomness is drawn only when the opponents move.
@@ -491,12 +497,13 @@ impl Env for GridFootball {
                 } else {
                     (0, 0)
                 };
-                self.state.apply_opponents(kind, c1, c2);
+                state.apply_opponents(kind, c1, c2);
                 (STEP_REWARD, false)
             }
         };
+        self.state = state;
         self.steps += 1;
-        self.state.observe(obs);
+        state.observe(obs);
         let status = if terminal {
             Status::Terminated
         } else if self.steps >= self.cfg.max_steps {
