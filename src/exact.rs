@@ -58,8 +58,9 @@ pub struct ExpectedMoves {
     /// horizon; `None` when solved.
     pub capped_fraction: Option<f64>,
     /// For a solved policy, an upper bound on how many moves the cap would
-    /// cut from the episodes that end after it (`E[T^4; ends] / cap^3`);
-    /// `0` when propagated.
+    /// cut from the episodes that end after it (from the fourth moment of
+    /// the time to leave the live states, see [`Mdp::expected_moves`]); `0`
+    /// when propagated.
     pub tail_bound: f64,
     /// Gauss-Seidel sweeps (solved) or propagation steps made.
     pub sweeps: usize,
