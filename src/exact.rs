@@ -360,29 +360,37 @@ impl<S: Copy> Mdp<S> {
         }
     }
 
+    /// Call `f(t, p)` for every successor `t` of state `s` under `policy`,
+    /// with its probability `p` (action weight times outcome probability).
+    #[inline]
+    fn each_successor(&self, policy: &Policy, s: usize, mut f: impl FnMut(usize, f64)) {
+        let na = self.n_actions;
+        for a in 0..na {
+            let w = Self::weight(policy, s, a, na);
+            if w == 0.0 {
+                continue;
+            }
+            let k = s * na + a;
+            for j in self.row[k] as usize..self.row[k + 1] as usize {
+                f(self.next[j] as usize, w * self.prob[j] as f64);
+            }
+        }
+    }
+
     /// The states reachable from the start distribution under `policy`.
     fn reachable_under(&self, policy: &Policy) -> Vec<bool> {
-        let na = self.n_actions;
         let mut seen = vec![false; self.n_states()];
         let mut stack: Vec<u32> = self.start.iter().map(|&(s, _)| s).collect();
         for &s in &stack {
             seen[s as usize] = true;
         }
         while let Some(s) = stack.pop() {
-            let s = s as usize;
-            for a in 0..na {
-                if Self::weight(policy, s, a, na) == 0.0 {
-                    continue;
+            self.each_successor(policy, s as usize, |n, _| {
+                if !seen[n] {
+                    seen[n] = true;
+                    stack.push(n as u32);
                 }
-                let k = s * na + a;
-                for j in self.row[k] as usize..self.row[k + 1] as usize {
-                    let n = self.next[j] as usize;
-                    if !seen[n] {
-                        seen[n] = true;
-                        stack.push(n as u32);
-                    }
-                }
-            }
+            });
         }
         seen
     }
@@ -391,18 +399,8 @@ impl<S: Copy> Mdp<S> {
     /// (action weight times outcome probability) that `policy` takes from a
     /// state `s` with `from[s]`.
     fn for_each_edge(&self, policy: &Policy, from: &[bool], mut f: impl FnMut(usize, usize, f64)) {
-        let na = self.n_actions;
         for s in (0..self.n_states()).filter(|&s| from[s]) {
-            for a in 0..na {
-                let w = Self::weight(policy, s, a, na);
-                if w == 0.0 {
-                    continue;
-                }
-                let k = s * na + a;
-                for j in self.row[k] as usize..self.row[k + 1] as usize {
-                    f(s, self.next[j] as usize, w * self.prob[j] as f64);
-                }
-            }
+            self.each_successor(policy, s, |t, p| f(s, t, p));
         }
     }
 
@@ -482,7 +480,7 @@ impl<S: Copy> Mdp<S> {
     /// propagated over the `cap` steps instead, which is exact for the
     /// capped episodes (see [`ExpectedMoves::capped_fraction`]).
     pub fn expected_moves(&self, policy: &Policy, cap: usize) -> ExpectedMoves {
-        let (n, na) = (self.n_states(), self.n_actions);
+        let n = self.n_states();
         let reach = self.reachable_under(policy);
         let live = self.live_states(policy, &reach);
         let c = cap as f64;
@@ -498,19 +496,11 @@ impl<S: Copy> Mdp<S> {
             let (mut delta, mut delta4, mut top) = (0.0f64, 0.0f64, 0.0f64);
             for s in (0..n).filter(|&s| live[s]) {
                 let mut e = [0.0f64; 6];
-                for a in 0..na {
-                    let w = Self::weight(policy, s, a, na);
-                    if w == 0.0 {
-                        continue;
+                self.each_successor(policy, s, |t, p| {
+                    for (ei, yi) in e.iter_mut().zip(&x[t]) {
+                        *ei += p * yi;
                     }
-                    let k = s * na + a;
-                    for j in self.row[k] as usize..self.row[k + 1] as usize {
-                        let p = w * self.prob[j] as f64;
-                        for (ei, yi) in e.iter_mut().zip(&x[self.next[j] as usize]) {
-                            *ei += p * yi;
-                        }
-                    }
-                }
+                });
                 // One move, then T' (tau') more: E[(1 + T')^k] expands
                 // binomially; the episodes that end from here carry
                 // probability 1 - h.
