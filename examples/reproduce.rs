@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 use std::time::Instant;
 use utree::criterion::Method;
 use utree::exact::Mdp;
@@ -338,6 +339,17 @@ struct Exact {
     eps: f64,
 }
 
+/// The exact model of an opponent kind, with its optimum written to
+/// `out/exact-{kind}.json`.
+fn exact_model(kind: Opponents, out: &Path) -> Result<Mdp<GridState>, String> {
+    let mdp =
+        Mdp::build(&GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+    let path = out.join(format!("exact-{kind}.json"));
+    let json = serde_json::to_string(&exact_for(&mdp)).map_err(|e| e.to_string())?;
+    std::fs::write(&path, json).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(mdp)
+}
+
 fn exact_for(mdp: &Mdp<GridState>) -> Exact {
     let o = mdp.optimum(0.95, 0.0774, 1000);
     Exact {
@@ -470,19 +482,25 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             .filter(|(i, _)| shard.is_none_or(|(s, n)| i % n == s))
             .map(|(_, j)| j)
             .collect();
-        // Exact models, for the greedy-policy evaluation and the optimum.
-        let mut mdps: BTreeMap<Opponents, Mdp<GridState>> = BTreeMap::new();
-        if args.greedy_eval > 0 {
-            for &k in &kinds {
-                if jobs.iter().any(|&(_, kk, r)| kk == k && r < args.greedy_eval) {
-                    let mdp = Mdp::build(&GridModel::new(GridConfig::new(k))?)?;
-                    let e = exact_for(&mdp);
-                    std::fs::write(args.out.join(format!("exact-{k}.json")), serde_json::to_string(&e)?)?;
-                    exact.insert(k, e);
-                    mdps.insert(k, mdp);
-                }
-            }
-        }
+        // Exact models (for the greedy-policy evaluation and the optimum),
+        // built the biggest first by a task on the same thread pool as the
+        // runs (the first idle worker takes it, then joins the runs), so
+        // that no core idles while they are solved and none is shared. A
+        // run that needs a model before it is ready waits for it (or builds
+        // it, if the builder has not reached it yet).
+        let models: BTreeMap<Opponents, OnceLock<Result<Mdp<GridState>, String>>> = kinds
+            .iter()
+            .filter(|&&k| jobs.iter().any(|&(_, kk, r)| kk == k && r < args.greedy_eval))
+            .map(|&k| (k, OnceLock::new()))
+            .collect();
+        let model_of = |k: Opponents| -> Option<Result<&Mdp<GridState>, String>> {
+            let cell = models.get(&k)?;
+            Some(
+                cell.get_or_init(|| exact_model(k, &args.out))
+                    .as_ref()
+                    .map_err(Clone::clone),
+            )
+        };
         let pb = if args.quiet {
             ProgressBar::hidden()
         } else {
@@ -517,52 +535,59 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 .open(&partial_path)
                 .map_err(|e| format!("cannot write {}: {e}", partial_path.display()))?,
         );
-        let mut records: Vec<Record> = longest_first(
-            &jobs,
-            |&(m, k, _)| expected_cost(m, k),
-            |&(method, kind, r)| -> Result<Record, String> {
-                let seed = derive_seed(args.seed, &format!("{method}/{kind}/{r}"));
-                let mut env = GridFootball::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
-                let mut cfg = RunConfig::new(method, args.episodes, seed);
-                let chosen = tuned.get(&kind).and_then(|t| t.get(&method));
-                cfg.threshold = thresholds.get(&method).copied().or(chosen.map(|c| c.threshold));
-                cfg.tau = taus.get(&method).copied().or(chosen.and_then(|c| c.tau));
-                cfg.utree.reevaluate_after = args.reevaluate_after;
-                cfg.utree.child_q = child_q.or(chosen.and_then(|c| c.child_q)).unwrap_or_default();
-                let (res, trained) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
-                let t_greedy = Instant::now();
-                let greedy_moves = match mdps.get(&kind) {
-                    Some(mdp) if r < args.greedy_eval => {
-                        let model = GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
-                        let agent = trained.agent();
-                        let pol = mdp.policy_of(&model, |o| agent.greedy_action(o));
-                        Some(mdp.expected_moves(&pol, 1000).moves)
+        let results = rayon::scope(|scope| {
+            scope.spawn(|_| {
+                for &k in models.keys().rev() {
+                    let _ = model_of(k);
+                }
+            });
+            longest_first(
+                &jobs,
+                |&(m, k, _)| expected_cost(m, k),
+                |&(method, kind, r)| -> Result<Record, String> {
+                    let seed = derive_seed(args.seed, &format!("{method}/{kind}/{r}"));
+                    let mut env = GridFootball::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
+                    let mut cfg = RunConfig::new(method, args.episodes, seed);
+                    let chosen = tuned.get(&kind).and_then(|t| t.get(&method));
+                    cfg.threshold = thresholds.get(&method).copied().or(chosen.map(|c| c.threshold));
+                    cfg.tau = taus.get(&method).copied().or(chosen.and_then(|c| c.tau));
+                    cfg.utree.reevaluate_after = args.reevaluate_after;
+                    cfg.utree.child_q = child_q.or(chosen.and_then(|c| c.child_q)).unwrap_or_default();
+                    let (res, trained) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
+                    let (mut greedy_moves, mut greedy_s) = (None, None);
+                    if r < args.greedy_eval {
+                        if let Some(mdp) = model_of(kind) {
+                            let mdp = mdp?;
+                            let t_greedy = Instant::now();
+                            let model = GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
+                            let agent = trained.agent();
+                            let pol = mdp.policy_of(&model, |o| agent.greedy_action(o));
+                            greedy_moves = Some(mdp.expected_moves(&pol, 1000).moves);
+                            greedy_s = Some(t_greedy.elapsed().as_secs_f64());
+                        }
                     }
-                    _ => None,
-                };
-                let greedy_s = greedy_moves.map(|_| t_greedy.elapsed().as_secs_f64());
-                let leaves = match &trained {
-                    Trained::Sarsa(s) => s.table_cells() as usize + 2,
-                    _ => res.leaves,
-                };
-                pb.inc(1);
-                pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
-                let mut rec = Record::new(method, kind, r, seed, res, &cfg);
-                rec.leaves = leaves;
-                rec.greedy_moves = greedy_moves;
-                rec.greedy_s = greedy_s;
-                use std::io::Write as _;
-                let line = serde_json::to_string(&rec).map_err(|e| e.to_string())? + "\n";
-                partial
-                    .lock()
-                    .map_err(|_| "a worker panicked".to_string())?
-                    .write_all(line.as_bytes())
-                    .map_err(|e| e.to_string())?;
-                Ok(rec)
-            },
-        )
-        .into_iter()
-        .collect::<Result<_, _>>()?;
+                    let leaves = match &trained {
+                        Trained::Sarsa(s) => s.table_cells() as usize + 2,
+                        _ => res.leaves,
+                    };
+                    pb.inc(1);
+                    pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
+                    let mut rec = Record::new(method, kind, r, seed, res, &cfg);
+                    rec.leaves = leaves;
+                    rec.greedy_moves = greedy_moves;
+                    rec.greedy_s = greedy_s;
+                    use std::io::Write as _;
+                    let line = serde_json::to_string(&rec).map_err(|e| e.to_string())? + "\n";
+                    partial
+                        .lock()
+                        .map_err(|_| "a worker panicked".to_string())?
+                        .write_all(line.as_bytes())
+                        .map_err(|e| e.to_string())?;
+                    Ok(rec)
+                },
+            )
+        });
+        let mut records: Vec<Record> = results.into_iter().collect::<Result<_, _>>()?;
         pb.finish_and_clear();
         records.extend(done);
         records.sort_by_key(|r| (r.opponents, r.method, r.run));
