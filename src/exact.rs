@@ -588,10 +588,10 @@ impl<S: Copy> Mdp<S> {
         let mut t = 0;
         while t < cap && mass * (cap - t) as f64 >= 1e-12 {
             moves += mass;
-            let entering: f64 = states.iter().map(|&s| d[s as usize] * to_doom[s as usize]).sum();
-            let mut next_mass = 0.0;
+            let (mut entering, mut next_mass) = (0.0, 0.0);
             for &s in &states {
                 let s = s as usize;
+                entering += d[s] * to_doom[s];
                 let (lo, hi) = (off[s] as usize, off[s + 1] as usize);
                 let v: f64 = pred[lo..hi]
                     .iter()
