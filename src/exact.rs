@@ -406,8 +406,8 @@ impl<S: Copy> Mdp<S> {
 
     /// The transitions of `policy` among the states with `keep`, reversed
     /// into compressed rows: for each state its predecessors and the
-    /// transition probabilities, `(offsets, predecessors, probabilities)`.
-    fn reversed(&self, policy: &Policy, keep: &[bool]) -> (Vec<u64>, Vec<u32>, Vec<f64>) {
+    /// transition probabilities.
+    fn reversed(&self, policy: &Policy, keep: &[bool]) -> Reversed {
         let n = self.n_states();
         let mut off = vec![0u64; n + 1];
         self.for_each_edge(policy, keep, |_, t, _| {
@@ -428,14 +428,14 @@ impl<S: Copy> Mdp<S> {
                 fill[t] += 1;
             }
         });
-        (off, pred, prob)
+        Reversed { off, pred, prob }
     }
 
     /// The states (among those `policy` reaches) from which it can end the
     /// episode: a breadth-first search back from the states where it can
     /// end. The other reached states are *doomed*: every episode that
-    /// enters one runs to the cap.
-    fn live_states(&self, policy: &Policy, reach: &[bool]) -> Vec<bool> {
+    /// enters one runs to the cap. `rev` is the policy's graph over `reach`, reversed.
+    fn live_states(&self, policy: &Policy, reach: &[bool], rev: &Reversed) -> Vec<bool> {
         let (n, na) = (self.n_states(), self.n_actions);
         let mut live = vec![false; n];
         let mut queue: Vec<u32> = Vec::new();
@@ -445,11 +445,9 @@ impl<S: Copy> Mdp<S> {
                 queue.push(s as u32);
             }
         }
-        let (off, pred, _) = self.reversed(policy, reach);
         let mut i = 0;
         while i < queue.len() {
-            let t = queue[i] as usize;
-            for &p in &pred[off[t] as usize..off[t + 1] as usize] {
+            for &p in rev.of(queue[i] as usize).0 {
                 if !live[p as usize] {
                     live[p as usize] = true;
                     queue.push(p);
@@ -482,7 +480,8 @@ impl<S: Copy> Mdp<S> {
     pub fn expected_moves(&self, policy: &Policy, cap: usize) -> ExpectedMoves {
         let n = self.n_states();
         let reach = self.reachable_under(policy);
-        let live = self.live_states(policy, &reach);
+        let rev = self.reversed(policy, &reach);
+        let live = self.live_states(policy, &reach, &rev);
         let c = cap as f64;
         // Per state: [P(doomed), E[T; ends], E[tau], E[tau^2], E[tau^3],
         // E[tau^4]]; doomed states stay at [1, 0, 0, 0, 0, 0].
@@ -554,18 +553,18 @@ impl<S: Copy> Mdp<S> {
                 };
             }
         }
-        self.propagate(policy, cap, &reach, &live)
+        self.propagate(policy, cap, &reach, &live, &rev)
     }
 
     /// `E[min(T, cap)] = sum_{t < cap} P(T > t)` by propagating the state
     /// distribution over the live states (pulling each state's mass from its
-    /// predecessors). Mass that enters a doomed state runs to the cap and is
+    /// predecessors in `rev`, the reversed graph over the reached states;
+    /// doomed predecessors hold no mass). Mass that enters a doomed state runs to the cap and is
     /// counted at once; propagation stops early once the live mass `L_t`
     /// can add less than `1e-12` moves (`L_t (cap - t)`).
-    fn propagate(&self, policy: &Policy, cap: usize, reach: &[bool], live: &[bool]) -> ExpectedMoves {
+    fn propagate(&self, policy: &Policy, cap: usize, reach: &[bool], live: &[bool], rev: &Reversed) -> ExpectedMoves {
         let n = self.n_states();
         let doomed = |s: usize| reach[s] && !live[s];
-        let (off, pred, prob) = self.reversed(policy, live);
         // The probability of entering a doomed state from each live state.
         let mut to_doom = vec![0.0f64; n];
         self.for_each_edge(policy, live, |s, t, p| {
@@ -592,12 +591,8 @@ impl<S: Copy> Mdp<S> {
             for &s in &states {
                 let s = s as usize;
                 entering += d[s] * to_doom[s];
-                let (lo, hi) = (off[s] as usize, off[s + 1] as usize);
-                let v: f64 = pred[lo..hi]
-                    .iter()
-                    .zip(&prob[lo..hi])
-                    .map(|(&q, &p)| p * d[q as usize])
-                    .sum();
+                let (pred, prob) = rev.of(s);
+                let v: f64 = pred.iter().zip(prob).map(|(&q, &p)| p * d[q as usize]).sum();
                 nd[s] = v;
                 next_mass += v;
             }
@@ -632,6 +627,23 @@ impl<S: Copy> Mdp<S> {
                 })
                 .collect(),
         )
+    }
+}
+
+/// A policy's transition graph reversed, in compressed rows.
+struct Reversed {
+    off: Vec<u64>,
+    pred: Vec<u32>,
+    prob: Vec<f64>,
+}
+
+impl Reversed {
+    /// The predecessors of state `t` and the probabilities of their
+    /// transitions into it.
+    #[inline]
+    fn of(&self, t: usize) -> (&[u32], &[f64]) {
+        let (lo, hi) = (self.off[t] as usize, self.off[t + 1] as usize);
+        (&self.pred[lo..hi], &self.prob[lo..hi])
     }
 }
 
