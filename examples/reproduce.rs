@@ -751,22 +751,19 @@ fn tune_report(args: &Args, recs: &[Record], base: Tuned, t0: Instant) -> Result
     }
     let rule_order = |c: ChildQ| ChildQ::ALL.iter().position(|&x| x == c);
     let mut by: TuneRows = BTreeMap::new();
-    for (&(k, m), rs) in &groups {
-        let mut settings: Vec<(f64, Option<f64>, ChildQ)> = rs
-            .iter()
-            .filter_map(|r| r.threshold.map(|t| (t, r.tau, r.child_q)))
-            .collect();
-        settings.sort_by(|a, b| {
-            a.0.total_cmp(&b.0)
-                .then(a.1.unwrap_or(0.0).total_cmp(&b.1.unwrap_or(0.0)))
-                .then(rule_order(a.2).cmp(&rule_order(b.2)))
+    let mut per_setting = 0;
+    for (&(k, m), rs) in groups.iter_mut() {
+        // Runs of one setting (threshold, tau, child rule) side by side.
+        rs.retain(|r| r.threshold.is_some());
+        rs.sort_by(|a, b| {
+            a.threshold
+                .unwrap_or(0.0)
+                .total_cmp(&b.threshold.unwrap_or(0.0))
+                .then(a.tau.unwrap_or(0.0).total_cmp(&b.tau.unwrap_or(0.0)))
+                .then(rule_order(a.child_q).cmp(&rule_order(b.child_q)))
         });
-        settings.dedup();
-        for (t, tau, c) in settings {
-            let v: Vec<&&Record> = rs
-                .iter()
-                .filter(|r| r.threshold == Some(t) && r.tau == tau && r.child_q == c)
-                .collect();
+        for v in rs.chunk_by(|a, b| (a.threshold, a.tau, a.child_q) == (b.threshold, b.tau, b.child_q)) {
+            per_setting = per_setting.max(v.len());
             // A stopped (runaway or stuck) run counts as the episode cap.
             let mv = v
                 .iter()
@@ -774,23 +771,13 @@ fn tune_report(args: &Args, recs: &[Record], base: Tuned, t0: Instant) -> Result
                 .sum::<f64>()
                 / v.len() as f64;
             let lv = v.iter().map(|r| r.leaves as f64).sum::<f64>() / v.len() as f64;
-            by.entry((k, m)).or_default().push((t, tau, c, mv, lv));
+            let t = v[0].threshold.unwrap_or(0.0);
+            by.entry((k, m)).or_default().push((t, v[0].tau, v[0].child_q, mv, lv));
         }
     }
     let several_rules = recs
         .first()
         .is_some_and(|f| recs.iter().any(|r| r.child_q != f.child_q));
-    let per_setting = groups
-        .values()
-        .flat_map(|rs| {
-            rs.iter().map(|r| {
-                rs.iter()
-                    .filter(|x| (x.threshold, x.tau, x.child_q) == (r.threshold, r.tau, r.child_q))
-                    .count()
-            })
-        })
-        .max()
-        .unwrap_or(0);
     let mut chosen: Tuned = base;
     let stopped = recs.iter().filter(|r| r.stopped).count();
     let mut md = format!(
