@@ -539,8 +539,8 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
 }
 
 /// Version of the saved layout (3: compact sample blocks; 4: fresh-sample
-/// counts per leaf).
-const FORMAT: u32 = 4;
+/// counts per leaf; 5: no per-leaf code histograms, the splitter counts).
+const FORMAT: u32 = 5;
 
 #[derive(Serialize, Deserialize)]
 struct Saved<T> {

@@ -19,10 +19,6 @@ pub struct Coder {
     base: Vec<f64>,
     range: Vec<u16>,
     n_actions: usize,
-    /// Offset of each feature's histogram in a block's count table.
-    offset: Vec<usize>,
-    /// Size of the count table.
-    table: usize,
     /// Column of each uncoded feature among the uncoded ones (`u32::MAX`
     /// for a coded feature).
     cont_col: Vec<u32>,
@@ -50,12 +46,6 @@ impl Coder {
                 }
             }
         }
-        let mut offset = Vec::with_capacity(range.len());
-        let mut table = 0;
-        for &r in &range {
-            offset.push(table);
-            table += r as usize * n_actions;
-        }
         let mut cont_col = Vec::with_capacity(range.len());
         let mut n_cont = 0;
         for &r in &range {
@@ -70,8 +60,6 @@ impl Coder {
             base,
             range,
             n_actions,
-            offset,
-            table,
             cont_col,
             n_cont,
         }
@@ -81,12 +69,6 @@ impl Coder {
     #[inline]
     pub fn n_uncoded(&self) -> usize {
         self.n_cont
-    }
-
-    /// Offset of feature `f`'s `(code, action)` counts in a block's table.
-    #[inline]
-    pub fn offset(&self, f: usize) -> usize {
-        self.offset[f]
     }
 
     /// Number of observation features.
@@ -159,9 +141,6 @@ pub struct SampleBlock {
     /// feature `f` of slot `i` at `i * dim + f` (for an uncoded feature the
     /// key is just the action).
     keys: Vec<u16>,
-    /// Samples per `(feature, code, action)`, kept up to date on every
-    /// insertion: feature `f`'s counts start at [`Coder::offset`].
-    counts: Vec<u16>,
     /// Uncoded features of `s`, row-major (`ncont` per slot).
     cont: Vec<f64>,
     /// Codes of `s'` (`dim` per slot; 0 for uncoded features).
@@ -187,7 +166,6 @@ impl SampleBlock {
             cap,
             ncont,
             keys: Vec::new(),
-            counts: vec![0; coder.table],
             cont: Vec::new(),
             next_codes: Vec::new(),
             next_cont: Vec::new(),
@@ -221,7 +199,7 @@ impl SampleBlock {
         self.cap
     }
 
-    /// Write slot `i` (which must exist) and count its keys.
+    /// Write slot `i` (which must exist).
     #[inline]
     fn write(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize, next_obs: &[f64]) {
         let (d, c) = (self.dim, self.ncont);
@@ -232,22 +210,10 @@ impl SampleBlock {
             let k = code * coder.n_actions as u16 + action as u16;
             keys[f] = k;
             next[f] = coder.code(f, next_obs[f]);
-            if coder.range[f] > 0 {
-                self.counts[coder.offset[f] + k as usize] += 1;
-            } else {
+            if coder.range[f] == 0 {
                 let col = coder.cont_col[f] as usize;
                 self.cont[i * c + col] = obs[f];
                 self.next_cont[i * c + col] = next_obs[f];
-            }
-        }
-    }
-
-    #[inline]
-    fn uncount(&mut self, coder: &Coder, i: usize) {
-        let d = self.dim;
-        for (f, &k) in self.keys[i * d..(i + 1) * d].iter().enumerate() {
-            if coder.range[f] > 0 {
-                self.counts[coder.offset[f] + k as usize] -= 1;
             }
         }
     }
@@ -310,23 +276,17 @@ impl SampleBlock {
         steps: u8,
         hint: u32,
     ) {
-        self.uncount(coder, i);
         self.write(coder, i, obs, action, next_obs);
         self.action[i] = action as u16;
         self.meta[i] = Meta { reward, hint, steps };
     }
 
-    /// Copy slot `i` of `other` (coded by the same `coder`) to the end of this block.
-    pub fn push_from(&mut self, coder: &Coder, other: &SampleBlock, i: usize) {
+    /// Copy slot `i` of `other` (coded by the same coder) to the end of this block.
+    pub fn push_from(&mut self, other: &SampleBlock, i: usize) {
         let (d, c) = (self.dim, self.ncont);
         assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
         debug_assert_eq!((self.dim, self.ncont), (other.dim, other.ncont));
         self.reserve_one();
-        for (f, &k) in other.keys[i * d..(i + 1) * d].iter().enumerate() {
-            if coder.range[f] > 0 {
-                self.counts[coder.offset[f] + k as usize] += 1;
-            }
-        }
         self.keys.extend_from_slice(&other.keys[i * d..(i + 1) * d]);
         self.next_codes.extend_from_slice(&other.next_codes[i * d..(i + 1) * d]);
         self.cont.extend_from_slice(&other.cont[i * c..(i + 1) * c]);
@@ -374,13 +334,6 @@ impl SampleBlock {
             .step_by(self.dim.max(1))
             .take(self.len())
             .copied()
-    }
-
-    /// The `(code, action)` sample counts of coded feature `f`
-    /// (`coder.range(f) * n_actions` entries, index `code * n_actions + action`).
-    #[inline]
-    pub fn key_counts(&self, coder: &Coder, f: usize) -> &[u16] {
-        &self.counts[coder.offset[f]..coder.offset[f] + coder.range[f] as usize * coder.n_actions]
     }
 
     /// Actions of all slots.

@@ -205,32 +205,29 @@ impl Splitter {
             self.hist_count.resize(total, 0);
             self.hist_sum.clear();
             self.hist_sum.resize(total, 0.0);
-            // Counts are kept by the block; only the value sums are summed,
-            // and only for features with two codes or more in the leaf.
+            // One pass per coded feature over the block's keys counts the
+            // samples and sums their values per (code, action); a feature
+            // with a single code present in the leaf is then dropped.
             let mut keep = 0;
             for i in 0..self.coded.len() {
                 let f = self.coded[i];
                 let off = self.hist_off[f];
-                let kc = block.key_counts(coder, f);
-                let cnt = &mut self.hist_count[off..off + kc.len()];
-                let mut present = 0;
-                for (c, row) in kc.chunks_exact(n_actions).enumerate() {
-                    let mut n = 0u32;
-                    for a in 0..n_actions {
-                        cnt[c * n_actions + a] = row[a] as u32;
-                        n += row[a] as u32;
-                    }
-                    present += (n > 0) as u32;
+                let len = coder.range(f) * n_actions;
+                let cnt = &mut self.hist_count[off..off + len];
+                let sum = &mut self.hist_sum[off..off + len];
+                for (k, &v) in block.keys(f).zip(values) {
+                    cnt[k as usize] += 1;
+                    sum[k as usize] += v;
                 }
+                let present = cnt
+                    .chunks_exact(n_actions)
+                    .filter(|row| row.iter().any(|&n| n > 0))
+                    .count();
                 if present < 2 {
                     continue;
                 }
                 self.coded[keep] = f;
                 keep += 1;
-                let sum = &mut self.hist_sum[off..off + kc.len()];
-                for (k, &v) in block.keys(f).zip(values) {
-                    sum[k as usize] += v;
-                }
             }
             self.coded.truncate(keep);
         }

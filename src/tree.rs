@@ -431,9 +431,9 @@ impl<S: SampleStore> Tree<S> {
         let mut rb = SampleBlock::new(&self.coder, cap);
         for i in 0..parent.len() {
             if parent.feature(&self.coder, i, feature) <= threshold {
-                lb.push_from(&self.coder, &parent, i)
+                lb.push_from(&parent, i)
             } else {
-                rb.push_from(&self.coder, &parent, i)
+                rb.push_from(&parent, i)
             }
         }
         let ls = self.leaves[leaf as usize].store.rebuilt(lb.actions());
@@ -591,15 +591,6 @@ impl<S: SampleStore> Tree<S> {
                 .map_err(|e| format!("leaf {li}: {e}"))?;
             if self.vmax[li] != max_value(self.q(li as LeafId)) {
                 return Err(format!("leaf {li}: cached max Q is stale"));
-            }
-            let mut fresh = SampleBlock::new(&self.coder, l.samples.len().max(1));
-            for i in 0..l.samples.len() {
-                fresh.push_from(&self.coder, &l.samples, i);
-            }
-            for f in 0..self.spec.n_features() {
-                if self.coder.range(f) > 0 && fresh.key_counts(&self.coder, f) != l.samples.key_counts(&self.coder, f) {
-                    return Err(format!("leaf {li}: code counts of feature {f} are stale"));
-                }
             }
             for i in 0..l.samples.len() {
                 if self.lookup(&l.samples.obs(&self.coder, i)) != li as LeafId {
