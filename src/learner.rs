@@ -554,12 +554,19 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         self.pending.clear();
         self.cur_leaf = self.tree.lookup(obs);
         self.explorer.reset();
-        self.explorer
-            .act(self.tree.q(self.cur_leaf), self.eps, &self.params.epsilon, rng)
+        let a = self
+            .explorer
+            .act(self.tree.q(self.cur_leaf), self.eps, &self.params.epsilon, rng);
+        self.tree.prefetch_leaf(self.cur_leaf);
+        a
     }
 
     fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
         let leaf = self.cur_leaf;
+        // The sample goes to `leaf`, whose record was hinted when `action`
+        // was chosen; hint its store now, so that the misses overlap the
+        // lookup of the next leaf.
+        self.tree.prefetch_sample(leaf, action);
         let terminal = step.status == Status::Terminated;
         let (target, next_node, next_action) = if terminal {
             (step.reward, 0, 0)
@@ -568,6 +575,7 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
             let nl = self.tree.leaf_of_node(node);
             let na = self.explorer.act(self.tree.q(nl), self.eps, &self.params.epsilon, rng);
             self.cur_leaf = nl;
+            self.tree.prefetch_leaf(nl);
             (step.reward + self.params.gamma * self.tree.q(nl)[na], node, na)
         };
         if self.params.sample_steps == 1 {

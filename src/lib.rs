@@ -56,6 +56,7 @@ pub mod experiment;
 pub mod export;
 pub mod learner;
 pub mod policy;
+pub mod prefetch;
 pub mod rng;
 pub mod sample;
 pub mod sarsa;

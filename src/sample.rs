@@ -263,6 +263,20 @@ impl SampleBlock {
         self.meta.push(Meta { reward, hint, steps });
     }
 
+    /// Hint into the cache the lines a [`push`](Self::push) writes (nothing
+    /// when the block is full).
+    #[inline]
+    pub fn prefetch_append(&self) {
+        let i = self.len();
+        if i < self.action.capacity() {
+            let d = self.dim;
+            crate::prefetch::prefetch(self.keys.as_ptr().wrapping_add(i * d));
+            crate::prefetch::prefetch(self.next_codes.as_ptr().wrapping_add(i * d));
+            crate::prefetch::prefetch(self.action.as_ptr().wrapping_add(i));
+            crate::prefetch::prefetch(self.meta.as_ptr().wrapping_add(i));
+        }
+    }
+
     /// Overwrite slot `i` with a new transition (sample replacement).
     #[allow(clippy::too_many_arguments)]
     pub fn overwrite(

@@ -30,6 +30,10 @@ pub trait SampleStore: Clone + Debug + Send + Sync + Serialize + DeserializeOwne
     fn admit(&mut self, len: usize, action: usize, rng: &mut Rng) -> Admit;
     /// A sample of `action` was appended at slot `slot`.
     fn appended(&mut self, slot: usize, action: usize);
+    /// Hint into the cache what [`admit`](Self::admit) will read for a
+    /// sample of `action` (a no-op by default).
+    #[inline]
+    fn prefetch(&self, _action: usize) {}
     /// A policy for a leaf that holds samples with these actions, in slot
     /// order (after a split). Same capacity as `self`.
     fn rebuilt(&self, actions: &[u16]) -> Self;
@@ -76,9 +80,17 @@ impl SampleStore for BiasedStore {
 /// The paper's unbiased store: `|A|` lists of capacity `k / |A|`, one per
 /// action; a new sample of action `a` replaces a uniformly chosen old sample
 /// of action `a`.
+///
+/// The lists live in one allocation, made on the first sample: the `|A|`
+/// list lengths, then one region of `k / |A|` slot numbers per action, each
+/// list in slot order. So a store needs one cache miss to its lengths and
+/// one to its list, and [`prefetch`](SampleStore::prefetch) can hint both.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UnbiasedStore {
-    slots: Vec<Vec<u16>>,
+    /// `n_actions` lengths, then `n_actions` regions of `per_action` slots
+    /// (empty until the first sample).
+    lists: Vec<u16>,
+    n_actions: usize,
     per_action: usize,
 }
 
@@ -89,7 +101,12 @@ impl UnbiasedStore {
     }
     /// Samples held for `action`.
     pub fn len_of(&self, action: usize) -> usize {
-        self.slots[action].len()
+        self.lists.get(action).map_or(0, |&n| n as usize)
+    }
+    /// The slots holding the samples of `action`, in slot order.
+    pub fn slots_of(&self, action: usize) -> &[u16] {
+        let start = self.n_actions + action * self.per_action;
+        self.lists.get(start..start + self.len_of(action)).unwrap_or(&[])
     }
 }
 
@@ -99,46 +116,114 @@ impl SampleStore for UnbiasedStore {
     fn new(capacity: usize, n_actions: usize) -> Self {
         let n = n_actions.max(1);
         UnbiasedStore {
-            slots: vec![Vec::new(); n],
+            lists: Vec::new(),
+            n_actions: n,
             per_action: (capacity / n).max(1),
         }
     }
     fn capacity(&self) -> usize {
-        self.per_action * self.slots.len()
+        self.per_action * self.n_actions
     }
     #[inline]
     fn admit(&mut self, _len: usize, action: usize, rng: &mut Rng) -> Admit {
-        let l = &self.slots[action];
-        if l.len() < self.per_action {
+        let n = self.len_of(action);
+        if n < self.per_action {
             Admit::Append
         } else {
-            Admit::Replace(l[rng.random_range(0..l.len())] as usize)
+            let start = self.n_actions + action * self.per_action;
+            Admit::Replace(self.lists[start + rng.random_range(0..n)] as usize)
         }
     }
     fn appended(&mut self, slot: usize, action: usize) {
-        self.slots[action].push(slot as u16);
+        if self.lists.is_empty() {
+            self.lists = vec![0; self.n_actions * (1 + self.per_action)];
+        }
+        let n = self.lists[action] as usize;
+        assert!(n < self.per_action, "the list of action {action} is full");
+        self.lists[self.n_actions + action * self.per_action + n] = slot as u16;
+        self.lists[action] += 1;
+    }
+    #[inline]
+    fn prefetch(&self, action: usize) {
+        if !self.lists.is_empty() {
+            let p = self.lists.as_ptr();
+            crate::prefetch::prefetch(p.wrapping_add(action));
+            let start = self.n_actions + action * self.per_action;
+            // The list's first and last lines (at most two for the
+            // default 48 slots per action).
+            crate::prefetch::prefetch(p.wrapping_add(start));
+            crate::prefetch::prefetch(p.wrapping_add(start + self.per_action - 1));
+        }
     }
     fn rebuilt(&self, actions: &[u16]) -> Self {
         let mut s = UnbiasedStore {
-            slots: vec![Vec::new(); self.slots.len()],
+            lists: Vec::new(),
+            n_actions: self.n_actions,
             per_action: self.per_action,
         };
         for (i, &a) in actions.iter().enumerate() {
-            s.slots[a as usize].push(i as u16);
+            s.appended(i, a as usize);
         }
         s
     }
     fn check(&self, actions: &[u16]) -> Result<(), String> {
+        let mut held = vec![0usize; self.n_actions];
+        for &a in actions {
+            match held.get_mut(a as usize) {
+                Some(n) => *n += 1,
+                None => return Err(format!("a sample has action {a} of {}", self.n_actions)),
+            }
+        }
+        if let Some(a) = (0..self.n_actions).find(|&a| held[a] > self.per_action) {
+            return Err(format!("action {a} holds {} samples over {}", held[a], self.per_action));
+        }
         if *self != self.rebuilt(actions) {
             return Err("per-action slot lists do not match the samples".into());
         }
-        if let Some(a) = self.slots.iter().position(|l| l.len() > self.per_action) {
-            return Err(format!(
-                "action {a} holds {} samples over {}",
-                self.slots[a].len(),
-                self.per_action
-            ));
-        }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_from_seed;
+
+    #[test]
+    fn unbiased_lists_follow_appends_and_replacements() {
+        let mut s = UnbiasedStore::new(6, 3);
+        assert_eq!((s.capacity(), s.per_action()), (6, 2));
+        s.prefetch(1); // nothing allocated yet: a no-op
+        let mut rng = rng_from_seed(1);
+        let mut actions = Vec::new();
+        for a in [1u16, 0, 1, 2] {
+            assert_eq!(s.admit(actions.len(), a as usize, &mut rng), Admit::Append);
+            s.appended(actions.len(), a as usize);
+            actions.push(a);
+        }
+        assert_eq!(
+            (s.slots_of(0), s.slots_of(1), s.slots_of(2)),
+            (&[1u16][..], &[0, 2][..], &[3][..])
+        );
+        // Action 1 is full: a new sample replaces one of its own slots.
+        for _ in 0..20 {
+            match s.admit(actions.len(), 1, &mut rng) {
+                Admit::Replace(i) => assert!(i == 0 || i == 2),
+                Admit::Append => panic!("action 1 is full"),
+            }
+        }
+        assert_eq!(s.check(&actions), Ok(()));
+        assert_eq!(s.rebuilt(&actions), s);
+    }
+
+    #[test]
+    fn unbiased_check_reports_bad_lists_without_panicking() {
+        let s = UnbiasedStore::new(4, 2).rebuilt(&[0, 1, 1]);
+        assert!(s
+            .check(&[0, 1, 1, 1])
+            .unwrap_err()
+            .contains("action 1 holds 3 samples over 2"));
+        assert!(s.check(&[0, 5]).unwrap_err().contains("action 5"));
+        assert!(s.check(&[1, 0, 1]).unwrap_err().contains("do not match"));
     }
 }

@@ -345,6 +345,31 @@ impl<S: SampleStore> Tree<S> {
         self.add_sample_steps(leaf, obs, action, reward, next_obs, steps, next_node, rng);
     }
 
+    /// Hint into the cache the record of `leaf` (no memory is read): the
+    /// first step of [`prefetch_sample`](Self::prefetch_sample), as soon as
+    /// the leaf is known.
+    #[inline]
+    pub fn prefetch_leaf(&self, leaf: LeafId) {
+        if let Some(l) = self.leaves.get(leaf as usize) {
+            let p = l as *const Leaf<S> as *const u8;
+            for off in (0..std::mem::size_of::<Leaf<S>>()).step_by(64) {
+                crate::prefetch::prefetch(p.wrapping_add(off));
+            }
+        }
+    }
+
+    /// Hint into the cache what [`add_sample_steps`](Self::add_sample_steps)
+    /// will touch for a sample of `action` in `leaf`: the store's list for
+    /// the action and the slot an append would write. Reads the leaf's
+    /// record, so it pays best some time after [`prefetch_leaf`](Self::prefetch_leaf).
+    #[inline]
+    pub fn prefetch_sample(&self, leaf: LeafId, action: usize) {
+        if let Some(l) = self.leaves.get(leaf as usize) {
+            l.store.prefetch(action);
+            l.samples.prefetch_append();
+        }
+    }
+
     /// Store a multi-step sample in `leaf`: `ret` is the discounted return
     /// of `steps` steps from `obs` (whose first action is `action`) and
     /// `next_obs` the observation after them; `steps = 0` when `next_obs` is

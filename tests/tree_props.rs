@@ -123,6 +123,10 @@ proptest! {
         for a in 0..3 {
             let n = actions.iter().filter(|&&x| x == a).count();
             prop_assert_eq!(u.leaf(0).store.len_of(a), n.min(per));
+            // The action's list: exactly its slots, in slot order.
+            let block = &u.leaf(0).samples;
+            let held: Vec<u16> = (0..block.len()).filter(|&i| block.action(i) == a).map(|i| i as u16).collect();
+            prop_assert_eq!(u.leaf(0).store.slots_of(a), &held[..]);
         }
         prop_assert_eq!(u.check_invariants(), Ok(()));
     }
