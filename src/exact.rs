@@ -407,7 +407,7 @@ impl<S: Copy> Mdp<S> {
     /// The transitions of `policy` among the states with `keep`, reversed
     /// into compressed rows: for each state its predecessors and the
     /// transition probabilities.
-    fn reversed(&self, policy: &Policy, keep: &[bool]) -> Reversed {
+    fn reversed<P: Prob>(&self, policy: &Policy, keep: &[bool]) -> Rows<P> {
         let n = self.n_states();
         let mut off = vec![0u64; n + 1];
         self.for_each_edge(policy, keep, |_, t, _| {
@@ -420,22 +420,22 @@ impl<S: Copy> Mdp<S> {
         }
         let mut fill = off.clone();
         let mut pred = vec![0u32; off[n] as usize];
-        let mut prob = vec![0.0f64; off[n] as usize];
+        let mut prob = vec![P::from_f64(0.0); off[n] as usize];
         self.for_each_edge(policy, keep, |s, t, p| {
             if keep[t] {
                 pred[fill[t] as usize] = s as u32;
-                prob[fill[t] as usize] = p;
+                prob[fill[t] as usize] = P::from_f64(p);
                 fill[t] += 1;
             }
         });
-        Reversed { off, pred, prob }
+        Rows { off, pred, prob }
     }
 
     /// The states (among those `policy` reaches) from which it can end the
     /// episode: a breadth-first search back from the states where it can
     /// end. The other reached states are *doomed*: every episode that
     /// enters one runs to the cap. `rev` is the policy's graph over `reach`, reversed.
-    fn live_states(&self, policy: &Policy, reach: &[bool], rev: &Reversed) -> Vec<bool> {
+    fn live_states<P: Prob>(&self, policy: &Policy, reach: &[bool], rev: &Rows<P>) -> Vec<bool> {
         let (n, na) = (self.n_states(), self.n_actions);
         let mut live = vec![false; n];
         let mut queue: Vec<u32> = Vec::new();
@@ -478,9 +478,21 @@ impl<S: Copy> Mdp<S> {
     /// propagated over the `cap` steps instead, which is exact for the
     /// capped episodes (see [`ExpectedMoves::capped_fraction`]).
     pub fn expected_moves(&self, policy: &Policy, cap: usize) -> ExpectedMoves {
+        // A deterministic policy's transition probabilities are the model's
+        // (`f32`), so they are kept as `f32`, exactly: a third less memory
+        // to stream per sweep; an epsilon-greedy policy weighs them (`f64`).
+        match policy {
+            Policy::Deterministic(_) => self.expected_moves_in::<f32>(policy, cap),
+            Policy::EpsilonGreedy { .. } => self.expected_moves_in::<f64>(policy, cap),
+        }
+    }
+
+    /// [`expected_moves`](Self::expected_moves) with the policy's transition
+    /// probabilities stored as `P`.
+    fn expected_moves_in<P: Prob>(&self, policy: &Policy, cap: usize) -> ExpectedMoves {
         let n = self.n_states();
         let reach = self.reachable_under(policy);
-        let rev = self.reversed(policy, &reach);
+        let rev = self.reversed::<P>(policy, &reach);
         let live = self.live_states(policy, &reach, &rev);
         let c = cap as f64;
         // Per state: [P(doomed), E[T; ends], E[tau], E[tau^2], E[tau^3],
@@ -489,17 +501,50 @@ impl<S: Copy> Mdp<S> {
         for s in (0..n).filter(|&s| reach[s] && !live[s]) {
             x[s][0] = 1.0;
         }
+        let states: Vec<u32> = (0..n as u32).filter(|&s| live[s as usize]).collect();
+        // A deterministic policy's transitions out of the live states, in
+        // sweep order: each sweep then streams them instead of picking each
+        // state's action slice out of the whole model. (An epsilon-greedy
+        // policy uses every action's outcomes, which the model already
+        // stores state by state.)
+        let forward = matches!(policy, Policy::Deterministic(_)).then(|| {
+            let mut off: Vec<u64> = Vec::with_capacity(states.len() + 1);
+            let (mut to, mut pr): (Vec<u32>, Vec<P>) = (Vec::new(), Vec::new());
+            off.push(0);
+            for &s in &states {
+                self.each_successor(policy, s as usize, |t, p| {
+                    to.push(t as u32);
+                    pr.push(P::from_f64(p));
+                });
+                off.push(to.len() as u64);
+            }
+            Rows {
+                off,
+                pred: to,
+                prob: pr,
+            }
+        });
         let budget = (cap / 4).max(50);
         let (mut solved, mut earlier) = (None, f64::NAN);
         for sweep in 0..budget {
             let (mut delta, mut delta4, mut top) = (0.0f64, 0.0f64, 0.0f64);
-            for s in (0..n).filter(|&s| live[s]) {
+            for (i, &s) in states.iter().enumerate() {
+                let s = s as usize;
                 let mut e = [0.0f64; 6];
-                self.each_successor(policy, s, |t, p| {
+                let mut add = |t: usize, p: f64| {
                     for (ei, yi) in e.iter_mut().zip(&x[t]) {
                         *ei += p * yi;
                     }
-                });
+                };
+                match &forward {
+                    Some(fw) => {
+                        let (to, pr) = fw.of(i);
+                        for (&t, &p) in to.iter().zip(pr) {
+                            add(t as usize, p.get());
+                        }
+                    }
+                    None => self.each_successor(policy, s, add),
+                }
                 // One move, then T' (tau') more: E[(1 + T')^k] expands
                 // binomially; the episodes that end from here carry
                 // probability 1 - h.
@@ -553,7 +598,8 @@ impl<S: Copy> Mdp<S> {
                 };
             }
         }
-        self.propagate(policy, cap, &reach, &live, &rev)
+        drop(forward);
+        self.propagate(policy, cap, &reach, &live, &rev, states)
     }
 
     /// `E[min(T, cap)] = sum_{t < cap} P(T > t)` by propagating the state
@@ -562,7 +608,15 @@ impl<S: Copy> Mdp<S> {
     /// doomed predecessors hold no mass). Mass that enters a doomed state runs to the cap and is
     /// counted at once; propagation stops early once the live mass `L_t`
     /// can add less than `1e-12` moves (`L_t (cap - t)`).
-    fn propagate(&self, policy: &Policy, cap: usize, reach: &[bool], live: &[bool], rev: &Reversed) -> ExpectedMoves {
+    fn propagate<P: Prob>(
+        &self,
+        policy: &Policy,
+        cap: usize,
+        reach: &[bool],
+        live: &[bool],
+        rev: &Rows<P>,
+        states: Vec<u32>,
+    ) -> ExpectedMoves {
         let n = self.n_states();
         let doomed = |s: usize| reach[s] && !live[s];
         // The probability of entering a doomed state from each live state.
@@ -582,7 +636,6 @@ impl<S: Copy> Mdp<S> {
                 d[s as usize] += p;
             }
         }
-        let states: Vec<u32> = (0..n as u32).filter(|&s| live[s as usize]).collect();
         let mut mass: f64 = states.iter().map(|&s| d[s as usize]).sum();
         let mut t = 0;
         while t < cap && mass * (cap - t) as f64 >= 1e-12 {
@@ -592,7 +645,7 @@ impl<S: Copy> Mdp<S> {
                 let s = s as usize;
                 entering += d[s] * to_doom[s];
                 let (pred, prob) = rev.of(s);
-                let v: f64 = pred.iter().zip(prob).map(|(&q, &p)| p * d[q as usize]).sum();
+                let v: f64 = pred.iter().zip(prob).map(|(&q, &p)| p.get() * d[q as usize]).sum();
                 nd[s] = v;
                 next_mass += v;
             }
@@ -630,18 +683,50 @@ impl<S: Copy> Mdp<S> {
     }
 }
 
-/// A policy's transition graph reversed, in compressed rows.
-struct Reversed {
-    off: Vec<u64>,
-    pred: Vec<u32>,
-    prob: Vec<f64>,
+/// How a policy's transition probabilities are stored: `f32` when they are
+/// the model's own (exact), `f64` when they are weighted.
+trait Prob: Copy + Send + Sync {
+    fn from_f64(p: f64) -> Self;
+    fn get(self) -> f64;
 }
 
-impl Reversed {
-    /// The predecessors of state `t` and the probabilities of their
-    /// transitions into it.
+impl Prob for f32 {
     #[inline]
-    fn of(&self, t: usize) -> (&[u32], &[f64]) {
+    fn from_f64(p: f64) -> Self {
+        debug_assert_eq!(p as f32 as f64, p, "probability {p} is not an f32");
+        p as f32
+    }
+    #[inline]
+    fn get(self) -> f64 {
+        self as f64
+    }
+}
+
+impl Prob for f64 {
+    #[inline]
+    fn from_f64(p: f64) -> Self {
+        p
+    }
+    #[inline]
+    fn get(self) -> f64 {
+        self
+    }
+}
+
+/// A policy's transition graph in compressed rows: row `t` lists states
+/// and transition probabilities (the predecessors of `t` for the reversed
+/// graph, the successors of the `t`-th swept state for the forward one).
+struct Rows<P> {
+    off: Vec<u64>,
+    pred: Vec<u32>,
+    prob: Vec<P>,
+}
+
+impl<P: Prob> Rows<P> {
+    /// Row `t`: the predecessors of state `t` and the probabilities of
+    /// their transitions into it (or the successors, forward).
+    #[inline]
+    fn of(&self, t: usize) -> (&[u32], &[P]) {
         let (lo, hi) = (self.off[t] as usize, self.off[t + 1] as usize);
         (&self.pred[lo..hi], &self.prob[lo..hi])
     }
