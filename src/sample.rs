@@ -339,6 +339,12 @@ impl SampleBlock {
         (0..self.dim).map(|f| self.next_feature(coder, i, f)).collect()
     }
 
+    /// Histogram keys of all slots, row-major (`dim` per slot).
+    #[inline]
+    pub fn key_rows(&self) -> &[u16] {
+        &self.keys[..self.len() * self.dim]
+    }
+
     /// Histogram keys `code * n_actions + action` of feature `f`, slot by
     /// slot (see [`Coder`]).
     #[inline]

@@ -60,6 +60,8 @@ pub struct Splitter {
     hist_sum: Vec<f64>,
     hist_off: Vec<usize>,
     coded: Vec<usize>,
+    /// `(feature, histogram offset)` of the coded features.
+    coded_off: Vec<(usize, usize)>,
     left_count: Vec<u32>,
     total_count: Vec<u32>,
     left_sum: Vec<f64>,
@@ -205,21 +207,26 @@ impl Splitter {
             self.hist_count.resize(total, 0);
             self.hist_sum.clear();
             self.hist_sum.resize(total, 0.0);
-            // One pass per coded feature over the block's keys counts the
-            // samples and sums their values per (code, action); a feature
-            // with a single code present in the leaf is then dropped.
+            // Counts: one pass over the samples' key rows for all coded
+            // features at once (their histograms are independent, so the
+            // increments do not queue behind each other).
+            let d = coder.dim();
+            self.coded_off.clear();
+            self.coded_off.extend(self.coded.iter().map(|&f| (f, self.hist_off[f])));
+            let cnt = &mut self.hist_count[..];
+            for row in block.key_rows().chunks_exact(d) {
+                for &(f, off) in &self.coded_off {
+                    cnt[off + row[f] as usize] += 1;
+                }
+            }
+            // Value sums, for the features with two codes or more in the
+            // leaf (the others are dropped).
             let mut keep = 0;
             for i in 0..self.coded.len() {
                 let f = self.coded[i];
                 let off = self.hist_off[f];
                 let len = coder.range(f) * n_actions;
-                let cnt = &mut self.hist_count[off..off + len];
-                let sum = &mut self.hist_sum[off..off + len];
-                for (k, &v) in block.keys(f).zip(values) {
-                    cnt[k as usize] += 1;
-                    sum[k as usize] += v;
-                }
-                let present = cnt
+                let present = self.hist_count[off..off + len]
                     .chunks_exact(n_actions)
                     .filter(|row| row.iter().any(|&n| n > 0))
                     .count();
@@ -228,6 +235,10 @@ impl Splitter {
                 }
                 self.coded[keep] = f;
                 keep += 1;
+                let sum = &mut self.hist_sum[off..off + len];
+                for (k, &v) in block.keys(f).zip(values) {
+                    sum[k as usize] += v;
+                }
             }
             self.coded.truncate(keep);
         }
