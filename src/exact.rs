@@ -404,6 +404,21 @@ impl<S: Copy> Mdp<S> {
         }
     }
 
+    /// The transitions of `policy` out of `states`, row `i` for `states[i]`.
+    fn forward<P: Prob>(&self, policy: &Policy, states: &[u32]) -> Rows<P> {
+        let mut off: Vec<u64> = Vec::with_capacity(states.len() + 1);
+        let (mut to, mut prob) = (Vec::new(), Vec::new());
+        off.push(0);
+        for &s in states {
+            self.each_successor(policy, s as usize, |t, p| {
+                to.push(t as u32);
+                prob.push(P::from_f64(p));
+            });
+            off.push(to.len() as u64);
+        }
+        Rows { off, state: to, prob }
+    }
+
     /// The transitions of `policy` among the states with `keep`, reversed
     /// into compressed rows: for each state its predecessors and the
     /// transition probabilities.
@@ -428,13 +443,14 @@ impl<S: Copy> Mdp<S> {
                 fill[t] += 1;
             }
         });
-        Rows { off, pred, prob }
+        Rows { off, state: pred, prob }
     }
 
     /// The states (among those `policy` reaches) from which it can end the
     /// episode: a breadth-first search back from the states where it can
     /// end. The other reached states are *doomed*: every episode that
-    /// enters one runs to the cap. `rev` is the policy's graph over `reach`, reversed.
+    /// enters one runs to the cap. `rev` is the policy's graph over
+    /// `reach`, reversed.
     fn live_states<P: Prob>(&self, policy: &Policy, reach: &[bool], rev: &Rows<P>) -> Vec<bool> {
         let (n, na) = (self.n_states(), self.n_actions);
         let mut live = vec![false; n];
@@ -507,23 +523,7 @@ impl<S: Copy> Mdp<S> {
         // state's action slice out of the whole model. (An epsilon-greedy
         // policy uses every action's outcomes, which the model already
         // stores state by state.)
-        let forward = matches!(policy, Policy::Deterministic(_)).then(|| {
-            let mut off: Vec<u64> = Vec::with_capacity(states.len() + 1);
-            let (mut to, mut pr): (Vec<u32>, Vec<P>) = (Vec::new(), Vec::new());
-            off.push(0);
-            for &s in &states {
-                self.each_successor(policy, s as usize, |t, p| {
-                    to.push(t as u32);
-                    pr.push(P::from_f64(p));
-                });
-                off.push(to.len() as u64);
-            }
-            Rows {
-                off,
-                pred: to,
-                prob: pr,
-            }
-        });
+        let forward = matches!(policy, Policy::Deterministic(_)).then(|| self.forward::<P>(policy, &states));
         let budget = (cap / 4).max(50);
         let (mut solved, mut earlier) = (None, f64::NAN);
         for sweep in 0..budget {
@@ -605,9 +605,10 @@ impl<S: Copy> Mdp<S> {
     /// `E[min(T, cap)] = sum_{t < cap} P(T > t)` by propagating the state
     /// distribution over the live states (pulling each state's mass from its
     /// predecessors in `rev`, the reversed graph over the reached states;
-    /// doomed predecessors hold no mass). Mass that enters a doomed state runs to the cap and is
-    /// counted at once; propagation stops early once the live mass `L_t`
-    /// can add less than `1e-12` moves (`L_t (cap - t)`).
+    /// doomed predecessors hold no mass; `states` are the live states).
+    /// Mass that enters a doomed state runs to the cap and is counted at
+    /// once; propagation stops early once the live mass `L_t` can add less
+    /// than `1e-12` moves (`L_t (cap - t)`).
     fn propagate<P: Prob>(
         &self,
         policy: &Policy,
@@ -718,7 +719,8 @@ impl Prob for f64 {
 /// graph, the successors of the `t`-th swept state for the forward one).
 struct Rows<P> {
     off: Vec<u64>,
-    pred: Vec<u32>,
+    /// The rows' states (predecessors or successors), row after row.
+    state: Vec<u32>,
     prob: Vec<P>,
 }
 
@@ -728,7 +730,7 @@ impl<P: Prob> Rows<P> {
     #[inline]
     fn of(&self, t: usize) -> (&[u32], &[P]) {
         let (lo, hi) = (self.off[t] as usize, self.off[t + 1] as usize);
-        (&self.pred[lo..hi], &self.prob[lo..hi])
+        (&self.state[lo..hi], &self.prob[lo..hi])
     }
 }
 

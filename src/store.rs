@@ -105,8 +105,13 @@ impl UnbiasedStore {
     }
     /// The slots holding the samples of `action`, in slot order.
     pub fn slots_of(&self, action: usize) -> &[u16] {
-        let start = self.n_actions + action * self.per_action;
+        let start = self.start(action);
         self.lists.get(start..start + self.len_of(action)).unwrap_or(&[])
+    }
+    /// Where the list of `action` starts in `lists`.
+    #[inline]
+    fn start(&self, action: usize) -> usize {
+        self.n_actions + action * self.per_action
     }
 }
 
@@ -126,12 +131,11 @@ impl SampleStore for UnbiasedStore {
     }
     #[inline]
     fn admit(&mut self, _len: usize, action: usize, rng: &mut Rng) -> Admit {
-        let n = self.len_of(action);
-        if n < self.per_action {
+        let l = self.slots_of(action);
+        if l.len() < self.per_action {
             Admit::Append
         } else {
-            let start = self.n_actions + action * self.per_action;
-            Admit::Replace(self.lists[start + rng.random_range(0..n)] as usize)
+            Admit::Replace(l[rng.random_range(0..l.len())] as usize)
         }
     }
     fn appended(&mut self, slot: usize, action: usize) {
@@ -140,7 +144,8 @@ impl SampleStore for UnbiasedStore {
         }
         let n = self.lists[action] as usize;
         assert!(n < self.per_action, "the list of action {action} is full");
-        self.lists[self.n_actions + action * self.per_action + n] = slot as u16;
+        let at = self.start(action) + n;
+        self.lists[at] = slot as u16;
         self.lists[action] += 1;
     }
     #[inline]
@@ -148,7 +153,7 @@ impl SampleStore for UnbiasedStore {
         if !self.lists.is_empty() {
             let p = self.lists.as_ptr();
             crate::prefetch::prefetch(p.wrapping_add(action));
-            let start = self.n_actions + action * self.per_action;
+            let start = self.start(action);
             // The list's first and last lines (at most two for the
             // default 48 slots per action).
             crate::prefetch::prefetch(p.wrapping_add(start));
