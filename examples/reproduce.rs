@@ -24,7 +24,7 @@ use std::sync::OnceLock;
 use std::time::Instant;
 use utree::criterion::Method;
 use utree::exact::Mdp;
-use utree::experiment::{run, RunConfig, RunResult, Trained};
+use utree::experiment::{run, run_lockstep, RunConfig, RunResult, Trained};
 use utree::rng::derive_seed;
 use utree::tree::ChildQ;
 use utree_envs::grid::{GridConfig, GridFootball, GridModel, GridState, Opponents};
@@ -117,6 +117,11 @@ struct Args {
     /// Q-value rules (comma-separated; default: `--child-q`, or copy)
     #[arg(long)]
     tune_child_q: Option<String>,
+    /// Train flat-SARSA runs this many at a time in one thread, in lockstep
+    /// (same results, bit for bit; their table misses overlap). A run's
+    /// seconds are then its batch's over the batch size. 1 = one at a time
+    #[arg(long, default_value_t = 6)]
+    lockstep: usize,
     /// No progress bar
     #[arg(long)]
     quiet: bool,
@@ -155,6 +160,10 @@ struct Record {
     /// Q-values of a split's children (`--child-q`; copy = the spec's).
     #[serde(default)]
     child_q: ChildQ,
+    /// Runs trained together in lockstep in one thread (`--lockstep`; 1 =
+    /// alone). `wall_s` is then the batch's time over this number.
+    #[serde(default = "one")]
+    lockstep: u32,
 }
 
 fn one() -> u32 {
@@ -186,6 +195,7 @@ impl Record {
             stopped: res.stopped,
             reevaluate_after: cfg.utree.reevaluate_after,
             child_q: cfg.utree.child_q,
+            lockstep: 1,
         }
     }
 }
@@ -528,6 +538,18 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             .into_iter()
             .filter(|&(m, k, r)| !done.iter().any(|d| (d.method, d.opponents, d.run) == (m, k, r)))
             .collect();
+        // Flat-SARSA runs of one opponent kind go in lockstep batches of
+        // `--lockstep`; every other run is a batch of one.
+        let mut batches: Vec<Vec<(Method, Opponents, usize)>> = Vec::new();
+        for &k in &kinds {
+            let sarsa: Vec<_> = jobs
+                .iter()
+                .copied()
+                .filter(|&(m, kk, _)| m == Method::Sarsa && kk == k)
+                .collect();
+            batches.extend(sarsa.chunks(args.lockstep.max(1)).map(<[_]>::to_vec));
+        }
+        batches.extend(jobs.iter().filter(|&&(m, _, _)| m != Method::Sarsa).map(|&j| vec![j]));
         let partial = std::sync::Mutex::new(
             std::fs::OpenOptions::new()
                 .create(true)
@@ -542,52 +564,71 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             });
             longest_first(
-                &jobs,
-                |&(m, k, _)| expected_cost(m, k),
-                |&(method, kind, r)| -> Result<Record, String> {
-                    let seed = derive_seed(args.seed, &format!("{method}/{kind}/{r}"));
-                    let mut env = GridFootball::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
-                    let mut cfg = RunConfig::new(method, args.episodes, seed);
-                    let chosen = tuned.get(&kind).and_then(|t| t.get(&method));
-                    cfg.threshold = thresholds.get(&method).copied().or(chosen.map(|c| c.threshold));
-                    cfg.tau = taus.get(&method).copied().or(chosen.and_then(|c| c.tau));
-                    cfg.utree.reevaluate_after = args.reevaluate_after;
-                    cfg.utree.child_q = child_q.or(chosen.and_then(|c| c.child_q)).unwrap_or_default();
-                    let (res, trained) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
-                    let (mut greedy_moves, mut greedy_s) = (None, None);
-                    if r < args.greedy_eval {
-                        if let Some(mdp) = model_of(kind) {
-                            let mdp = mdp?;
-                            let t_greedy = Instant::now();
-                            let model = GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
-                            let agent = trained.agent();
-                            let pol = mdp.policy_of(&model, |o| agent.greedy_action(o));
-                            greedy_moves = Some(mdp.expected_moves(&pol, 1000).moves);
-                            greedy_s = Some(t_greedy.elapsed().as_secs_f64());
-                        }
+                &batches,
+                |b: &Vec<(Method, Opponents, usize)>| b.iter().map(|&(m, k, _)| expected_cost(m, k)).sum(),
+                |batch| -> Result<Vec<Record>, String> {
+                    let mut envs = Vec::with_capacity(batch.len());
+                    let mut cfgs = Vec::with_capacity(batch.len());
+                    for &(method, kind, r) in batch {
+                        let seed = derive_seed(args.seed, &format!("{method}/{kind}/{r}"));
+                        envs.push(GridFootball::new(GridConfig::new(kind)).map_err(|e| e.to_string())?);
+                        let mut cfg = RunConfig::new(method, args.episodes, seed);
+                        let chosen = tuned.get(&kind).and_then(|t| t.get(&method));
+                        cfg.threshold = thresholds.get(&method).copied().or(chosen.map(|c| c.threshold));
+                        cfg.tau = taus.get(&method).copied().or(chosen.and_then(|c| c.tau));
+                        cfg.utree.reevaluate_after = args.reevaluate_after;
+                        cfg.utree.child_q = child_q.or(chosen.and_then(|c| c.child_q)).unwrap_or_default();
+                        cfgs.push(cfg);
                     }
-                    let leaves = match &trained {
-                        Trained::Sarsa(s) => s.table_cells() as usize + 2,
-                        _ => res.leaves,
+                    let trained = if batch.len() == 1 {
+                        vec![run(&mut envs[0], &cfgs[0], |_, _| {}).map_err(|e| e.to_string())?]
+                    } else {
+                        run_lockstep(&mut envs, &cfgs).map_err(|e| e.to_string())?
                     };
-                    pb.inc(1);
-                    pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
-                    let mut rec = Record::new(method, kind, r, seed, res, &cfg);
-                    rec.leaves = leaves;
-                    rec.greedy_moves = greedy_moves;
-                    rec.greedy_s = greedy_s;
-                    use std::io::Write as _;
-                    let line = serde_json::to_string(&rec).map_err(|e| e.to_string())? + "\n";
-                    partial
-                        .lock()
-                        .map_err(|_| "a worker panicked".to_string())?
-                        .write_all(line.as_bytes())
-                        .map_err(|e| e.to_string())?;
-                    Ok(rec)
+                    let mut recs = Vec::with_capacity(batch.len());
+                    for ((&(method, kind, r), cfg), (res, trained)) in batch.iter().zip(&cfgs).zip(trained) {
+                        let (mut greedy_moves, mut greedy_s) = (None, None);
+                        if r < args.greedy_eval {
+                            if let Some(mdp) = model_of(kind) {
+                                let mdp = mdp?;
+                                let t_greedy = Instant::now();
+                                let model = GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
+                                let agent = trained.agent();
+                                let pol = mdp.policy_of(&model, |o| agent.greedy_action(o));
+                                greedy_moves = Some(mdp.expected_moves(&pol, 1000).moves);
+                                greedy_s = Some(t_greedy.elapsed().as_secs_f64());
+                            }
+                        }
+                        let leaves = match &trained {
+                            Trained::Sarsa(s) => s.table_cells() as usize + 2,
+                            _ => res.leaves,
+                        };
+                        pb.inc(1);
+                        pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
+                        let mut rec = Record::new(method, kind, r, cfg.seed, res, cfg);
+                        rec.leaves = leaves;
+                        rec.greedy_moves = greedy_moves;
+                        rec.greedy_s = greedy_s;
+                        rec.lockstep = batch.len() as u32;
+                        use std::io::Write as _;
+                        let line = serde_json::to_string(&rec).map_err(|e| e.to_string())? + "\n";
+                        partial
+                            .lock()
+                            .map_err(|_| "a worker panicked".to_string())?
+                            .write_all(line.as_bytes())
+                            .map_err(|e| e.to_string())?;
+                        recs.push(rec);
+                    }
+                    Ok(recs)
                 },
             )
         });
-        let mut records: Vec<Record> = results.into_iter().collect::<Result<_, _>>()?;
+        let mut records: Vec<Record> = results
+            .into_iter()
+            .collect::<Result<Vec<_>, _>>()?
+            .into_iter()
+            .flatten()
+            .collect();
         pb.finish_and_clear();
         records.extend(done);
         records.sort_by_key(|r| (r.opponents, r.method, r.run));
@@ -1074,6 +1115,12 @@ fn tables(records: &[Record], exact: &BTreeMap<Opponents, Exact>) -> String {
     }
     let total: f64 = records.iter().map(|r| r.wall_s).sum();
     let _ = writeln!(out, "\nSum of run times: {total:.0} s over {} runs.", records.len());
+    if let Some(k) = records.iter().map(|r| r.lockstep).filter(|&k| k > 1).max() {
+        let _ = writeln!(
+            out,
+            "Flat-SARSA runs were trained up to {k} at a time in one thread, in lockstep (`--lockstep`; results bit-identical to one at a time): each run is charged its batch's time over the batch size."
+        );
+    }
     let greedy: Vec<f64> = records.iter().filter_map(|r| r.greedy_s).collect();
     if !greedy.is_empty() {
         let _ = writeln!(

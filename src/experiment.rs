@@ -11,7 +11,7 @@ use crate::policy::EpsilonSchedule;
 use crate::sarsa::{Sarsa, SarsaParams};
 use crate::shaping::{Potential, Shaped};
 use crate::store::{BiasedStore, UnbiasedStore};
-use crate::train::{train_while, Agent, EpisodeStats, TrainLog};
+use crate::train::{train_lockstep, train_while, Agent, EpisodeStats, TrainLog};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -174,65 +174,133 @@ impl Trained {
     }
 }
 
-fn finish<A: Agent>(log: &TrainLog, cfg: &RunConfig, env: String, agent: &A, wall_s: f64) -> RunResult {
-    let n = log.moves.len();
-    RunResult {
-        method: cfg.method,
-        env,
-        seed: cfg.seed,
-        episodes: n,
-        threshold: (cfg.method != Method::Sarsa).then(|| cfg.threshold()),
-        tau: matches!(cfg.method, Method::Sands | Method::Smgr).then(|| cfg.tau()),
-        moves_last: log.mean_moves_last(0.1),
-        leaves: agent.size(),
-        table_cells: None,
-        depth: 0,
-        goal_rate_last: 0.0,
-        moves_curve: log.moves_curve(cfg.curve_every),
-        leaves_curve: log.sizes.clone(),
-        curve_every: cfg.curve_every,
-        evaluations: 0,
-        steps: log.moves.iter().map(|&m| m as u64).sum(),
-        wall_s,
-        stopped: n < cfg.episodes,
+/// What a run's result takes from its agent beyond [`Agent`]: the
+/// method-specific figures, and the agent as a [`Trained`].
+trait Finish: Agent + Sized {
+    fn extras(&self, r: &mut RunResult);
+    fn into_trained(self) -> Trained;
+}
+
+impl Finish for Sarsa {
+    fn extras(&self, r: &mut RunResult) {
+        r.table_cells = Some(self.table_cells());
+    }
+    fn into_trained(self) -> Trained {
+        Trained::Sarsa(self)
     }
 }
 
-/// Train `agent` as `cfg` says (shaped when `cfg.potential` is set), stopping
-/// early past `cfg.stop_above_size` or `cfg.stop_above_moves`.
-fn train_agent<E: Env + ?Sized, A: Agent>(
+impl Finish for UTree<AnyCriterion, BiasedStore> {
+    fn extras(&self, r: &mut RunResult) {
+        r.depth = self.stats().max_depth;
+        r.evaluations = self.process_stats().evaluations;
+    }
+    fn into_trained(self) -> Trained {
+        Trained::Biased(self)
+    }
+}
+
+impl Finish for UTree<AnyCriterion, UnbiasedStore> {
+    fn extras(&self, r: &mut RunResult) {
+        r.depth = self.stats().max_depth;
+        r.evaluations = self.process_stats().evaluations;
+    }
+    fn into_trained(self) -> Trained {
+        Trained::Unbiased(self)
+    }
+}
+
+/// The per-episode bookkeeping of one run: goals in the last 10%, and the
+/// early stops of [`RunConfig::stop_above_size`] and
+/// [`RunConfig::stop_above_moves`].
+struct Monitor {
+    last_from: usize,
+    goals_last: usize,
+    block: u64,
+}
+
+impl Monitor {
+    fn new(cfg: &RunConfig) -> Self {
+        Monitor {
+            last_from: cfg.episodes - (cfg.episodes / 10).max(1),
+            goals_last: 0,
+            block: 0,
+        }
+    }
+
+    /// Record episode `e`; whether the run goes on.
+    fn after(&mut self, cfg: &RunConfig, e: usize, st: &EpisodeStats, size: usize) -> bool {
+        if e >= self.last_from && st.status == crate::env::Status::Terminated && st.last_reward > 0.0 {
+            self.goals_last += 1;
+        }
+        let every = cfg.curve_every.max(1);
+        self.block += st.moves as u64;
+        let mut go_on = cfg.stop_above_size.is_none_or(|m| size <= m);
+        if (e + 1) % every == 0 {
+            let stuck = cfg
+                .stop_above_moves
+                .is_some_and(|m| e + 1 >= cfg.episodes / 10 && self.block as f64 / every as f64 > m);
+            go_on &= !stuck;
+            self.block = 0;
+        }
+        go_on
+    }
+
+    /// The result of a finished run.
+    fn finish<A: Finish>(
+        &self,
+        log: &TrainLog,
+        cfg: &RunConfig,
+        env: String,
+        agent: A,
+        wall_s: f64,
+    ) -> (RunResult, Trained) {
+        let n = log.moves.len();
+        let mut r = RunResult {
+            method: cfg.method,
+            env,
+            seed: cfg.seed,
+            episodes: n,
+            threshold: (cfg.method != Method::Sarsa).then(|| cfg.threshold()),
+            tau: matches!(cfg.method, Method::Sands | Method::Smgr).then(|| cfg.tau()),
+            moves_last: log.mean_moves_last(0.1),
+            leaves: agent.size(),
+            table_cells: None,
+            depth: 0,
+            goal_rate_last: self.goals_last as f64 / (cfg.episodes - self.last_from) as f64,
+            moves_curve: log.moves_curve(cfg.curve_every),
+            leaves_curve: log.sizes.clone(),
+            curve_every: cfg.curve_every,
+            evaluations: 0,
+            steps: log.moves.iter().map(|&m| m as u64).sum(),
+            wall_s,
+            stopped: n < cfg.episodes,
+        };
+        agent.extras(&mut r);
+        (r, agent.into_trained())
+    }
+}
+
+/// Train `agent` as `cfg` says (shaped when `cfg.potential` is set).
+fn train_one<E: Env + ?Sized, A: Finish>(
     env: &mut E,
     agent: A,
     cfg: &RunConfig,
     gamma: f64,
-    cb: &mut impl FnMut(usize, &EpisodeStats),
-) -> Result<(TrainLog, A)> {
-    fn go<E: Env + ?Sized, A: Agent>(
-        env: &mut E,
-        a: &mut A,
-        cfg: &RunConfig,
-        cb: &mut impl FnMut(usize, &EpisodeStats),
-    ) -> Result<TrainLog> {
-        let every = cfg.curve_every.max(1);
-        let mut block = 0u64;
-        train_while(env, a, cfg.episodes, cfg.seed, every, |e, s, a| {
-            cb(e, s);
-            block += s.moves as u64;
-            let mut go_on = cfg.stop_above_size.is_none_or(|m| a.size() <= m);
-            if (e + 1) % every == 0 {
-                let stuck = cfg
-                    .stop_above_moves
-                    .is_some_and(|m| e + 1 >= cfg.episodes / 10 && block as f64 / every as f64 > m);
-                go_on &= !stuck;
-                block = 0;
-            }
-            go_on
-        })
-    }
-    match &cfg.potential {
+    progress: &mut impl FnMut(usize, &EpisodeStats),
+) -> Result<(RunResult, Trained)> {
+    let t0 = Instant::now();
+    let mut mon = Monitor::new(cfg);
+    let every = cfg.curve_every.max(1);
+    let mut cb = |e: usize, st: &EpisodeStats, size: usize| {
+        progress(e, st);
+        mon.after(cfg, e, st, size)
+    };
+    let (log, agent) = match &cfg.potential {
         None => {
             let mut a = agent;
-            Ok((go(env, &mut a, cfg, cb)?, a))
+            let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| cb(e, s, a.size()))?;
+            (log, a)
         }
         Some(p) => {
             let mut a = Shaped {
@@ -240,9 +308,58 @@ fn train_agent<E: Env + ?Sized, A: Agent>(
                 potential: p.clone(),
                 gamma,
             };
-            Ok((go(env, &mut a, cfg, cb)?, a.agent))
+            let log = train_while(env, &mut a, cfg.episodes, cfg.seed, every, |e, s, a| cb(e, s, a.size()))?;
+            (log, a.agent)
         }
-    }
+    };
+    Ok(mon.finish(&log, cfg, env.spec().name.clone(), agent, t0.elapsed().as_secs_f64()))
+}
+
+/// Train `agents[i]` on `envs[i]` as `cfgs[i]` says, all in lockstep.
+fn train_many<E: Env, A: Finish>(
+    envs: &mut [E],
+    agents: Vec<A>,
+    cfgs: &[RunConfig],
+    gamma: f64,
+) -> Result<Vec<(RunResult, Trained)>> {
+    let t0 = Instant::now();
+    let mut mons: Vec<Monitor> = cfgs.iter().map(Monitor::new).collect();
+    let seeds: Vec<u64> = cfgs.iter().map(|c| c.seed).collect();
+    let (episodes, every) = (cfgs[0].episodes, cfgs[0].curve_every.max(1));
+    let mut cb = |i: usize, e: usize, st: &EpisodeStats, size: usize| mons[i].after(&cfgs[i], e, st, size);
+    let (logs, agents): (Vec<TrainLog>, Vec<A>) = match &cfgs[0].potential {
+        None => {
+            let mut agents = agents;
+            let logs = train_lockstep(envs, &mut agents, episodes, &seeds, every, |i, e, s, a| {
+                cb(i, e, s, a.size())
+            })?;
+            (logs, agents)
+        }
+        Some(_) => {
+            let mut shaped: Vec<Shaped<A>> = agents
+                .into_iter()
+                .zip(cfgs)
+                .map(|(agent, c)| Shaped {
+                    agent,
+                    potential: c.potential.clone().expect("checked: all runs are shaped"),
+                    gamma,
+                })
+                .collect();
+            let logs = train_lockstep(envs, &mut shaped, episodes, &seeds, every, |i, e, s, a| {
+                cb(i, e, s, a.size())
+            })?;
+            (logs, shaped.into_iter().map(|s| s.agent).collect())
+        }
+    };
+    // The runs shared the thread: each is charged an equal share.
+    let wall_s = t0.elapsed().as_secs_f64() / cfgs.len() as f64;
+    Ok(logs
+        .iter()
+        .zip(agents)
+        .zip(envs.iter())
+        .enumerate()
+        .map(|(i, ((log, a), env))| mons[i].finish(log, &cfgs[i], env.spec().name.clone(), a, wall_s))
+        .collect())
 }
 
 /// Run `cfg` on `env`. `progress(episode, stats)` is called after every episode.
@@ -255,23 +372,11 @@ pub fn run<E: Env + ?Sized>(
         return Err(Error::param("episodes", 0, "run at least one episode"));
     }
     let spec = env.spec().clone();
-    let t0 = Instant::now();
-    let mut goals_last = 0usize;
-    let last_from = cfg.episodes - (cfg.episodes / 10).max(1);
-    let mut cb = |ep: usize, st: &EpisodeStats| {
-        if ep >= last_from && st.status == crate::env::Status::Terminated && st.last_reward > 0.0 {
-            goals_last += 1;
-        }
-        progress(ep, st)
-    };
-    let (mut res, trained) = match cfg.method {
+    match cfg.method {
         Method::Sarsa => {
             let p = cfg.sarsa.clone().check()?;
             let gamma = p.gamma;
-            let (log, a) = train_agent(env, Sarsa::new(&spec, p)?, cfg, gamma, &mut cb)?;
-            let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
-            r.table_cells = Some(a.table_cells());
-            (r, Trained::Sarsa(a))
+            train_one(env, Sarsa::new(&spec, p)?, cfg, gamma, &mut progress)
         }
         m => {
             let crit = m.criterion(cfg.tau(), cfg.igr_bins)?.expect("tree method");
@@ -279,22 +384,100 @@ pub fn run<E: Env + ?Sized>(
             let gamma = params.gamma;
             if m.unbiased() {
                 let a: UTree<AnyCriterion, UnbiasedStore> = UTree::new(&spec, params, crit)?;
-                let (log, a) = train_agent(env, a, cfg, gamma, &mut cb)?;
-                let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
-                r.depth = a.stats().max_depth;
-                r.evaluations = a.process_stats().evaluations;
-                (r, Trained::Unbiased(a))
+                train_one(env, a, cfg, gamma, &mut progress)
             } else {
                 let a: UTree<AnyCriterion, BiasedStore> = UTree::new(&spec, params, crit)?;
-                let (log, a) = train_agent(env, a, cfg, gamma, &mut cb)?;
-                let mut r = finish(&log, cfg, spec.name.clone(), &a, t0.elapsed().as_secs_f64());
-                r.depth = a.stats().max_depth;
-                r.evaluations = a.process_stats().evaluations;
-                (r, Trained::Biased(a))
+                train_one(env, a, cfg, gamma, &mut progress)
             }
         }
+    }
+}
+
+/// Run `cfgs[i]` on `envs[i]` for every `i`, all in one thread in lockstep
+/// ([`train_lockstep`]): each run's result and agent are bit-identical to
+/// [`run`]'s, and its `wall_s` is the batch's wall time divided by the
+/// number of runs. Pays for agents whose every step misses the cache (flat
+/// SARSA on a large table). The runs must share the method, the episode
+/// count, the curve interval and the learner's parameters other than the
+/// seed and threshold, and be all shaped or all unshaped.
+pub fn run_lockstep<E: Env>(envs: &mut [E], cfgs: &[RunConfig]) -> Result<Vec<(RunResult, Trained)>> {
+    let Some(first) = cfgs.first() else {
+        return Ok(Vec::new());
     };
-    let k = cfg.episodes - last_from;
-    res.goal_rate_last = goals_last as f64 / k as f64;
-    Ok((res, trained))
+    if envs.len() != cfgs.len() {
+        return Err(Error::param(
+            "lockstep runs",
+            format!("{} environments for {} configurations", envs.len(), cfgs.len()),
+            "give one environment per configuration",
+        ));
+    }
+    if first.episodes == 0 {
+        return Err(Error::param("episodes", 0, "run at least one episode"));
+    }
+    for c in cfgs {
+        if c.method != first.method
+            || c.episodes != first.episodes
+            || c.curve_every != first.curve_every
+            || c.potential.is_some() != first.potential.is_some()
+        {
+            return Err(Error::param(
+                "lockstep runs",
+                format!("{} for {} episodes", c.method, c.episodes),
+                format!(
+                    "runs trained in lockstep share the method, episodes, curve interval and shaping (the first is {} for {} episodes); run the others apart",
+                    first.method, first.episodes
+                ),
+            ));
+        }
+    }
+    let spec = envs[0].spec().clone();
+    match first.method {
+        Method::Sarsa => {
+            let ps = cfgs
+                .iter()
+                .map(|c| c.sarsa.clone().check())
+                .collect::<Result<Vec<_>>>()?;
+            let gamma = ps[0].gamma;
+            if ps.iter().any(|p| p.gamma != gamma) {
+                return Err(Error::param(
+                    "lockstep runs",
+                    "several discounts",
+                    "runs trained in lockstep share the discount",
+                ));
+            }
+            let agents = ps
+                .into_iter()
+                .map(|p| Sarsa::new(&spec, p))
+                .collect::<Result<Vec<_>>>()?;
+            train_many(envs, agents, cfgs, gamma)
+        }
+        m => {
+            let mut params = Vec::with_capacity(cfgs.len());
+            for c in cfgs {
+                let crit = m.criterion(c.tau(), c.igr_bins)?.expect("tree method");
+                params.push((c.utree.clone().threshold(c.threshold()).check()?, crit));
+            }
+            let gamma = params[0].0.gamma;
+            if params.iter().any(|(p, _)| p.gamma != gamma) {
+                return Err(Error::param(
+                    "lockstep runs",
+                    "several discounts",
+                    "runs trained in lockstep share the discount",
+                ));
+            }
+            if m.unbiased() {
+                let agents = params
+                    .into_iter()
+                    .map(|(p, c)| UTree::<AnyCriterion, UnbiasedStore>::new(&spec, p, c))
+                    .collect::<Result<Vec<_>>>()?;
+                train_many(envs, agents, cfgs, gamma)
+            } else {
+                let agents = params
+                    .into_iter()
+                    .map(|(p, c)| UTree::<AnyCriterion, BiasedStore>::new(&spec, p, c))
+                    .collect::<Result<Vec<_>>>()?;
+                train_many(envs, agents, cfgs, gamma)
+            }
+        }
+    }
 }

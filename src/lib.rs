@@ -55,6 +55,7 @@ pub mod exact;
 pub mod experiment;
 pub mod export;
 pub mod learner;
+pub mod pages;
 pub mod policy;
 pub mod prefetch;
 pub mod rng;

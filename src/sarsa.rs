@@ -115,6 +115,10 @@ impl SarsaParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Discretizer {
     axes: Vec<Axis>,
+    /// Place value of each axis in the mixed-radix index (the product of the
+    /// later axes' sizes): the index is a sum of independent products
+    /// rather than a chain of multiply-adds.
+    strides: Vec<u64>,
     cells: u64,
 }
 
@@ -150,7 +154,14 @@ impl Discretizer {
             })?;
             axes.push(axis);
         }
-        Ok(Discretizer { axes, cells })
+        let mut strides = vec![1u64; axes.len()];
+        for i in (0..axes.len().saturating_sub(1)).rev() {
+            let n = match axes[i + 1] {
+                Axis::Discrete { n, .. } | Axis::Continuous { n, .. } => n,
+            };
+            strides[i] = strides[i + 1] * n;
+        }
+        Ok(Discretizer { axes, strides, cells })
     }
 
     /// Number of cells (the flat table's state count).
@@ -162,16 +173,20 @@ impl Discretizer {
     #[inline]
     pub fn index(&self, obs: &[f64]) -> u64 {
         let mut idx = 0u64;
-        for (axis, &v) in self.axes.iter().zip(obs) {
-            let (i, n) = match *axis {
-                Axis::Discrete { min, n } => (((v as i64) - min).clamp(0, n as i64 - 1) as u64, n),
+        for ((axis, &stride), &v) in self.axes.iter().zip(&self.strides).zip(obs) {
+            let i = match *axis {
+                Axis::Discrete { min, n } => ((v as i64) - min).clamp(0, n as i64 - 1) as u64,
                 Axis::Continuous { low, width, n } => {
                     // Truncation is the floor for x > 0 (and `floor` is a libm call).
                     let x = (v - low) / width;
-                    (if x > 0.0 { (x as u64).min(n - 1) } else { 0 }, n)
+                    if x > 0.0 {
+                        (x as u64).min(n - 1)
+                    } else {
+                        0
+                    }
                 }
             };
-            idx = idx * n + i;
+            idx += i * stride;
         }
         idx
     }
@@ -213,7 +228,7 @@ impl Sarsa {
         let n_actions = spec.n_actions();
         let table = if disc.cells() <= params.dense_limit {
             Table::Dense {
-                q: vec![params.q_init; disc.cells() as usize * n_actions],
+                q: crate::pages::filled_vec(disc.cells() as usize * n_actions, params.q_init),
                 visited: vec![0; (disc.cells() as usize).div_ceil(64)],
                 n_visited: 0,
             }
@@ -366,6 +381,23 @@ impl Agent for Sarsa {
 
     fn epsilon(&self) -> f64 {
         self.eps
+    }
+
+    #[inline]
+    fn prefetch(&self, next_obs: &[f64]) {
+        // The cell's Q row (48 bytes for 6 actions: one or two lines) and, for
+        // a dense table, its visited bit.
+        let cell = self.disc.index(next_obs) as usize;
+        let a = self.n_actions;
+        if let Table::Dense { q, visited, .. } = &self.table {
+            if let Some(row) = q.get(cell * a..(cell + 1) * a) {
+                crate::prefetch::prefetch(row.as_ptr());
+                crate::prefetch::prefetch(row.as_ptr().wrapping_add(a - 1));
+            }
+            if let Some(w) = visited.get(cell / 64) {
+                crate::prefetch::prefetch(w);
+            }
+        }
     }
 }
 

@@ -93,6 +93,9 @@ impl<A: Agent> Agent for Shaped<A> {
     fn epsilon(&self) -> f64 {
         self.agent.epsilon()
     }
+    fn prefetch(&self, next_obs: &[f64]) {
+        self.agent.prefetch(next_obs)
+    }
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! The learning loop: environment -> observation -> agent -> action, one
 //! episode at a time, with the checks of [`crate::env`] on every step.
 
-use crate::env::{checked_reset, checked_step, Env, Status, Step};
+use crate::env::{checked_reset_with, checked_step_with, Env, ObsCheck, Status, Step};
 use crate::error::Result;
 use crate::rng::{run_rngs, Rng};
 use serde::{Deserialize, Serialize};
@@ -26,6 +26,12 @@ pub trait Agent {
     fn size(&self) -> usize;
     /// Current exploration rate.
     fn epsilon(&self) -> f64;
+    /// A hint that `observe` will soon be called with `next_obs`: the agent
+    /// may start loading what it will read for it (a table row, a leaf)
+    /// into the cache. Never changes what the agent learns or does; the
+    /// default does nothing. Used by [`train_lockstep`], which steps other
+    /// runs while the loads are under way.
+    fn prefetch(&self, _next_obs: &[f64]) {}
 }
 
 /// What one episode did.
@@ -41,11 +47,13 @@ pub struct EpisodeStats {
     pub last_reward: f64,
 }
 
-/// Reusable observation buffers for [`run_episode`].
+/// Reusable observation buffers for [`run_episode`], and the observation
+/// check compiled from the environment's spec.
 #[derive(Debug, Default, Clone)]
 pub struct Buffers {
     obs: Vec<f64>,
     next: Vec<f64>,
+    check: ObsCheck,
 }
 
 /// Run one learning episode of `agent` on `env`.
@@ -56,12 +64,13 @@ pub fn run_episode<E: Env + ?Sized, A: Agent + ?Sized>(
     agent_rng: &mut Rng,
     buf: &mut Buffers,
 ) -> Result<EpisodeStats> {
-    checked_reset(env, env_rng, &mut buf.obs)?;
+    buf.check.prepare(env.spec());
+    checked_reset_with(env, env_rng, &mut buf.obs, &buf.check)?;
     let mut action = agent.begin_episode(&buf.obs, agent_rng);
     let mut moves = 0u32;
     let mut ret = 0.0;
     loop {
-        let step = checked_step(env, action, env_rng, &mut buf.next, moves as usize)?;
+        let step = checked_step_with(env, action, env_rng, &mut buf.next, moves as usize, &buf.check)?;
         moves += 1;
         ret += step.reward;
         let next_action = agent.observe(&buf.obs, action, step, &buf.next, agent_rng);
@@ -88,12 +97,13 @@ pub fn run_greedy_episode<E: Env + ?Sized, A: Agent + ?Sized>(
     buf: &mut Buffers,
     max_steps: u32,
 ) -> Result<EpisodeStats> {
-    checked_reset(env, env_rng, &mut buf.obs)?;
+    buf.check.prepare(env.spec());
+    checked_reset_with(env, env_rng, &mut buf.obs, &buf.check)?;
     let mut moves = 0u32;
     let mut ret = 0.0;
     loop {
         let action = agent.greedy_action(&buf.obs);
-        let step = checked_step(env, action, env_rng, &mut buf.next, moves as usize)?;
+        let step = checked_step_with(env, action, env_rng, &mut buf.next, moves as usize, &buf.check)?;
         moves += 1;
         ret += step.reward;
         if step.status.is_done() || moves >= max_steps {
@@ -193,4 +203,151 @@ pub fn train_while<E: Env + ?Sized, A: Agent + ?Sized>(
         }
     }
     Ok(log)
+}
+
+/// One run of [`train_lockstep`] between two of its steps.
+struct Lane {
+    env_rng: Rng,
+    agent_rng: Rng,
+    buf: Buffers,
+    action: usize,
+    step: Step,
+    moves: u32,
+    ret: f64,
+    episode: usize,
+    log: TrainLog,
+    active: bool,
+}
+
+/// [`train_while`] for several independent runs at once in one thread, one
+/// step of each in turn (a synchronous vectorised environment, as in
+/// Gymnasium's `SyncVectorEnv`, but with one agent per environment). Run
+/// `i` trains `agents[i]` on `envs[i]` from `seeds[i]`, and its log and
+/// agent come out bit-identical to [`train_while`]'s with the same seed:
+/// every run keeps its own environment, agent and random streams, and only
+/// the interleaving of runs changes.
+///
+/// What it buys: after stepping an environment the loop hints the agent
+/// ([`Agent::prefetch`]) and steps the other runs' environments before the
+/// agent reads its next row, so that the memory loads of several runs
+/// overlap. A large table (flat SARSA on the midfielder grid: 144 MB)
+/// misses the cache on almost every step; alone, a run waits for each miss
+/// in turn.
+///
+/// `progress(run, episode, stats, agent)` is called after every episode of
+/// every run; returning `false` stops that run after the episode (the
+/// others go on). All slices must have the same length.
+pub fn train_lockstep<E: Env, A: Agent>(
+    envs: &mut [E],
+    agents: &mut [A],
+    episodes: usize,
+    seeds: &[u64],
+    size_every: usize,
+    mut progress: impl FnMut(usize, usize, &EpisodeStats, &A) -> bool,
+) -> Result<Vec<TrainLog>> {
+    if envs.len() != agents.len() || envs.len() != seeds.len() {
+        return Err(crate::error::Error::param(
+            "lockstep runs",
+            format!(
+                "{} environments, {} agents, {} seeds",
+                envs.len(),
+                agents.len(),
+                seeds.len()
+            ),
+            "give one environment, one agent and one seed per run",
+        ));
+    }
+    let size_every = size_every.max(1);
+    let mut lanes: Vec<Lane> = Vec::with_capacity(seeds.len());
+    for (i, &seed) in seeds.iter().enumerate() {
+        let (env_rng, agent_rng) = run_rngs(seed);
+        let mut lane = Lane {
+            env_rng,
+            agent_rng,
+            buf: Buffers::default(),
+            action: 0,
+            step: Step {
+                reward: 0.0,
+                status: Status::Running,
+            },
+            moves: 0,
+            ret: 0.0,
+            episode: 0,
+            log: TrainLog {
+                moves: Vec::with_capacity(episodes),
+                returns: Vec::with_capacity(episodes),
+                status: Vec::with_capacity(episodes),
+                sizes: Vec::with_capacity(episodes / size_every + 1),
+                size_every,
+            },
+            active: episodes > 0,
+        };
+        if lane.active {
+            lane.begin(&mut envs[i], &mut agents[i])?;
+        }
+        lanes.push(lane);
+    }
+    while lanes.iter().any(|l| l.active) {
+        // Step every environment and hint each agent...
+        for (i, lane) in lanes.iter_mut().enumerate().filter(|(_, l)| l.active) {
+            let (env, agent) = (&mut envs[i], &agents[i]);
+            lane.step = checked_step_with(
+                env,
+                lane.action,
+                &mut lane.env_rng,
+                &mut lane.buf.next,
+                lane.moves as usize,
+                &lane.buf.check,
+            )?;
+            if lane.step.status != Status::Terminated {
+                agent.prefetch(&lane.buf.next);
+            }
+        }
+        // ...then let each agent learn and act.
+        for (i, lane) in lanes.iter_mut().enumerate().filter(|(_, l)| l.active) {
+            let (env, agent) = (&mut envs[i], &mut agents[i]);
+            let step = lane.step;
+            lane.moves += 1;
+            lane.ret += step.reward;
+            let next_action = agent.observe(&lane.buf.obs, lane.action, step, &lane.buf.next, &mut lane.agent_rng);
+            if !step.status.is_done() {
+                std::mem::swap(&mut lane.buf.obs, &mut lane.buf.next);
+                lane.action = next_action;
+                continue;
+            }
+            agent.end_episode(&mut lane.agent_rng)?;
+            let st = EpisodeStats {
+                moves: lane.moves,
+                ret: lane.ret,
+                status: step.status,
+                last_reward: step.reward,
+            };
+            let ep = lane.episode;
+            lane.log.moves.push(st.moves);
+            lane.log.returns.push(st.ret);
+            lane.log.status.push(st.status);
+            if (ep + 1) % size_every == 0 {
+                lane.log.sizes.push(agent.size());
+            }
+            lane.episode += 1;
+            if !progress(i, ep, &st, agent) || lane.episode == episodes {
+                lane.active = false;
+            } else {
+                lane.begin(env, agent)?;
+            }
+        }
+    }
+    Ok(lanes.into_iter().map(|l| l.log).collect())
+}
+
+impl Lane {
+    /// Start an episode: reset the environment, choose the first action.
+    fn begin<E: Env, A: Agent>(&mut self, env: &mut E, agent: &mut A) -> Result<()> {
+        self.buf.check.prepare(env.spec());
+        checked_reset_with(env, &mut self.env_rng, &mut self.buf.obs, &self.buf.check)?;
+        self.action = agent.begin_episode(&self.buf.obs, &mut self.agent_rng);
+        self.moves = 0;
+        self.ret = 0.0;
+        Ok(())
+    }
 }

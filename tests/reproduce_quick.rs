@@ -33,7 +33,8 @@ fn run(out: &Path, extra: &[&str]) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// Records without their timings (`wall_s`, `greedy_s`), sorted.
+/// Records without their timings (`wall_s`, `greedy_s`) and batching
+/// (`lockstep`), sorted.
 fn records(dir: &Path) -> Vec<serde_json::Value> {
     let mut v = Vec::new();
     for e in std::fs::read_dir(dir).unwrap() {
@@ -45,6 +46,7 @@ fn records(dir: &Path) -> Vec<serde_json::Value> {
                 let o = r.as_object_mut().unwrap();
                 o.remove("wall_s");
                 o.remove("greedy_s");
+                o.remove("lockstep");
                 v.push(r);
             }
         }
@@ -54,10 +56,13 @@ fn records(dir: &Path) -> Vec<serde_json::Value> {
 }
 
 #[test]
-fn quick_reproduction_is_deterministic_across_threads_and_shards() {
+fn quick_reproduction_is_deterministic_across_threads_shards_and_batches() {
     let base = std::env::temp_dir().join(format!("utree-repro-{}", std::process::id()));
     let (a, b, c) = (base.join("a"), base.join("b"), base.join("c"));
-    run(&a, &["--threads", "1"]);
+    // One thread, runs one at a time; two threads with the flat-SARSA runs
+    // in lockstep pairs (the default batch is larger than 2 runs); shards
+    // of one run per method and kind.
+    run(&a, &["--threads", "1", "--lockstep", "1"]);
     run(&b, &["--threads", "2"]);
     run(&c, &["--shard", "0/2"]);
     run(&c, &["--shard", "1/2"]);

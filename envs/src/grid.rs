@@ -348,6 +348,10 @@ pub struct GridFootball {
     spec: EnvSpec,
     state: GridState,
     steps: u32,
+    /// The cells a start may use (not an opponent's home), in index order:
+    /// `free[..n_free]`, kept so that a reset allocates nothing.
+    free: [Cell; CELLS],
+    n_free: usize,
 }
 
 /// The observation spec for a configuration: the opponents' features span
@@ -384,7 +388,15 @@ impl GridFootball {
     /// A grid football with a checked configuration.
     pub fn new(cfg: GridConfig) -> Result<Self> {
         cfg.validate()?;
+        let mut free = [Cell::new(1, 1); CELLS];
+        let mut n_free = 0;
+        for c in Self::free_cells(&cfg) {
+            free[n_free] = c;
+            n_free += 1;
+        }
         Ok(GridFootball {
+            free,
+            n_free,
             spec: grid_spec(&cfg),
             state: GridState {
                 learner: Cell::new(1, 1),
@@ -428,10 +440,18 @@ impl GridFootball {
     /// Draw a start state: opponents at home, learner and ball on two
     /// distinct cells not occupied by an opponent, uniformly.
     pub fn sample_start(cfg: &GridConfig, rng: &mut Rng) -> GridState {
-        let free: Vec<Cell> = (0..CELLS)
-            .map(Cell::from_index)
-            .filter(|c| !cfg.homes.contains(c))
-            .collect();
+        let free: Vec<Cell> = Self::free_cells(cfg).collect();
+        Self::start_on(&free, cfg, rng)
+    }
+
+    /// The field cells that are no opponent's home, in index order.
+    fn free_cells(cfg: &GridConfig) -> impl Iterator<Item = Cell> + '_ {
+        (0..CELLS).map(Cell::from_index).filter(|c| !cfg.homes.contains(c))
+    }
+
+    /// [`GridFootball::sample_start`] over the free cells `free`.
+    #[inline]
+    fn start_on(free: &[Cell], cfg: &GridConfig, rng: &mut Rng) -> GridState {
         let li = rng.random_range(0..free.len());
         let mut bi = rng.random_range(0..free.len() - 1);
         if bi >= li {
@@ -447,10 +467,7 @@ impl GridFootball {
 
     /// All start states (each has probability `1 / len`).
     pub fn start_states(cfg: &GridConfig) -> Vec<GridState> {
-        let free: Vec<Cell> = (0..CELLS)
-            .map(Cell::from_index)
-            .filter(|c| !cfg.homes.contains(c))
-            .collect();
+        let free: Vec<Cell> = Self::free_cells(cfg).collect();
         let mut v = Vec::new();
         for &l in &free {
             for &b in &free {
@@ -474,7 +491,7 @@ impl Env for GridFootball {
     }
 
     fn reset(&mut self, rng: &mut Rng, obs: &mut Vec<f64>) {
-        self.state = Self::sample_start(&self.cfg, rng);
+        self.state = Self::start_on(&self.free[..self.n_free], &self.cfg, rng);
         self.steps = 0;
         self.state.observe(obs);
     }
