@@ -66,23 +66,51 @@ impl Criterion for Igr {
 
     fn init(&mut self, _n_actions: usize, _actions: &[u16], values: &[f64]) {
         let st = &mut self.st;
-        let (lo, hi) = values
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+        // The value range, in four independent min/max chains.
+        let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+        let mut quads = values.chunks_exact(4);
+        for q in &mut quads {
+            for k in 0..4 {
+                lo[k] = lo[k].min(q[k]);
+                hi[k] = hi[k].max(q[k]);
+            }
+        }
+        for &v in quads.remainder() {
+            lo[0] = lo[0].min(v);
+            hi[0] = hi[0].max(v);
+        }
+        let lo = lo[0].min(lo[1]).min(lo[2].min(lo[3]));
+        let hi = hi[0].max(hi[1]).max(hi[2].max(hi[3]));
         let width = hi - lo;
         st.bin.clear();
-        st.bin.extend(values.iter().map(|&v| {
-            if width > 0.0 {
-                (((v - lo) / width * self.bins as f64) as usize).min(self.bins - 1) as u16
-            } else {
-                0
-            }
-        }));
-        st.total.clear();
-        st.total.resize(self.bins, 0);
-        for &b in &st.bin {
-            st.total[b as usize] += 1;
+        if width > 0.0 {
+            // `floor(min(x, bins - 1))`: the same bin as clamping the
+            // integer, without a checked conversion per value.
+            let (nb, top) = (self.bins as f64, (self.bins - 1) as f64);
+            st.bin.extend(values.iter().map(|&v| {
+                let x = (v - lo) / width * nb;
+                (if x >= top { top } else { x }) as u16
+            }));
+        } else {
+            st.bin.resize(values.len(), 0);
         }
+        // Bin counts in two interleaved copies: equal bins back to back
+        // would otherwise wait for each other's increment.
+        st.total.clear();
+        st.total.resize(2 * self.bins, 0);
+        let (even, odd) = st.total.split_at_mut(self.bins);
+        let mut pairs = st.bin.chunks_exact(2);
+        for p in &mut pairs {
+            even[p[0] as usize] += 1;
+            odd[p[1] as usize] += 1;
+        }
+        for &b in pairs.remainder() {
+            even[b as usize] += 1;
+        }
+        for (e, &o) in even.iter_mut().zip(odd.iter()) {
+            *e += o;
+        }
+        st.total.truncate(self.bins);
         st.left.clear();
         st.left.resize(self.bins, 0);
         if st.xlogx.len() <= values.len() {
