@@ -150,3 +150,58 @@ impl Criterion for Igr {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_from_seed;
+    use rand::RngExt;
+
+    /// The bins and parent entropy of the plain definition (one chain, the
+    /// integer clamped after the conversion).
+    fn reference(bins: usize, values: &[f64]) -> (Vec<u16>, Vec<u32>) {
+        let (lo, hi) = values
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+        let width = hi - lo;
+        let bin: Vec<u16> = values
+            .iter()
+            .map(|&v| {
+                if width > 0.0 {
+                    (((v - lo) / width * bins as f64) as usize).min(bins - 1) as u16
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let mut total = vec![0u32; bins];
+        for &b in &bin {
+            total[b as usize] += 1;
+        }
+        (bin, total)
+    }
+
+    #[test]
+    fn init_bins_values_as_the_plain_definition() {
+        let mut rng = rng_from_seed(11);
+        for case in 0..400 {
+            let n = rng.random_range(1..50usize);
+            let bins = rng.random_range(2..13usize);
+            // Few distinct values (ties, bin edges, the maximum itself),
+            // signed zeros, or a spread.
+            let values: Vec<f64> = (0..n)
+                .map(|_| match case % 4 {
+                    0 => rng.random_range(0..4u32) as f64 * 0.25 - 0.2,
+                    1 => [0.0, -0.0, 1.0][rng.random_range(0..3usize)],
+                    2 => -0.2 + 0.01 * rng.random_range(0..21u32) as f64,
+                    _ => rng.random_range(-1.0..1.0),
+                })
+                .collect();
+            let mut igr = Igr::new(bins).unwrap();
+            igr.init(1, &vec![0; n], &values);
+            let (bin, total) = reference(bins, &values);
+            assert_eq!(igr.st.bin, bin, "{values:?}");
+            assert_eq!(igr.st.total, total);
+        }
+    }
+}
