@@ -157,8 +157,8 @@ mod tests {
     use crate::rng::rng_from_seed;
     use rand::RngExt;
 
-    /// The bins and parent entropy of the plain definition (one chain, the
-    /// integer clamped after the conversion).
+    /// The bins and bin counts of the plain definition (one min/max chain,
+    /// the integer clamped after the conversion, one count per value).
     fn reference(bins: usize, values: &[f64]) -> (Vec<u16>, Vec<u32>) {
         let (lo, hi) = values
             .iter()
