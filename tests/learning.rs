@@ -696,3 +696,32 @@ fn lockstep_runs_are_bit_identical_to_runs_one_at_a_time() {
         .to_string();
     assert!(e.contains("share the method"), "{e}");
 }
+
+#[test]
+fn lockstep_example_quick_mode() {
+    let out = std::process::Command::new(example("lockstep"))
+        .args([
+            "--opponents",
+            "static",
+            "--episodes",
+            "200",
+            "--batches",
+            "1,3",
+            "--json",
+        ])
+        .output()
+        .expect("the example is built by cargo test");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    let b = v["batches"].as_array().unwrap();
+    assert_eq!(b.len(), 2);
+    assert_eq!(b[1]["runs"], 3);
+    assert!(b.iter().all(|r| r["ns_per_step"].as_f64().unwrap() > 0.0));
+    let bad = std::process::Command::new(example("lockstep"))
+        .args(["--batches", "0"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("positive integers"));
+}
