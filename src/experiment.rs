@@ -4,13 +4,13 @@
 //! trained agent.
 
 use crate::criterion::{AnyCriterion, Method};
-use crate::env::Env;
+use crate::env::{Env, EnvSpec};
 use crate::error::{Error, Result};
 use crate::learner::{UTree, UTreeParams};
 use crate::policy::EpsilonSchedule;
 use crate::sarsa::{Sarsa, SarsaParams};
 use crate::shaping::{Potential, Shaped};
-use crate::store::{BiasedStore, UnbiasedStore};
+use crate::store::{BiasedStore, SampleStore, UnbiasedStore};
 use crate::train::{train_lockstep, train_while, Agent, EpisodeStats, TrainLog};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -315,12 +315,12 @@ fn train_one<E: Env + ?Sized, A: Finish>(
     Ok(mon.finish(&log, cfg, env.spec().name.clone(), agent, t0.elapsed().as_secs_f64()))
 }
 
-/// Train `agents[i]` on `envs[i]` as `cfgs[i]` says, all in lockstep.
+/// Train `agents[i]` (with its learner's discount) on `envs[i]` as
+/// `cfgs[i]` says, all in lockstep.
 fn train_many<E: Env, A: Finish>(
     envs: &mut [E],
-    agents: Vec<A>,
+    agents: Vec<(A, f64)>,
     cfgs: &[RunConfig],
-    gamma: f64,
 ) -> Result<Vec<(RunResult, Trained)>> {
     let t0 = Instant::now();
     let mut mons: Vec<Monitor> = cfgs.iter().map(Monitor::new).collect();
@@ -329,7 +329,7 @@ fn train_many<E: Env, A: Finish>(
     let mut cb = |i: usize, e: usize, st: &EpisodeStats, size: usize| mons[i].after(&cfgs[i], e, st, size);
     let (logs, agents): (Vec<TrainLog>, Vec<A>) = match &cfgs[0].potential {
         None => {
-            let mut agents = agents;
+            let mut agents: Vec<A> = agents.into_iter().map(|(a, _)| a).collect();
             let logs = train_lockstep(envs, &mut agents, episodes, &seeds, every, |i, e, s, a| {
                 cb(i, e, s, a.size())
             })?;
@@ -339,7 +339,7 @@ fn train_many<E: Env, A: Finish>(
             let mut shaped: Vec<Shaped<A>> = agents
                 .into_iter()
                 .zip(cfgs)
-                .map(|(agent, c)| Shaped {
+                .map(|((agent, gamma), c)| Shaped {
                     agent,
                     potential: c.potential.clone().expect("checked: all runs are shaped"),
                     gamma,
@@ -362,35 +362,67 @@ fn train_many<E: Env, A: Finish>(
         .collect())
 }
 
+/// What to do with the agents [`with_agents`] builds.
+trait Train {
+    type Out;
+    /// Train `agents`, each with its learner's discount.
+    fn train<A: Finish>(self, agents: Vec<(A, f64)>) -> Result<Self::Out>;
+}
+
+/// Build the agent of every configuration (all of `cfgs[0]`'s method) on
+/// `spec` and hand them to `t`: the one place where a method becomes an
+/// agent type.
+fn with_agents<T: Train>(spec: &EnvSpec, cfgs: &[RunConfig], t: T) -> Result<T::Out> {
+    fn trees<S: SampleStore>(spec: &EnvSpec, cfgs: &[RunConfig]) -> Result<Vec<(UTree<AnyCriterion, S>, f64)>> {
+        cfgs.iter()
+            .map(|c| {
+                let crit = c.method.criterion(c.tau(), c.igr_bins)?.expect("tree method");
+                let params = c.utree.clone().threshold(c.threshold()).check()?;
+                let gamma = params.gamma;
+                Ok((UTree::new(spec, params, crit)?, gamma))
+            })
+            .collect()
+    }
+    match cfgs[0].method {
+        Method::Sarsa => {
+            let agents = cfgs
+                .iter()
+                .map(|c| {
+                    let p = c.sarsa.clone().check()?;
+                    let gamma = p.gamma;
+                    Ok((Sarsa::new(spec, p)?, gamma))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            t.train(agents)
+        }
+        m if m.unbiased() => t.train(trees::<UnbiasedStore>(spec, cfgs)?),
+        _ => t.train(trees::<BiasedStore>(spec, cfgs)?),
+    }
+}
+
 /// Run `cfg` on `env`. `progress(episode, stats)` is called after every episode.
 pub fn run<E: Env + ?Sized>(
     env: &mut E,
     cfg: &RunConfig,
-    mut progress: impl FnMut(usize, &EpisodeStats),
+    progress: impl FnMut(usize, &EpisodeStats),
 ) -> Result<(RunResult, Trained)> {
+    struct One<'a, E: ?Sized, F> {
+        env: &'a mut E,
+        cfg: &'a RunConfig,
+        progress: F,
+    }
+    impl<E: Env + ?Sized, F: FnMut(usize, &EpisodeStats)> Train for One<'_, E, F> {
+        type Out = (RunResult, Trained);
+        fn train<A: Finish>(mut self, agents: Vec<(A, f64)>) -> Result<Self::Out> {
+            let (agent, gamma) = agents.into_iter().next().expect("one configuration");
+            train_one(self.env, agent, self.cfg, gamma, &mut self.progress)
+        }
+    }
     if cfg.episodes == 0 {
         return Err(Error::param("episodes", 0, "run at least one episode"));
     }
     let spec = env.spec().clone();
-    match cfg.method {
-        Method::Sarsa => {
-            let p = cfg.sarsa.clone().check()?;
-            let gamma = p.gamma;
-            train_one(env, Sarsa::new(&spec, p)?, cfg, gamma, &mut progress)
-        }
-        m => {
-            let crit = m.criterion(cfg.tau(), cfg.igr_bins)?.expect("tree method");
-            let params = cfg.utree.clone().threshold(cfg.threshold()).check()?;
-            let gamma = params.gamma;
-            if m.unbiased() {
-                let a: UTree<AnyCriterion, UnbiasedStore> = UTree::new(&spec, params, crit)?;
-                train_one(env, a, cfg, gamma, &mut progress)
-            } else {
-                let a: UTree<AnyCriterion, BiasedStore> = UTree::new(&spec, params, crit)?;
-                train_one(env, a, cfg, gamma, &mut progress)
-            }
-        }
-    }
+    with_agents(&spec, std::slice::from_ref(cfg), One { env, cfg, progress })
 }
 
 /// Run `cfgs[i]` on `envs[i]` for every `i`, all in one thread in lockstep
@@ -398,9 +430,18 @@ pub fn run<E: Env + ?Sized>(
 /// [`run`]'s, and its `wall_s` is the batch's wall time divided by the
 /// number of runs. Pays for agents whose every step misses the cache (flat
 /// SARSA on a large table). The runs must share the method, the episode
-/// count, the curve interval and the learner's parameters other than the
-/// seed and threshold, and be all shaped or all unshaped.
+/// count and the curve interval, and be all shaped or all unshaped.
 pub fn run_lockstep<E: Env>(envs: &mut [E], cfgs: &[RunConfig]) -> Result<Vec<(RunResult, Trained)>> {
+    struct Many<'a, E> {
+        envs: &'a mut [E],
+        cfgs: &'a [RunConfig],
+    }
+    impl<E: Env> Train for Many<'_, E> {
+        type Out = Vec<(RunResult, Trained)>;
+        fn train<A: Finish>(self, agents: Vec<(A, f64)>) -> Result<Self::Out> {
+            train_many(self.envs, agents, self.cfgs)
+        }
+    }
     let Some(first) = cfgs.first() else {
         return Ok(Vec::new());
     };
@@ -431,53 +472,5 @@ pub fn run_lockstep<E: Env>(envs: &mut [E], cfgs: &[RunConfig]) -> Result<Vec<(R
         }
     }
     let spec = envs[0].spec().clone();
-    match first.method {
-        Method::Sarsa => {
-            let ps = cfgs
-                .iter()
-                .map(|c| c.sarsa.clone().check())
-                .collect::<Result<Vec<_>>>()?;
-            let gamma = ps[0].gamma;
-            if ps.iter().any(|p| p.gamma != gamma) {
-                return Err(Error::param(
-                    "lockstep runs",
-                    "several discounts",
-                    "runs trained in lockstep share the discount",
-                ));
-            }
-            let agents = ps
-                .into_iter()
-                .map(|p| Sarsa::new(&spec, p))
-                .collect::<Result<Vec<_>>>()?;
-            train_many(envs, agents, cfgs, gamma)
-        }
-        m => {
-            let mut params = Vec::with_capacity(cfgs.len());
-            for c in cfgs {
-                let crit = m.criterion(c.tau(), c.igr_bins)?.expect("tree method");
-                params.push((c.utree.clone().threshold(c.threshold()).check()?, crit));
-            }
-            let gamma = params[0].0.gamma;
-            if params.iter().any(|(p, _)| p.gamma != gamma) {
-                return Err(Error::param(
-                    "lockstep runs",
-                    "several discounts",
-                    "runs trained in lockstep share the discount",
-                ));
-            }
-            if m.unbiased() {
-                let agents = params
-                    .into_iter()
-                    .map(|(p, c)| UTree::<AnyCriterion, UnbiasedStore>::new(&spec, p, c))
-                    .collect::<Result<Vec<_>>>()?;
-                train_many(envs, agents, cfgs, gamma)
-            } else {
-                let agents = params
-                    .into_iter()
-                    .map(|(p, c)| UTree::<AnyCriterion, BiasedStore>::new(&spec, p, c))
-                    .collect::<Result<Vec<_>>>()?;
-                train_many(envs, agents, cfgs, gamma)
-            }
-        }
-    }
+    with_agents(&spec, cfgs, Many { envs, cfgs })
 }

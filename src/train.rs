@@ -56,6 +56,12 @@ pub struct Buffers {
     check: ObsCheck,
 }
 
+/// Reset `env` into `buf.obs`, checked against its spec.
+fn reset_into<E: Env + ?Sized>(env: &mut E, env_rng: &mut Rng, buf: &mut Buffers) -> Result<()> {
+    buf.check.prepare(env.spec());
+    checked_reset_with(env, env_rng, &mut buf.obs, &buf.check)
+}
+
 /// Run one learning episode of `agent` on `env`.
 pub fn run_episode<E: Env + ?Sized, A: Agent + ?Sized>(
     env: &mut E,
@@ -64,8 +70,7 @@ pub fn run_episode<E: Env + ?Sized, A: Agent + ?Sized>(
     agent_rng: &mut Rng,
     buf: &mut Buffers,
 ) -> Result<EpisodeStats> {
-    buf.check.prepare(env.spec());
-    checked_reset_with(env, env_rng, &mut buf.obs, &buf.check)?;
+    reset_into(env, env_rng, buf)?;
     let mut action = agent.begin_episode(&buf.obs, agent_rng);
     let mut moves = 0u32;
     let mut ret = 0.0;
@@ -97,8 +102,7 @@ pub fn run_greedy_episode<E: Env + ?Sized, A: Agent + ?Sized>(
     buf: &mut Buffers,
     max_steps: u32,
 ) -> Result<EpisodeStats> {
-    buf.check.prepare(env.spec());
-    checked_reset_with(env, env_rng, &mut buf.obs, &buf.check)?;
+    reset_into(env, env_rng, buf)?;
     let mut moves = 0u32;
     let mut ret = 0.0;
     loop {
@@ -134,6 +138,29 @@ pub struct TrainLog {
 }
 
 impl TrainLog {
+    /// An empty log with room for `episodes` episodes, sizes every
+    /// `size_every` (at least 1).
+    fn with_capacity(episodes: usize, size_every: usize) -> Self {
+        let size_every = size_every.max(1);
+        TrainLog {
+            moves: Vec::with_capacity(episodes),
+            returns: Vec::with_capacity(episodes),
+            status: Vec::with_capacity(episodes),
+            sizes: Vec::with_capacity(episodes / size_every + 1),
+            size_every,
+        }
+    }
+
+    /// Record episode `ep` (`size` is read every `size_every` episodes).
+    fn record(&mut self, ep: usize, st: &EpisodeStats, size: impl FnOnce() -> usize) {
+        self.moves.push(st.moves);
+        self.returns.push(st.ret);
+        self.status.push(st.status);
+        if (ep + 1) % self.size_every == 0 {
+            self.sizes.push(size());
+        }
+    }
+
     /// Mean moves over the last `fraction` of the episodes (0.1 = the paper's
     /// last 10,000 of 100,000).
     pub fn mean_moves_last(&self, fraction: f64) -> f64 {
@@ -182,22 +209,10 @@ pub fn train_while<E: Env + ?Sized, A: Agent + ?Sized>(
 ) -> Result<TrainLog> {
     let (mut env_rng, mut agent_rng) = run_rngs(seed);
     let mut buf = Buffers::default();
-    let size_every = size_every.max(1);
-    let mut log = TrainLog {
-        moves: Vec::with_capacity(episodes),
-        returns: Vec::with_capacity(episodes),
-        status: Vec::with_capacity(episodes),
-        sizes: Vec::with_capacity(episodes / size_every + 1),
-        size_every,
-    };
+    let mut log = TrainLog::with_capacity(episodes, size_every);
     for ep in 0..episodes {
         let st = run_episode(env, agent, &mut env_rng, &mut agent_rng, &mut buf)?;
-        log.moves.push(st.moves);
-        log.returns.push(st.ret);
-        log.status.push(st.status);
-        if (ep + 1) % size_every == 0 {
-            log.sizes.push(agent.size());
-        }
+        log.record(ep, &st, || agent.size());
         if !progress(ep, &st, agent) {
             break;
         }
@@ -257,7 +272,6 @@ pub fn train_lockstep<E: Env, A: Agent>(
             "give one environment, one agent and one seed per run",
         ));
     }
-    let size_every = size_every.max(1);
     let mut lanes: Vec<Lane> = Vec::with_capacity(seeds.len());
     for (i, &seed) in seeds.iter().enumerate() {
         let (env_rng, agent_rng) = run_rngs(seed);
@@ -273,13 +287,7 @@ pub fn train_lockstep<E: Env, A: Agent>(
             moves: 0,
             ret: 0.0,
             episode: 0,
-            log: TrainLog {
-                moves: Vec::with_capacity(episodes),
-                returns: Vec::with_capacity(episodes),
-                status: Vec::with_capacity(episodes),
-                sizes: Vec::with_capacity(episodes / size_every + 1),
-                size_every,
-            },
+            log: TrainLog::with_capacity(episodes, size_every),
             active: episodes > 0,
         };
         if lane.active {
@@ -323,12 +331,7 @@ pub fn train_lockstep<E: Env, A: Agent>(
                 last_reward: step.reward,
             };
             let ep = lane.episode;
-            lane.log.moves.push(st.moves);
-            lane.log.returns.push(st.ret);
-            lane.log.status.push(st.status);
-            if (ep + 1) % size_every == 0 {
-                lane.log.sizes.push(agent.size());
-            }
+            lane.log.record(ep, &st, || agent.size());
             lane.episode += 1;
             if !progress(i, ep, &st, agent) || lane.episode == episodes {
                 lane.active = false;
@@ -343,8 +346,7 @@ pub fn train_lockstep<E: Env, A: Agent>(
 impl Lane {
     /// Start an episode: reset the environment, choose the first action.
     fn begin<E: Env, A: Agent>(&mut self, env: &mut E, agent: &mut A) -> Result<()> {
-        self.buf.check.prepare(env.spec());
-        checked_reset_with(env, &mut self.env_rng, &mut self.buf.obs, &self.buf.check)?;
+        reset_into(env, &mut self.env_rng, &mut self.buf)?;
         self.action = agent.begin_episode(&self.buf.obs, &mut self.agent_rng);
         self.moves = 0;
         self.ret = 0.0;
