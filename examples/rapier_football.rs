@@ -56,6 +56,17 @@ struct Args {
     /// Exploration decay per episode
     #[arg(long, default_value_t = 0.998)]
     eps_decay: f64,
+    /// Exploration floor (the rate never decays below it)
+    #[arg(long, default_value_t = 0.02)]
+    eps_min: f64,
+    /// Episodes of the frozen learned policies after training (same starts
+    /// for every method), played greedily and at `--eval-eps`; 0 = none
+    #[arg(long, default_value_t = 100)]
+    eval_episodes: usize,
+    /// Exploration rate of the second frozen evaluation (random actions
+    /// break the loops a deterministic memoryless policy can fall into)
+    #[arg(long, default_value_t = 0.1)]
+    eval_eps: f64,
     /// Discount per 0.1 s control step
     #[arg(long, default_value_t = 0.95)]
     gamma: f64,
@@ -99,12 +110,18 @@ struct Args {
     /// default), `zero` or `mean` (each side's sample means of V(T) per action)
     #[arg(long, default_value = "copy")]
     child_q: String,
-    /// Also observe the learner's wheel speeds (not in the spec's observation)
-    #[arg(long)]
-    odometry: bool,
+    /// Also observe the learner's odometry (not in the spec's observation):
+    /// `--odometry` or `--odometry wheels` for the wheel speeds, `--odometry
+    /// twist` for the body's speed and spin rate
+    #[arg(long, num_args = 0..=1, default_missing_value = "wheels")]
+    odometry: Option<String>,
     /// Split thresholds, e.g. `sands=0.01,smgr=0.2`
     #[arg(long, default_value = "")]
     thresholds: String,
+    /// Softmax temperatures of SANDS and SMGR, e.g. `sands=0.01,smgr=0.003`
+    /// (defaults: the grid's, 0.1 and 0.03)
+    #[arg(long, default_value = "")]
+    tau: String,
     /// Print one JSON object as the last line
     #[arg(long)]
     json: bool,
@@ -120,6 +137,22 @@ fn main() {
     }
 }
 
+/// Parse `method=value` pairs (`flag` names the option in errors).
+fn per_method(flag: &str, list: &str) -> Result<std::collections::BTreeMap<Method, f64>, String> {
+    let mut out = std::collections::BTreeMap::new();
+    for kv in list.split(',').filter(|x| !x.trim().is_empty()) {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| format!("{flag} takes method=value pairs, got `{kv}`"))?;
+        let v = v
+            .trim()
+            .parse::<f64>()
+            .map_err(|_| format!("{flag}: `{v}` is not a number"))?;
+        out.insert(Method::parse(k.trim()).map_err(|e| e.to_string())?, v);
+    }
+    Ok(out)
+}
+
 /// The configuration of one method's run on the physics football.
 fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfig, String> {
     let q_init = match args.q_init.trim() {
@@ -131,7 +164,7 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
     let eps = EpsilonSchedule {
         start: args.eps_start,
         decay: args.eps_decay,
-        min: 0.02_f64.min(args.eps_start),
+        min: args.eps_min.min(args.eps_start),
         persistence: (args.persist > 0).then_some(Persistence {
             mu: 2.0,
             max_steps: args.persist,
@@ -159,6 +192,58 @@ struct Outcome {
     res: RunResult,
     trained: Trained,
     own_goal_rate: f64,
+    /// Frozen evaluations: greedy, then at `--eval-eps`.
+    eval: Option<[Eval; 2]>,
+}
+
+/// A frozen policy's figures over the evaluation episodes.
+#[derive(Debug, Clone, Copy)]
+struct Eval {
+    goal_rate: f64,
+    own_goal_rate: f64,
+    mean_steps: f64,
+}
+
+impl Eval {
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "goal_rate": self.goal_rate,
+            "own_goal_rate": self.own_goal_rate,
+            "mean_steps": self.mean_steps,
+        })
+    }
+}
+
+/// Play `episodes` episodes of a frozen policy at exploration rate
+/// `epsilon`. The starts come from the seed alone, so every method and the
+/// reflex controller are evaluated on the same starts.
+fn evaluate(
+    cfg: PhysicsConfig,
+    agent: &dyn Agent,
+    episodes: usize,
+    epsilon: f64,
+    seed: u64,
+) -> Result<Eval, Box<dyn std::error::Error>> {
+    let mut env = PhysicsFootball::new(cfg)?;
+    let mut rng = rng_from_seed(derive_seed(seed, "evaluation"));
+    let mut act_rng = rng_from_seed(derive_seed(seed, "evaluation-actions"));
+    let mut buf = utree::train::Buffers::default();
+    let (mut goals, mut own, mut steps) = (0usize, 0usize, 0usize);
+    for _ in 0..episodes {
+        let st =
+            utree::train::run_frozen_episode(&mut env, agent, epsilon, &mut rng, &mut act_rng, &mut buf, u32::MAX)?;
+        steps += st.moves as usize;
+        if st.status == Status::Terminated {
+            goals += (st.last_reward > 0.0) as usize;
+            own += (st.last_reward < 0.0) as usize;
+        }
+    }
+    let n = episodes.max(1) as f64;
+    Ok(Eval {
+        goal_rate: goals as f64 / n,
+        own_goal_rate: own as f64 / n,
+        mean_steps: steps as f64 / n,
+    })
 }
 
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
@@ -174,17 +259,15 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     if methods.is_empty() {
         return Err("--methods lists no method".into());
     }
-    let mut thresholds = std::collections::BTreeMap::new();
-    for kv in args.thresholds.split(',').filter(|x| !x.trim().is_empty()) {
-        let (k, v) = kv
-            .split_once('=')
-            .ok_or_else(|| format!("--thresholds takes method=value pairs, got `{kv}`"))?;
-        thresholds.insert(
-            Method::parse(k.trim())?,
-            v.trim().parse::<f64>().map_err(|_| format!("`{v}` is not a number"))?,
-        );
+    let thresholds = per_method("--thresholds", &args.thresholds)?;
+    let taus = per_method("--tau", &args.tau)?;
+    let mut cfg = PhysicsConfig::new(kind).obs(obs);
+    match args.odometry.as_deref() {
+        None => {}
+        Some("wheels") => cfg = cfg.odometry(true),
+        Some("twist") => cfg = cfg.twist_odometry(),
+        Some(o) => return Err(format!("--odometry takes `wheels` or `twist`, got `{o}`").into()),
     }
-    let mut cfg = PhysicsConfig::new(kind).obs(obs).odometry(args.odometry);
     cfg.drive.max_accel = args.accel;
     cfg.validate()?;
     let potential = match args.shaping.trim() {
@@ -225,6 +308,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             let seed = derive_seed(args.seed, method.name());
             let mut rc = physics_run_config(method, seed, &args)?;
             rc.threshold = thresholds.get(&method).copied();
+            rc.tau = taus.get(&method).copied();
             rc.potential = potential.clone();
             let last_from = args.episodes - (args.episodes / 10).max(1);
             let (mut goals, mut own, mut n) = (0usize, 0usize, 0usize);
@@ -248,6 +332,14 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             })
             .map_err(|e| e.to_string())?;
+            let eval = if args.eval_episodes > 0 {
+                pb.set_message("frozen evaluation");
+                let ev =
+                    |eps| evaluate(cfg, trained.agent(), args.eval_episodes, eps, args.seed).map_err(|e| e.to_string());
+                Some([ev(0.0)?, ev(args.eval_eps)?])
+            } else {
+                None
+            };
             pb.finish_with_message(format!(
                 "{:.1} steps, {:.1}% goals",
                 res.moves_last,
@@ -258,6 +350,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 own_goal_rate: own as f64 / n.max(1) as f64,
                 res,
                 trained,
+                eval,
             })
         })
         .collect::<Result<_, _>>()?;
@@ -270,8 +363,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let _ = writeln!(
         table,
-        "| method | goal rate | own-goal rate | mean control steps | leaves / table cells | wall time |\n|---|---|---|---|---|---|"
+        "| method | goal rate | own-goal rate | mean control steps | frozen: greedy goal rate | frozen: goal rate at eps {} | leaves / table cells | wall time |\n|---|---|---|---|---|---|---|---|",
+        args.eval_eps
     );
+    let ev = |e: &Option<[Eval; 2]>, i: usize| e.map_or("-".to_string(), |e| format!("{:.3}", e[i].goal_rate));
     for o in &outcomes {
         let size = match &o.trained {
             Trained::Sarsa(s) => format!("{} visited cells", s.visited()),
@@ -279,28 +374,46 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let _ = writeln!(
             table,
-            "| {} | {:.3} | {:.3} | {:.1} | {size} | {:.1} s |",
+            "| {} | {:.3} | {:.3} | {:.1} | {} | {} | {size} | {:.1} s |",
             o.method.name().to_uppercase(),
             o.res.goal_rate_last,
             o.own_goal_rate,
             o.res.moves_last,
+            ev(&o.eval, 0),
+            ev(&o.eval, 1),
             o.res.wall_s
         );
     }
-    // Reference: a hand-written reflex controller on the same task.
+    // Reference: a hand-written reflex controller on the same task and the
+    // same evaluation starts.
     let reflex = match ReflexController::new(&cfg) {
-        Ok(c) => Some(play_reflex(cfg, &c, (args.episodes / 10).max(20), args.seed)?),
+        Ok(c) => {
+            let n = if args.eval_episodes > 0 {
+                args.eval_episodes
+            } else {
+                100
+            };
+            Some([
+                evaluate(cfg, &c, n, 0.0, args.seed)?,
+                evaluate(cfg, &c, n, args.eval_eps, args.seed)?,
+            ])
+        }
         Err(_) => None,
     };
-    if let Some((g, og, st)) = reflex {
+    if reflex.is_some() {
         let _ = writeln!(
             table,
-            "| reflex controller (hand-written reference, no learning) | {g:.3} | {og:.3} | {st:.1} | - | - |"
+            "| reflex controller (hand-written reference, no learning) | - | - | - | {} | {} | - | - |",
+            ev(&reflex, 0),
+            ev(&reflex, 1)
         );
     }
     let _ = writeln!(
         table,
-        "\n(rates and steps over the last 10% of the episodes; {wall:.1} s in all)"
+        "\n(goal rate, own-goal rate and steps over the last 10% of the learning episodes; frozen: the final policies \
+         over {} further episodes with the same starts for every method, greedy and with a random action at rate {}; \
+         {wall:.1} s in all)",
+        args.eval_episodes, args.eval_eps
     );
     println!("{table}");
     std::fs::write(args.out.join("table.md"), &table)?;
@@ -369,6 +482,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                     "mean_steps": o.res.moves_last,
                     "leaves": o.res.leaves,
                     "wall_s": o.res.wall_s,
+                    "greedy": o.eval.map(|e| e[0].json()),
+                    "explore": o.eval.map(|e| e[1].json()),
                 }),
             );
         }
@@ -380,28 +495,16 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 "episodes": args.episodes,
                 "seed": args.seed,
                 "methods": per,
-                "reflex": reflex.map(|(g, og, st)| serde_json::json!({
-                    "goal_rate": g, "own_goal_rate": og, "mean_steps": st,
+                "eval_episodes": args.eval_episodes,
+                "eval_eps": args.eval_eps,
+                "reflex": reflex.map(|e| serde_json::json!({
+                    "greedy": e[0].json(), "explore": e[1].json(),
                 })),
                 "wall_s": wall,
             })
         );
     }
     Ok(())
-}
-
-/// Goal rate, own-goal rate and mean control steps of the reflex controller
-/// over `episodes` episodes.
-fn play_reflex(
-    cfg: PhysicsConfig,
-    c: &ReflexController,
-    episodes: usize,
-    seed: u64,
-) -> Result<(f64, f64, f64), Box<dyn std::error::Error>> {
-    let mut rng = rng_from_seed(derive_seed(seed, "reflex"));
-    let (goals, own, steps) = c.play(cfg, episodes, &mut rng)?;
-    let n = episodes as f64;
-    Ok((goals as f64 / n, own as f64 / n, steps as f64 / n))
 }
 
 /// Play one greedy episode (no exploration, no learning) and record frames.

@@ -72,6 +72,42 @@ fn reevaluate_after_skips_evaluations_of_leaves_with_few_new_samples() {
 }
 
 #[test]
+fn frozen_episodes_are_greedy_at_epsilon_zero_and_explore_above() {
+    let mut env = GridFootball::with_opponents(Opponents::Static);
+    let mut a = sands_agent(&env, 0.01);
+    train(&mut env, &mut a, 3000, 5, 100, |_, _, _| {}).unwrap();
+    let untrained = sands_agent(&env, 0.01);
+    let frozen_of = |agent: &UTree<Sands, UnbiasedStore>, eps: f64, env: &mut GridFootball| {
+        let (mut rng, mut act) = (rng_from_seed(1), rng_from_seed(2));
+        let mut buf = utree::train::Buffers::default();
+        (0..20)
+            .map(|_| {
+                utree::train::run_frozen_episode(env, agent, eps, &mut rng, &mut act, &mut buf, 500)
+                    .unwrap()
+                    .moves
+            })
+            .collect::<Vec<_>>()
+    };
+    let frozen = |eps: f64, env: &mut GridFootball| frozen_of(&a, eps, env);
+    let mut rng = rng_from_seed(1);
+    let mut buf = utree::train::Buffers::default();
+    let greedy: Vec<u32> = (0..20)
+        .map(|_| run_greedy_episode(&mut env, &a, &mut rng, &mut buf, 500).unwrap().moves)
+        .collect();
+    assert_eq!(frozen(0.0, &mut env), greedy);
+    // At rate 1 every action is random: reproducible, not the greedy
+    // policy's episodes, and the same whatever the agent.
+    let random = frozen(1.0, &mut env);
+    assert_eq!(random, frozen(1.0, &mut env));
+    assert_ne!(random, greedy);
+    assert_eq!(random, frozen_of(&untrained, 1.0, &mut env));
+    assert_ne!(frozen(0.2, &mut env), greedy);
+    let (mut r1, mut r2) = (rng_from_seed(1), rng_from_seed(2));
+    let e = utree::train::run_frozen_episode(&mut env, &a, 1.5, &mut r1, &mut r2, &mut buf, 10).unwrap_err();
+    assert!(e.to_string().contains("epsilon"), "{e}");
+}
+
+#[test]
 fn flat_sarsa_learns_the_static_task() {
     let mut env = GridFootball::with_opponents(Opponents::Static);
     let mut a = Sarsa::new(env.spec(), SarsaParams::new().check().unwrap()).unwrap();
@@ -316,7 +352,17 @@ fn grid_football_example_quick_mode() {
 fn rapier_football_example_quick_mode() {
     let out = std::env::temp_dir().join(format!("utree-rf-{}", std::process::id()));
     let o = std::process::Command::new(example("rapier_football"))
-        .args(["--episodes", "12", "--seed", "2", "--json", "--quiet", "--out"])
+        .args([
+            "--episodes",
+            "12",
+            "--eval-episodes",
+            "3",
+            "--seed",
+            "2",
+            "--json",
+            "--quiet",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .expect("the example is built by cargo test");
@@ -327,7 +373,11 @@ fn rapier_football_example_quick_mode() {
         for k in ["goal_rate", "mean_steps", "leaves", "wall_s"] {
             assert!(v["methods"][m].get(k).is_some(), "missing {m}.{k}");
         }
+        for k in ["greedy", "explore"] {
+            assert!(v["methods"][m][k]["goal_rate"].is_number(), "missing {m}.{k}");
+        }
     }
+    assert!(v["reflex"]["explore"]["mean_steps"].is_number());
     for f in [
         "table.md",
         "curves.svg",

@@ -115,6 +115,14 @@ pub struct PhysicsConfig {
     /// 0.2 s and about 1.07 rad to stop), so the task is partially observed.
     #[serde(default)]
     pub odometry: bool,
+    /// With [`odometry`](Self::odometry), observe the same wheel speeds as
+    /// the body twist instead: `speed` `v = (vl + vr) / 2` (m/s, along the
+    /// heading) and `spin` `w = (vr - vl) / track` (rad/s, counter-clockwise).
+    /// The information is the same; a tree's axis-aligned splits then cut the
+    /// spin rate directly, where with wheel speeds they must staircase the
+    /// diagonal `vr - vl`. Default `false`.
+    #[serde(default)]
+    pub twist: bool,
 }
 
 impl PhysicsConfig {
@@ -134,6 +142,7 @@ impl PhysicsConfig {
             angle_noise: 0.0,
             wheel_noise: 0.0,
             odometry: false,
+            twist: false,
         }
     }
 
@@ -146,6 +155,14 @@ impl PhysicsConfig {
     /// Also observe the learner's wheel speeds (see [`PhysicsConfig::odometry`]).
     pub fn odometry(mut self, on: bool) -> Self {
         self.odometry = on;
+        self
+    }
+
+    /// Observe odometry as the body twist `speed`, `spin` (see
+    /// [`PhysicsConfig::twist`]); turns odometry on.
+    pub fn twist_odometry(mut self) -> Self {
+        self.odometry = true;
+        self.twist = true;
         self
     }
 
@@ -222,8 +239,14 @@ pub fn physics_spec(cfg: &PhysicsConfig) -> EnvSpec {
     }
     if cfg.odometry {
         let v = cfg.drive.max_speed;
-        f.push(Feature::continuous("wheel_left", -v, v).with_unit("m/s"));
-        f.push(Feature::continuous("wheel_right", -v, v).with_unit("m/s"));
+        if cfg.twist {
+            let w = 2.0 * v / cfg.drive.track;
+            f.push(Feature::continuous("speed", -v, v).with_unit("m/s"));
+            f.push(Feature::continuous("spin", -w, w).with_unit("rad/s"));
+        } else {
+            f.push(Feature::continuous("wheel_left", -v, v).with_unit("m/s"));
+            f.push(Feature::continuous("wheel_right", -v, v).with_unit("m/s"));
+        }
     }
     EnvSpec {
         name: format!("physics-football-{}", cfg.opponents),
@@ -558,8 +581,14 @@ impl PhysicsFootball {
         }
         if self.cfg.odometry {
             let w = self.wheels[0];
-            obs.push(w.left);
-            obs.push(w.right);
+            if self.cfg.twist {
+                let (v, spin) = self.cfg.drive.twist(w);
+                obs.push(v);
+                obs.push(spin);
+            } else {
+                obs.push(w.left);
+                obs.push(w.right);
+            }
         }
     }
 
@@ -741,22 +770,39 @@ pub fn approach_potential(spec: &EnvSpec, w_ball: f64, w_goal: f64) -> Result<ut
 /// A hand-written reflex controller for the physics football: a reference
 /// for what a memoryless policy on the observation achieves, not a learner.
 ///
-/// It turns toward the ball (toward the goal once the ball is held), brakes
-/// with `Grab` when close to the right bearing, drives `Forward` when aligned,
-/// grabs when the ball is in reach and kicks when aligned with the goal. With
-/// [`PhysicsConfig::odometry`] it also brakes a spin that would overshoot
-/// (a full-speed spin needs about 1.07 rad to stop).
+/// It turns toward the ball (toward the left goal's centre once the ball is
+/// held), brakes with `Grab` when the turn would carry it past the bearing,
+/// drives `Forward` when aligned, brakes early enough to stop at the ball,
+/// grabs it, turns to the goal and kicks (or, within
+/// [`kick_distance`](Self::kick_distance) of the goal only, carries the ball
+/// in). With
+/// [`PhysicsConfig::odometry`] it predicts a spin's stopping angle from the
+/// wheel speeds (a full-speed spin needs about 1.07 rad to stop) and the
+/// braking distance from the forward speed; without, it brakes by a fixed
+/// bearing margin.
+///
+/// Being memoryless and the task deterministic against static opponents, it
+/// can fall into a loop (turn left, brake, turn right, brake, ... around a
+/// bearing its 0.5-rad turn steps cannot hit) that lasts to the end of the
+/// episode; play it with a small exploration rate
+/// ([`play`](Self::play)'s `epsilon`) to break such loops.
 #[derive(Debug, Clone)]
 pub struct ReflexController {
     held: Option<usize>,
     ball: (usize, usize),
     goal: (usize, usize),
-    wheels: Option<(usize, usize)>,
+    /// Indices of the odometry features and whether they are the twist.
+    wheels: Option<(usize, usize, bool)>,
     drive: DiffDrive,
-    /// Bearing tolerance for driving or kicking, rad.
+    /// Bearing tolerance for driving, rad (default 0.3).
     pub tolerance: f64,
-    /// Bearing below which a spin is braked when no odometry is observed, rad.
+    /// Bearing above which a spin is braked when no odometry is observed,
+    /// rad (default 0.5).
     pub brake: f64,
+    /// Kick a held, aligned ball only when the goal's centre is nearer than
+    /// this, m, else carry it on (default infinite: always kick; 0 = always
+    /// carry it into the pocket).
+    pub kick_distance: f64,
 }
 
 impl ReflexController {
@@ -771,21 +817,37 @@ impl ReflexController {
             held: spec.feature_index("ball_held"),
             ball: (ix("ball_dist")?, ix("ball_bearing")?),
             goal: (ix("goal_dist")?, ix("goal_bearing")?),
-            wheels: spec.feature_index("wheel_left").zip(spec.feature_index("wheel_right")),
+            wheels: match (spec.feature_index("wheel_left"), spec.feature_index("wheel_right")) {
+                (Some(l), Some(r)) => Some((l, r, false)),
+                _ => spec
+                    .feature_index("speed")
+                    .zip(spec.feature_index("spin"))
+                    .map(|(v, w)| (v, w, true)),
+            },
             drive: cfg.drive,
             tolerance: 0.3,
             brake: 0.5,
+            kick_distance: f64::INFINITY,
         })
     }
 
-    /// Play `episodes` episodes of `cfg` with this controller: returns the
-    /// goals, the own goals and the control steps taken.
-    pub fn play(&self, cfg: PhysicsConfig, episodes: usize, rng: &mut Rng) -> Result<(usize, usize, usize)> {
+    /// Play `episodes` episodes of `cfg` with this controller, taking a
+    /// uniformly random action with probability `epsilon` at every step
+    /// (drawn from `act_rng`; 0 = the controller alone): returns the goals,
+    /// the own goals and the control steps taken.
+    pub fn play(
+        &self,
+        cfg: PhysicsConfig,
+        episodes: usize,
+        epsilon: f64,
+        rng: &mut Rng,
+        act_rng: &mut Rng,
+    ) -> Result<(usize, usize, usize)> {
         let mut env = PhysicsFootball::new(cfg)?;
         let mut buf = utree::train::Buffers::default();
         let (mut goals, mut own, mut steps) = (0, 0, 0);
         for _ in 0..episodes {
-            let st = utree::train::run_greedy_episode(&mut env, self, rng, &mut buf, u32::MAX)?;
+            let st = utree::train::run_frozen_episode(&mut env, self, epsilon, rng, act_rng, &mut buf, u32::MAX)?;
             steps += st.moves as usize;
             if st.status == Status::Terminated {
                 if st.last_reward > 0.0 {
@@ -801,18 +863,28 @@ impl ReflexController {
     /// The action for an observation.
     pub fn act(&self, o: &[f64]) -> usize {
         // A held ball sits in the dribbler zone, about 0.06 m ahead.
+        let reach = ROBOT_HALF + DRIBBLER.1 + BALL_RADIUS;
         let held = match self.held {
             Some(i) => o[i] > 0.5,
-            None => o[self.ball.0] < ROBOT_HALF + DRIBBLER.1 + BALL_RADIUS && o[self.ball.1].abs() < 0.5,
+            None => o[self.ball.0] < reach && o[self.ball.1].abs() < 0.5,
         };
         let (d, b) = if held {
             (o[self.goal.0], o[self.goal.1])
         } else {
             (o[self.ball.0], o[self.ball.1])
         };
-        let (left, right, grab, kick, fwd) = (2, 3, 4, 5, 0);
-        if let Some((wl, wr)) = self.wheels {
-            let w = (o[wr] - o[wl]) / self.drive.track;
+        let (fwd, left, right, grab, kick) = (0, 2, 3, 4, 5);
+        // Forward speed, m/s (unknown without odometry: assume at rest).
+        let mut v = 0.0;
+        if let Some((i, j, twist)) = self.wheels {
+            let (speed, w) = if twist {
+                (o[i], o[j])
+            } else {
+                self.drive.twist(Wheels::new(o[i], o[j]))
+            };
+            v = speed.max(0.0);
+            // Both wheels brake at max_accel: the spin decelerates at
+            // 2 a / track; one control step of reaction on top.
             let alpha = 2.0 * self.drive.max_accel / self.drive.track;
             let stop = w * w / (2.0 * alpha) + w.abs() * 0.05;
             if w * b > 0.0 && stop >= b.abs() - 0.05 {
@@ -832,10 +904,15 @@ impl ReflexController {
                 return grab;
             }
         }
-        match (held, d > ROBOT_HALF + DRIBBLER.1 + BALL_RADIUS + 0.01) {
-            (true, _) => kick,
-            (false, true) => fwd,
-            (false, false) => grab,
+        if held {
+            return if d < self.kick_distance { kick } else { fwd };
+        }
+        // Braking distance v^2 / (2 a) plus one control step of reaction.
+        let braking = v * v / (2.0 * self.drive.max_accel) + v * 0.1;
+        if d > reach + braking + 0.01 {
+            fwd
+        } else {
+            grab
         }
     }
 }

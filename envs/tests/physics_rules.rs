@@ -304,10 +304,13 @@ fn noise_perturbs_observations_deterministically() {
     assert_ne!(ta, trajectory(&mut quiet, 2, 200));
 }
 
-/// Plays `n` episodes of the reflex controller; returns (goals, own goals).
-fn reflex_goals(cfg: PhysicsConfig, n: usize) -> (usize, usize) {
+/// Plays `n` episodes of the reflex controller with exploration rate
+/// `epsilon`; returns (goals, own goals).
+fn reflex_goals(cfg: PhysicsConfig, n: usize, epsilon: f64) -> (usize, usize) {
     let c = utree_envs::physics::ReflexController::new(&cfg).unwrap();
-    let (goals, own, _) = c.play(cfg, n, &mut rng_from_seed(11)).unwrap();
+    let (goals, own, _) = c
+        .play(cfg, n, epsilon, &mut rng_from_seed(11), &mut rng_from_seed(12))
+        .unwrap();
     (goals, own)
 }
 
@@ -334,10 +337,22 @@ fn odometry_appends_the_wheel_speeds_and_a_reflex_policy_scores() {
     );
     // The task can be scored by a plain memoryless policy (random play
     // scores in about 1% of the episodes).
-    let (goals, own) = reflex_goals(PhysicsConfig::new(Opponents::Static), 40);
+    let (goals, own) = reflex_goals(PhysicsConfig::new(Opponents::Static), 40, 0.0);
     assert!(
         goals >= 4 && goals > own,
         "reflex controller: {goals} goals, {own} own goals in 40 episodes"
+    );
+    // With the wheel speeds it predicts its stops; a little exploration
+    // breaks the loops a deterministic memoryless policy can fall into.
+    let ego = PhysicsConfig::new(Opponents::Static)
+        .obs(ObsGroups::Egocentric)
+        .odometry(true);
+    let (alone, _) = reflex_goals(ego, 40, 0.0);
+    let (explored, own) = reflex_goals(ego, 40, 0.1);
+    eprintln!("reflex with odometry: {alone} / 40 goals alone, {explored} / 40 with epsilon 0.1 ({own} own)");
+    assert!(
+        explored >= 28 && explored > alone,
+        "{explored} goals with epsilon 0.1, {alone} without"
     );
 }
 
@@ -358,4 +373,47 @@ fn static_opponents_do_not_move_even_when_pushed() {
     );
     // The learner was stopped by it.
     assert!(s.robots[0].0 > -0.214 + 2.0 * ROBOT_HALF - 0.01, "{:?}", s.robots[0]);
+}
+
+#[test]
+fn twist_odometry_is_the_body_twist_of_the_wheel_speeds() {
+    let wheels_cfg = PhysicsConfig::new(Opponents::Static).odometry(true);
+    let twist_cfg = PhysicsConfig::new(Opponents::Static).twist_odometry();
+    let spec = utree_envs::physics::physics_spec(&twist_cfg);
+    assert_eq!(spec.features[16].name, "speed");
+    assert_eq!(spec.features[17].name, "spin");
+    let drive = twist_cfg.drive;
+    let (mut a, mut b) = (
+        PhysicsFootball::new(wheels_cfg).unwrap(),
+        PhysicsFootball::new(twist_cfg).unwrap(),
+    );
+    let (mut ra, mut rb) = (rng_from_seed(5), rng_from_seed(5));
+    let (mut oa, mut ob) = (Vec::new(), Vec::new());
+    a.reset(&mut ra, &mut oa);
+    b.reset(&mut rb, &mut ob);
+    for (t, act) in [FORWARD, FORWARD, TURN_LEFT, TURN_LEFT, GRAB, BACKWARD, TURN_LEFT]
+        .into_iter()
+        .enumerate()
+    {
+        oa.clear();
+        ob.clear();
+        a.step(act, &mut ra, &mut oa);
+        b.step(act, &mut rb, &mut ob);
+        b.spec().check_observation(&ob).unwrap();
+        // Same world, same features but the last two.
+        assert_eq!(oa[..16], ob[..16], "step {t}");
+        let (v, w) = drive.twist(utree_envs::diff_drive::Wheels::new(oa[16], oa[17]));
+        assert_eq!((ob[16], ob[17]), (v, w), "step {t}");
+    }
+    // Three TurnLeft steps from rest: wheels at (-0.4, 0.4), a spin in place
+    // at 0.8 / 0.075 = 10.7 rad/s.
+    let mut c = PhysicsFootball::new(twist_cfg).unwrap();
+    let mut r = rng_from_seed(5);
+    let mut o = Vec::new();
+    c.reset(&mut r, &mut o);
+    for _ in 0..3 {
+        o.clear();
+        c.step(TURN_LEFT, &mut r, &mut o);
+    }
+    assert!(o[16].abs() < 1e-9 && o[17] > 10.0, "spin in place: {:?}", &o[16..]);
 }
