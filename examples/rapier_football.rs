@@ -259,6 +259,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     if methods.is_empty() {
         return Err("--methods lists no method".into());
     }
+    if !(0.0..=1.0).contains(&args.eval_eps) {
+        return Err(format!("--eval-eps takes a rate in [0, 1], got {}", args.eval_eps).into());
+    }
     let thresholds = per_method("--thresholds", &args.thresholds)?;
     let taus = per_method("--tau", &args.tau)?;
     let mut cfg = PhysicsConfig::new(kind).obs(obs);
@@ -426,16 +429,18 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         .find(|o| o.method == Method::Sands)
         .or_else(|| outcomes.iter().find(|o| !matches!(o.trained, Trained::Sarsa(_))));
     if let Some(o) = tree_outcome {
-        let (dot, rules, counts) = match &o.trained {
+        let (dot, rules, counts, gaps) = match &o.trained {
             Trained::Biased(t) => (
                 utree::export::to_dot(t.tree()),
                 utree::export::to_rules(t.tree()),
                 t.tree().split_counts(),
+                q_summary(t.tree()),
             ),
             Trained::Unbiased(t) => (
                 utree::export::to_dot(t.tree()),
                 utree::export::to_rules(t.tree()),
                 t.tree().split_counts(),
+                q_summary(t.tree()),
             ),
             Trained::Sarsa(_) => unreachable!(),
         };
@@ -456,6 +461,16 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 .map(|(c, n)| format!("{n} {c}"))
                 .collect::<Vec<_>>()
                 .join(", ")
+        );
+        println!(
+            "{} Q-values over {} leaves: action gap (best minus second best) median {:.4}, \
+             90th percentile {:.4}; greedy Q from {:.3} to {:.3}",
+            name.to_uppercase(),
+            o.res.leaves,
+            gaps.0,
+            gaps.1,
+            gaps.2,
+            gaps.3
         );
         // One greedy episode of the learned policy, rendered.
         let frames = greedy_episode(cfg, o.trained.agent(), args.seed)?;
@@ -505,6 +520,24 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     Ok(())
+}
+
+/// The learned Q-values of a tree: median and 90th percentile over the
+/// leaves of the action gap (best minus second-best Q), and the range of the
+/// leaves' greedy Q.
+fn q_summary<S: utree::store::SampleStore>(tree: &utree::tree::Tree<S>) -> (f64, f64, f64, f64) {
+    let mut gaps = Vec::with_capacity(tree.n_leaves());
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for l in 0..tree.n_leaves() {
+        let mut q = tree.q(l as utree::tree::LeafId).to_vec();
+        q.sort_by(|a, b| b.total_cmp(a));
+        gaps.push(q[0] - q.get(1).copied().unwrap_or(q[0]));
+        lo = lo.min(q[0]);
+        hi = hi.max(q[0]);
+    }
+    gaps.sort_by(f64::total_cmp);
+    let at = |p: f64| gaps[((gaps.len() - 1) as f64 * p).round() as usize];
+    (at(0.5), at(0.9), lo, hi)
 }
 
 /// Play one greedy episode (no exploration, no learning) and record frames.

@@ -773,9 +773,8 @@ pub fn approach_potential(spec: &EnvSpec, w_ball: f64, w_goal: f64) -> Result<ut
 /// It turns toward the ball (toward the left goal's centre once the ball is
 /// held), brakes with `Grab` when the turn would carry it past the bearing,
 /// drives `Forward` when aligned, brakes early enough to stop at the ball,
-/// grabs it, turns to the goal and kicks (or, within
-/// [`kick_distance`](Self::kick_distance) of the goal only, carries the ball
-/// in). With
+/// grabs it, turns to the goal and kicks (or carries the ball on while the
+/// goal is farther than [`kick_distance`](Self::kick_distance)). With
 /// [`PhysicsConfig::odometry`] it predicts a spin's stopping angle from the
 /// wheel speeds (a full-speed spin needs about 1.07 rad to stop) and the
 /// braking distance from the forward speed; without, it brakes by a fixed
