@@ -132,7 +132,6 @@ fn frozen_episode<E: Env + ?Sized, A: Agent + ?Sized>(
     env: &mut E,
     agent: &A,
     mut explore: Option<(f64, &mut Rng)>,
-
     env_rng: &mut Rng,
     buf: &mut Buffers,
     max_steps: u32,
@@ -142,16 +141,11 @@ fn frozen_episode<E: Env + ?Sized, A: Agent + ?Sized>(
     let mut moves = 0u32;
     let mut ret = 0.0;
     loop {
-        let action = match explore.as_mut() {
-            Some((eps, rng)) if *eps > 0.0 => {
-                if rng.random::<f64>() < *eps {
-                    rng.random_range(0..n_actions)
-                } else {
-                    agent.greedy_action(&buf.obs)
-                }
-            }
-            _ => agent.greedy_action(&buf.obs),
+        let random = match explore.as_mut() {
+            Some((eps, rng)) if *eps > 0.0 => (rng.random::<f64>() < *eps).then(|| rng.random_range(0..n_actions)),
+            _ => None,
         };
+        let action = random.unwrap_or_else(|| agent.greedy_action(&buf.obs));
         let step = checked_step_with(env, action, env_rng, &mut buf.next, moves as usize, &buf.check)?;
         moves += 1;
         ret += step.reward;
