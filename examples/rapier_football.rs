@@ -22,8 +22,8 @@ use utree::rng::{derive_seed, rng_from_seed};
 use utree::train::{Agent, EpisodeStats};
 use utree_envs::grid::Opponents;
 use utree_envs::physics::{
-    approach_potential, ObsGroups, PhysicsConfig, PhysicsFootball, ReflexController, Snapshot, BALL_RADIUS, GOAL_DEPTH,
-    GOAL_HALF_WIDTH, HALF_LENGTH, HALF_WIDTH, ROBOT_HALF,
+    approach_potential, play_frozen, ObsGroups, PhysicsConfig, PhysicsFootball, ReflexController, Snapshot,
+    BALL_RADIUS, GOAL_DEPTH, GOAL_HALF_WIDTH, HALF_LENGTH, HALF_WIDTH, ROBOT_HALF,
 };
 
 #[derive(Parser, Debug, Clone)]
@@ -224,20 +224,9 @@ fn evaluate(
     epsilon: f64,
     seed: u64,
 ) -> Result<Eval, Box<dyn std::error::Error>> {
-    let mut env = PhysicsFootball::new(cfg)?;
     let mut rng = rng_from_seed(derive_seed(seed, "evaluation"));
     let mut act_rng = rng_from_seed(derive_seed(seed, "evaluation-actions"));
-    let mut buf = utree::train::Buffers::default();
-    let (mut goals, mut own, mut steps) = (0usize, 0usize, 0usize);
-    for _ in 0..episodes {
-        let st =
-            utree::train::run_frozen_episode(&mut env, agent, epsilon, &mut rng, &mut act_rng, &mut buf, u32::MAX)?;
-        steps += st.moves as usize;
-        if st.status == Status::Terminated {
-            goals += (st.last_reward > 0.0) as usize;
-            own += (st.last_reward < 0.0) as usize;
-        }
-    }
+    let (goals, own, steps) = play_frozen(cfg, agent, episodes, epsilon, &mut rng, &mut act_rng)?;
     let n = episodes.max(1) as f64;
     Ok(Eval {
         goal_rate: goals as f64 / n,

@@ -303,11 +303,36 @@ fn example(name: &str) -> std::path::PathBuf {
     exe.parent().unwrap().parent().unwrap().join("examples").join(name)
 }
 
+/// Run an example; it must succeed. Returns its standard output.
+fn run_example<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S]) -> String {
+    let o = std::process::Command::new(example(name))
+        .args(args)
+        .output()
+        .expect("the example is built by cargo test");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// Run an example with `--json`-style output: the last line, parsed.
+fn example_json<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S]) -> serde_json::Value {
+    let stdout = run_example(name, args);
+    let last = stdout.lines().last().unwrap_or_default();
+    serde_json::from_str(last).unwrap_or_else(|e| panic!("{name}: last line is not JSON ({e}): {last}"))
+}
+
+/// Run an example with bad arguments; it must fail. Returns its standard error.
+fn example_error(name: &str, args: &[&str]) -> String {
+    let o = std::process::Command::new(example(name)).args(args).output().unwrap();
+    assert!(!o.status.success(), "{name} {args:?} succeeded");
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
 #[test]
 fn grid_football_example_quick_mode() {
     let run = || {
-        let out = std::process::Command::new(example("grid_football"))
-            .args([
+        let mut v = example_json(
+            "grid_football",
+            &[
                 "--opponents",
                 "offender",
                 "--method",
@@ -318,13 +343,8 @@ fn grid_football_example_quick_mode() {
                 "4",
                 "--json",
                 "--quiet",
-            ])
-            .output()
-            .expect("the example is built by cargo test");
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let stdout = String::from_utf8(out.stdout).unwrap();
-        let last = stdout.lines().last().unwrap().to_string();
-        let mut v: serde_json::Value = serde_json::from_str(&last).unwrap();
+            ],
+        );
         for k in [
             "moves_last",
             "leaves",
@@ -334,41 +354,33 @@ fn grid_football_example_quick_mode() {
             "opponents",
             "wall_s",
         ] {
-            assert!(v.get(k).is_some(), "missing {k} in {last}");
+            assert!(v.get(k).is_some(), "missing {k} in {v}");
         }
         v.as_object_mut().unwrap().remove("wall_s");
         v
     };
     assert_eq!(run(), run());
-    let out = std::process::Command::new(example("grid_football"))
-        .args(["--method", "nope"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("use one of"));
+    assert!(example_error("grid_football", &["--method", "nope"]).contains("use one of"));
 }
 
 #[test]
 fn rapier_football_example_quick_mode() {
     let out = std::env::temp_dir().join(format!("utree-rf-{}", std::process::id()));
-    let o = std::process::Command::new(example("rapier_football"))
-        .args([
-            "--episodes",
-            "12",
-            "--eval-episodes",
-            "3",
-            "--seed",
-            "2",
-            "--json",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .expect("the example is built by cargo test");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let stdout = String::from_utf8(o.stdout).unwrap();
-    let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    let mut args: Vec<std::ffi::OsString> = [
+        "--episodes",
+        "12",
+        "--eval-episodes",
+        "3",
+        "--seed",
+        "2",
+        "--json",
+        "--quiet",
+        "--out",
+    ]
+    .map(Into::into)
+    .into();
+    args.push(out.clone().into());
+    let v = example_json("rapier_football", &args);
     for m in ["sarsa", "sands", "smgr"] {
         for k in ["goal_rate", "mean_steps", "leaves", "wall_s"] {
             assert!(v["methods"][m].get(k).is_some(), "missing {m}.{k}");
@@ -394,12 +406,7 @@ fn rapier_football_example_quick_mode() {
 
 #[test]
 fn custom_robot_example_quick_mode() {
-    let o = std::process::Command::new(example("custom_robot"))
-        .args(["--episodes", "60", "--seed", "3"])
-        .output()
-        .expect("the example is built by cargo test");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let s = String::from_utf8(o.stdout).unwrap();
+    let s = run_example("custom_robot", &["--episodes", "60", "--seed", "3"]);
     assert!(
         s.contains("| SANDS |") && s.contains("flat SARSA") && s.contains("splits per feature"),
         "{s}"
@@ -749,8 +756,9 @@ fn lockstep_runs_are_bit_identical_to_runs_one_at_a_time() {
 
 #[test]
 fn lockstep_example_quick_mode() {
-    let out = std::process::Command::new(example("lockstep"))
-        .args([
+    let v = example_json(
+        "lockstep",
+        &[
             "--opponents",
             "static",
             "--episodes",
@@ -758,20 +766,11 @@ fn lockstep_example_quick_mode() {
             "--batches",
             "1,3",
             "--json",
-        ])
-        .output()
-        .expect("the example is built by cargo test");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let stdout = String::from_utf8(out.stdout).unwrap();
-    let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+        ],
+    );
     let b = v["batches"].as_array().unwrap();
     assert_eq!(b.len(), 2);
     assert_eq!(b[1]["runs"], 3);
     assert!(b.iter().all(|r| r["ns_per_step"].as_f64().unwrap() > 0.0));
-    let bad = std::process::Command::new(example("lockstep"))
-        .args(["--batches", "0"])
-        .output()
-        .unwrap();
-    assert!(!bad.status.success());
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("positive integers"));
+    assert!(example_error("lockstep", &["--batches", "0"]).contains("positive integers"));
 }

@@ -767,6 +767,37 @@ pub fn approach_potential(spec: &EnvSpec, w_ball: f64, w_goal: f64) -> Result<ut
     ))
 }
 
+/// Play `episodes` episodes of `cfg` with a frozen policy (nothing is
+/// learned), taking a uniformly random action with probability `epsilon` at
+/// every step (drawn from `act_rng`; 0 = the greedy policy alone): returns
+/// the goals, the own goals and the control steps taken. The starts come
+/// from `rng` alone, so policies played from equal `rng`s meet the same
+/// starts.
+pub fn play_frozen<A: utree::train::Agent + ?Sized>(
+    cfg: PhysicsConfig,
+    agent: &A,
+    episodes: usize,
+    epsilon: f64,
+    rng: &mut Rng,
+    act_rng: &mut Rng,
+) -> Result<(usize, usize, usize)> {
+    let mut env = PhysicsFootball::new(cfg)?;
+    let mut buf = utree::train::Buffers::default();
+    let (mut goals, mut own, mut steps) = (0, 0, 0);
+    for _ in 0..episodes {
+        let st = utree::train::run_frozen_episode(&mut env, agent, epsilon, rng, act_rng, &mut buf, u32::MAX)?;
+        steps += st.moves as usize;
+        if st.status == Status::Terminated {
+            if st.last_reward > 0.0 {
+                goals += 1;
+            } else {
+                own += 1;
+            }
+        }
+    }
+    Ok((goals, own, steps))
+}
+
 /// A hand-written reflex controller for the physics football: a reference
 /// for what a memoryless policy on the observation achieves, not a learner.
 ///
@@ -842,21 +873,7 @@ impl ReflexController {
         rng: &mut Rng,
         act_rng: &mut Rng,
     ) -> Result<(usize, usize, usize)> {
-        let mut env = PhysicsFootball::new(cfg)?;
-        let mut buf = utree::train::Buffers::default();
-        let (mut goals, mut own, mut steps) = (0, 0, 0);
-        for _ in 0..episodes {
-            let st = utree::train::run_frozen_episode(&mut env, self, epsilon, rng, act_rng, &mut buf, u32::MAX)?;
-            steps += st.moves as usize;
-            if st.status == Status::Terminated {
-                if st.last_reward > 0.0 {
-                    goals += 1;
-                } else {
-                    own += 1;
-                }
-            }
-        }
-        Ok((goals, own, steps))
+        play_frozen(cfg, self, episodes, epsilon, rng, act_rng)
     }
 
     /// The action for an observation.
