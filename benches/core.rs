@@ -115,7 +115,7 @@ fn bench_tree(c: &mut Criterion) {
     assert_eq!(tree.leaf(leaf).samples.len(), 360);
     let mut t = tree.clone();
     let mut values = Vec::new();
-    t.sample_values(leaf, 0.95, &mut values);
+    t.sample_values(leaf, 0.95, false, &mut values);
     let spec = tree.spec().clone();
     let block = tree.leaf(leaf).samples.clone();
     let coder = tree.coder().clone();
@@ -125,12 +125,12 @@ fn bench_tree(c: &mut Criterion) {
     g.bench_function("revalue_samples", |b| {
         b.iter_batched_ref(
             || t.clone(),
-            |t| t.sample_values(leaf, 0.95, &mut values),
+            |t| t.sample_values(leaf, 0.95, false, &mut values),
             BatchSize::LargeInput,
         )
     });
     let mut values = Vec::new();
-    t.sample_values(leaf, 0.95, &mut values);
+    t.sample_values(leaf, 0.95, false, &mut values);
     let mut null = NullCriterion;
     g.bench_function("split_sweep_only", |b| {
         b.iter(|| black_box(s.best_split(&spec, &coder, &p, &mut null, &block, &values)))

@@ -82,6 +82,10 @@ struct Args {
     /// Trace decay of SARSA(lambda) for every method (0 = the paper's one-step SARSA)
     #[arg(long, default_value_t = 0.0)]
     lambda: f64,
+    /// SMDP updates for every method: a leaf's or cell's Q-value is updated
+    /// once per run of steps there with one action (not in the paper)
+    #[arg(long)]
+    smdp: bool,
     /// Hold exploratory actions for up to this many control steps
     /// (epsilon-z-greedy with a zeta(2) hold length; 0 = one-step epsilon-greedy)
     #[arg(long, default_value_t = 0)]
@@ -102,6 +106,15 @@ struct Args {
     /// (1 = the paper's one-step samples)
     #[arg(long, default_value_t = 1)]
     sample_steps: u8,
+    /// Sample-based value iteration: every processing phase sets a visited
+    /// leaf's Q-values to its samples' mean values per action (not in the
+    /// paper)
+    #[arg(long)]
+    model_q: bool,
+    /// Store a tree sample every this many control steps (1 = every step,
+    /// the paper's)
+    #[arg(long, default_value_t = 1)]
+    sample_stride: u32,
     /// Re-evaluate a full leaf only after this many new samples (1 = the
     /// spec's rule)
     #[arg(long, default_value_t = 1)]
@@ -173,6 +186,7 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
     let mut cfg = RunConfig::new(method, args.episodes, seed)
         .gamma(args.gamma)
         .lambda(args.lambda)
+        .smdp(args.smdp)
         .epsilon(eps)
         .q_init(q_init);
     cfg.sarsa.bins = args.bins;
@@ -180,6 +194,8 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
     cfg.utree.child_q = args.child_q.parse().map_err(|e: utree::Error| e.to_string())?;
     cfg.utree.capacity = args.capacity;
     cfg.utree.sample_steps = args.sample_steps;
+    cfg.utree.sample_stride = args.sample_stride;
+    cfg.utree.model_q = args.model_q;
     cfg.utree.min_leaf_samples = args.min_leaf_samples.unwrap_or(args.capacity * 2 / 3);
     // Continuous features: score 24 quantile thresholds per feature.
     cfg.utree.split.max_thresholds = Some(24);

@@ -100,6 +100,12 @@ impl RunConfig {
         self.sarsa.epsilon = epsilon;
         self
     }
+    /// Turn SMDP updates on or off for both learners (off = the paper's).
+    pub fn smdp(mut self, on: bool) -> Self {
+        self.utree.smdp = on;
+        self.sarsa.smdp = on;
+        self
+    }
     /// Set the initial Q-values of both learners.
     pub fn q_init(mut self, q: f64) -> Self {
         self.utree.q_init = q;

@@ -9,6 +9,7 @@ use crate::env::{EnvSpec, Status, Step};
 use crate::error::{Error, Result};
 use crate::policy::{argmax, EpsilonSchedule, Explorer};
 use crate::rng::Rng;
+use crate::segment::{td_target, Segment};
 use crate::split::{Candidate, SplitParams, Splitter};
 use crate::store::SampleStore;
 use crate::trace::{check_lambda, Traces};
@@ -76,6 +77,30 @@ pub struct UTreeParams {
     /// the paper.**
     #[serde(default)]
     pub q_init: f64,
+    /// SMDP updates on the leaves (**default** off, the paper's one-step
+    /// updates): a Q-value is updated once per run of steps in the same leaf
+    /// with the same action, towards the run's discounted return plus the
+    /// discounted value of the leaf and action that follow. **Not in the
+    /// paper**: see [`crate::segment`].
+    #[serde(default)]
+    pub smdp: bool,
+    /// Store a sample every this many control steps of an episode (its
+    /// first step, then every `sample_stride`-th). 1 (the **default**, the
+    /// paper's) stores every step. **Not in the paper**: consecutive steps
+    /// of a continuous task are nearly the same sample, so a leaf filled by
+    /// every step holds the passes of a few episodes only; a stride spreads
+    /// its samples over more passes. The SARSA update still runs every step.
+    #[serde(default = "one")]
+    pub sample_stride: u32,
+    /// Sample-based value iteration (**default** off, the paper's SARSA
+    /// values): in every processing phase, each leaf that received samples
+    /// takes as `Q(leaf, a)` the mean of `V(T)` (eq. 1) over its samples of
+    /// action `a` (actions with fewer than `min_side` samples keep theirs).
+    /// McCallum's U-Tree computes its Q-values from its instances in this
+    /// way; SARSA still updates the leaves during episodes. **Not in the
+    /// paper.**
+    #[serde(default)]
+    pub model_q: bool,
 }
 
 fn one_u8() -> u8 {
@@ -103,6 +128,9 @@ impl Default for UTreeParams {
             reevaluate_after: 1,
             sample_steps: 1,
             q_init: 0.0,
+            smdp: false,
+            sample_stride: 1,
+            model_q: false,
         }
     }
 }
@@ -183,6 +211,22 @@ impl UTreeParams {
         self.sample_steps = k;
         self
     }
+    /// Set the control steps between two stored samples (1 = every step,
+    /// the paper's).
+    pub fn sample_stride(mut self, n: u32) -> Self {
+        self.sample_stride = n;
+        self
+    }
+    /// Turn sample-based value iteration on or off (off = the paper's).
+    pub fn model_q(mut self, on: bool) -> Self {
+        self.model_q = on;
+        self
+    }
+    /// Turn SMDP updates on the leaves on or off (off = the paper's).
+    pub fn smdp(mut self, on: bool) -> Self {
+        self.smdp = on;
+        self
+    }
     /// Validate.
     pub fn check(self) -> Result<Checked<Self>> {
         check_td(self.alpha, self.gamma)?;
@@ -243,6 +287,13 @@ impl UTreeParams {
                 "a leaf needs at least 1 new sample to be re-evaluated (default 1)",
             ));
         }
+        if self.sample_stride == 0 {
+            return Err(Error::param(
+                "sample_stride",
+                0,
+                "store a sample at least every 1 step (default 1: every step)",
+            ));
+        }
         if self.process_every == 0 {
             return Err(Error::param(
                 "process_every",
@@ -290,11 +341,19 @@ pub struct UTree<C, S> {
     /// Steps of the current episode not yet stored (`sample_steps > 1`).
     #[serde(skip)]
     pending: std::collections::VecDeque<Pending>,
+    /// The current run of steps in one leaf with one action (`smdp`).
+    #[serde(skip)]
+    segment: Segment,
+    /// Control steps of the current episode so far (`sample_stride`).
+    #[serde(skip)]
+    step: u32,
 }
 
 /// A step waiting for the rest of its multi-step sample.
 #[derive(Debug, Clone)]
 struct Pending {
+    /// Whether this step's sample is stored (`sample_stride`).
+    keep: bool,
     leaf: LeafId,
     obs: Vec<f64>,
     action: usize,
@@ -333,6 +392,8 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             traces: Traces::default(),
             explorer: Explorer::default(),
             pending: Default::default(),
+            segment: Segment::default(),
+            step: 0,
         })
     }
 
@@ -371,7 +432,9 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         next_node: u32,
         rng: &mut Rng,
     ) {
+        let keep = self.step % self.params.sample_stride == 0;
         self.pending.push_back(Pending {
+            keep,
             leaf,
             obs: obs.to_vec(),
             action,
@@ -385,7 +448,9 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             let ret = self.pending.iter().rev().fold(0.0, |acc, p| p.reward + gamma * acc);
             let k = if terminal { 0 } else { self.pending.len() as u8 };
             let p = self.pending.pop_front().expect("not empty");
-            self.store(p.leaf, &p.obs, p.action, ret, next_obs, k, next_node, rng);
+            if p.keep {
+                self.store(p.leaf, &p.obs, p.action, ret, next_obs, k, next_node, rng);
+            }
             if !ended {
                 break;
             }
@@ -420,9 +485,20 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// Evaluate one leaf now: re-value its samples and find its best
     /// candidate (no split is made).
     pub fn evaluate_leaf(&mut self, leaf: LeafId) -> Option<Candidate> {
-        self.tree.sample_values(leaf, self.params.gamma, &mut self.values);
-        self.stats.evaluations += 1;
+        self.revalue(leaf);
+        self.best_candidate(leaf)
+    }
+
+    /// `V(T)` of every sample of `leaf`, into `self.values`.
+    fn revalue(&mut self, leaf: LeafId) {
+        self.tree
+            .sample_values(leaf, self.params.gamma, self.params.smdp, &mut self.values);
         self.stats.values += self.values.len() as u64;
+    }
+
+    /// The best candidate of `leaf` on the values just computed.
+    fn best_candidate(&mut self, leaf: LeafId) -> Option<Candidate> {
+        self.stats.evaluations += 1;
         let block = &self.tree.leaf(leaf).samples;
         self.splitter.best_split(
             self.tree.spec(),
@@ -432,6 +508,29 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             block,
             &self.values,
         )
+    }
+
+    /// `model_q`: set `Q(leaf, a)` to the mean of the values just computed
+    /// over the samples of `a` (actions below `min_side` samples keep theirs).
+    fn set_sample_means(&mut self, leaf: LeafId) {
+        let a = self.tree.n_actions();
+        let (mut sum, mut n) = (vec![0.0; a], vec![0usize; a]);
+        let block = &self.tree.leaf(leaf).samples;
+        for (i, &v) in self.values.iter().enumerate() {
+            sum[block.action(i)] += v;
+            n[block.action(i)] += 1;
+        }
+        let min = self.params.split.min_side.max(1);
+        let row: Vec<f64> = (0..a)
+            .map(|x| {
+                if n[x] >= min {
+                    sum[x] / n[x] as f64
+                } else {
+                    self.tree.q(leaf)[x]
+                }
+            })
+            .collect();
+        self.tree.set_q_row(leaf, &row);
     }
 
     /// Per side of candidate `c` of `leaf` and per action, the mean of the
@@ -472,11 +571,19 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             // A leaf below min_leaf_samples or with too few fresh samples
             // keeps its count and is queued again by its next sample.
             let l = self.tree.leaf(leaf);
-            if l.fresh < self.params.reevaluate_after || l.samples.len() < self.params.min_leaf_samples {
+            let due = l.fresh >= self.params.reevaluate_after && l.samples.len() >= self.params.min_leaf_samples;
+            if self.params.model_q {
+                self.revalue(leaf);
+                self.set_sample_means(leaf);
+            }
+            if !due {
                 continue;
             }
             self.tree.mark_evaluated(leaf);
-            let best = self.evaluate_leaf(leaf);
+            if !self.params.model_q {
+                self.revalue(leaf);
+            }
+            let best = self.best_candidate(leaf);
             if let Some(c) = best {
                 let room = self.params.max_leaves.is_none_or(|m| self.tree.n_leaves() < m);
                 if c.score.value > self.params.threshold && room {
@@ -552,6 +659,8 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
         self.traces.clear();
         self.pending.clear();
+        self.segment = Segment::default();
+        self.step = 0;
         self.cur_leaf = self.tree.lookup(obs);
         self.explorer.reset();
         let a = self
@@ -568,28 +677,34 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         // lookup of the next leaf.
         self.tree.prefetch_sample(leaf, action);
         let terminal = step.status == Status::Terminated;
-        let (target, next_node, next_action) = if terminal {
-            (step.reward, 0, 0)
+        let (next_q, next_node, next_leaf, next_action) = if terminal {
+            (0.0, 0, leaf, 0)
         } else {
             let node = self.tree.descend(0, next_obs);
             let nl = self.tree.leaf_of_node(node);
             let na = self.explorer.act(self.tree.q(nl), self.eps, &self.params.epsilon, rng);
             self.cur_leaf = nl;
             self.tree.prefetch_leaf(nl);
-            (step.reward + self.params.gamma * self.tree.q(nl)[na], node, na)
+            (self.tree.q(nl)[na], node, nl, na)
         };
-        if self.params.sample_steps == 1 {
+        if self.params.sample_steps > 1 {
+            self.store_multi_step(leaf, obs, action, step, next_obs, next_node, rng);
+        } else if self.step % self.params.sample_stride == 0 {
             let steps = if terminal { 0 } else { 1 };
             self.store(leaf, obs, action, step.reward, next_obs, steps, next_node, rng);
-        } else {
-            self.store_multi_step(leaf, obs, action, step, next_obs, next_node, rng);
         }
+        self.step = self.step.wrapping_add(1);
+        let goes_on = step.status == Status::Running && next_leaf == leaf && next_action == action;
+        let segment = self.params.smdp.then_some(&mut self.segment);
+        let Some((target, discount)) = td_target(segment, step.reward, self.params.gamma, next_q, goes_on) else {
+            return next_action;
+        };
         let alpha = self.params.alpha;
         let q = self.tree.q(leaf)[action];
         if self.params.lambda > 0.0 {
             self.traces.visit(leaf, action);
             let tree = &mut self.tree;
-            let decay = self.params.gamma * self.params.lambda;
+            let decay = discount * self.params.lambda;
             self.traces.apply(alpha * (target - q), decay, |l, a, d| {
                 let q = tree.q(l)[a];
                 tree.set_q(l, a, q + d);

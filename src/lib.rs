@@ -61,6 +61,7 @@ pub mod prefetch;
 pub mod rng;
 pub mod sample;
 pub mod sarsa;
+pub mod segment;
 pub mod shaping;
 pub mod split;
 pub mod store;

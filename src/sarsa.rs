@@ -11,6 +11,7 @@ use crate::env::{EnvSpec, FeatureKind, Status, Step};
 use crate::error::{Error, Result};
 use crate::policy::{EpsilonSchedule, Explorer};
 use crate::rng::Rng;
+use crate::segment::{td_target, Segment};
 use crate::trace::{check_lambda, Traces};
 use crate::train::Agent;
 use serde::{Deserialize, Serialize};
@@ -42,6 +43,10 @@ pub struct SarsaParams {
     /// paper.**
     #[serde(default)]
     pub q_init: f64,
+    /// SMDP updates on the cells (**default** off, the paper's one-step
+    /// updates; see [`crate::segment`]). **Not in the paper.**
+    #[serde(default)]
+    pub smdp: bool,
 }
 
 impl Default for SarsaParams {
@@ -54,6 +59,7 @@ impl Default for SarsaParams {
             dense_limit: 4_000_000,
             lambda: 0.0,
             q_init: 0.0,
+            smdp: false,
         }
     }
 }
@@ -86,6 +92,11 @@ impl SarsaParams {
     /// Set the trace decay (0 = one-step SARSA, the paper's).
     pub fn lambda(mut self, lambda: f64) -> Self {
         self.lambda = lambda;
+        self
+    }
+    /// Turn SMDP updates on the cells on or off (off = the paper's).
+    pub fn smdp(mut self, on: bool) -> Self {
+        self.smdp = on;
         self
     }
     /// Validate.
@@ -219,6 +230,9 @@ pub struct Sarsa {
     traces: Traces,
     #[serde(skip)]
     explorer: Explorer,
+    /// The current run of steps in one cell with one action (`smdp`).
+    #[serde(skip)]
+    segment: Segment,
 }
 
 impl Sarsa {
@@ -247,6 +261,7 @@ impl Sarsa {
             row: 0,
             traces: Traces::default(),
             explorer: Explorer::default(),
+            segment: Segment::default(),
         })
     }
 
@@ -334,6 +349,7 @@ impl Table {
 impl Agent for Sarsa {
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
         self.traces.clear();
+        self.segment = Segment::default();
         self.row = self.row_of(obs);
         self.explorer.reset();
         let q = self.table.row(self.row, self.n_actions);
@@ -341,19 +357,25 @@ impl Agent for Sarsa {
     }
 
     fn observe(&mut self, _obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
-        let (target, next_row, next_action) = if step.status == Status::Terminated {
-            (step.reward, self.row, 0)
+        let terminal = step.status == Status::Terminated;
+        let (next_q, next_row, next_action) = if terminal {
+            (0.0, self.row, 0)
         } else {
             let nr = self.row_of(next_obs);
             let q = self.table.row(nr, self.n_actions);
             let na = self.explorer.act(q, self.eps, &self.params.epsilon, rng);
-            (step.reward + self.params.gamma * q[na], nr, na)
+            (q[na], nr, na)
+        };
+        let goes_on = step.status == Status::Running && next_row == self.row && next_action == action;
+        let segment = self.params.smdp.then_some(&mut self.segment);
+        let Some((target, discount)) = td_target(segment, step.reward, self.params.gamma, next_q, goes_on) else {
+            return next_action;
         };
         let alpha = self.params.alpha;
         if self.params.lambda > 0.0 {
             let delta = target - *self.q_mut(self.row, action);
             self.traces.visit(self.row as u32, action);
-            let decay = self.params.gamma * self.params.lambda;
+            let decay = discount * self.params.lambda;
             let (q, a) = (self.table.q_mut(), self.n_actions);
             self.traces
                 .apply(alpha * delta, decay, |r, b, d| q[r as usize * a + b] += d);

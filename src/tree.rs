@@ -403,12 +403,17 @@ impl<S: SampleStore> Tree<S> {
 
     /// `V(T)` (eq. 1) of every sample of `leaf`, into `out`: `r` when `s'`
     /// is terminal, else `r + gamma * max_a Q(leaf(s'), a)` (`gamma^k` for
-    /// a `k`-step sample). Refreshes the
-    /// samples' node hints.
-    pub fn sample_values(&mut self, leaf: LeafId, gamma: f64, out: &mut Vec<f64>) {
+    /// a `k`-step sample). With `hold`, a sample whose `s'` is in `leaf`
+    /// itself bootstraps from `Q(leaf, a)` of its own action instead of the
+    /// max (the action is held while the abstract state stays the same:
+    /// [`crate::segment`]; **not in the paper**). Refreshes the samples'
+    /// node hints.
+    pub fn sample_values(&mut self, leaf: LeafId, gamma: f64, hold: bool, out: &mut Vec<f64>) {
         let links = &self.links;
         let vmax = &self.vmax;
         let coder = &self.coder;
+        let a = self.n_actions();
+        let own = &self.q[leaf as usize * a..(leaf as usize + 1) * a];
         let block = &mut self.leaves[leaf as usize].samples;
         out.clear();
         for i in 0..block.len() {
@@ -421,7 +426,12 @@ impl<S: SampleStore> Tree<S> {
                 block.set_hint(i, node);
                 let l = links[node as usize].left as usize;
                 let g = if steps == 1 { gamma } else { discount(gamma, steps) };
-                r + g * vmax[l]
+                let next = if hold && l == leaf as usize {
+                    own[block.action(i)]
+                } else {
+                    vmax[l]
+                };
+                r + g * next
             };
             out.push(v);
         }
