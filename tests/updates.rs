@@ -119,19 +119,24 @@ fn check_smdp<A: Agent>(
     long
 }
 
-#[test]
-fn smdp_sarsa_updates_a_cell_once_per_segment() {
+/// `check_smdp` on flat SARSA over 5 bins, with SMDP updates on or off.
+fn check_sarsa(smdp: bool) -> usize {
     let env = Line::new();
-    let p = SarsaParams::new().bins(5).epsilon(eps(0.2)).smdp(true).check().unwrap();
+    let p = SarsaParams::new().bins(5).epsilon(eps(0.2)).smdp(smdp).check().unwrap();
     let mut a = Sarsa::new(env.spec(), p).unwrap();
-    let long = check_smdp(
+    check_smdp(
         &mut a,
         30,
         0.1,
         0.95,
         |a, o| a.discretizer().index(o),
         |a, o| a.q_values(o),
-    );
+    )
+}
+
+#[test]
+fn smdp_sarsa_updates_a_cell_once_per_segment() {
+    let long = check_sarsa(true);
     assert!(long > 30, "only {long} segments of more than one step");
 }
 
@@ -164,20 +169,7 @@ fn smdp_utree_updates_a_leaf_once_per_segment() {
 fn without_smdp_every_step_is_a_segment() {
     // The same check with SMDP off must fail: one-step SARSA changes a
     // Q-value inside what would be a segment.
-    let env = Line::new();
-    let p = SarsaParams::new().bins(5).epsilon(eps(0.2)).check().unwrap();
-    let mut a = Sarsa::new(env.spec(), p).unwrap();
-    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        check_smdp(
-            &mut a,
-            30,
-            0.1,
-            0.95,
-            |a, o| a.discretizer().index(o),
-            |a, o| a.q_values(o),
-        )
-    }));
-    assert!(r.is_err());
+    assert!(std::panic::catch_unwind(|| check_sarsa(false)).is_err());
 }
 
 /// One episode of at most 120 steps; returns its length.
