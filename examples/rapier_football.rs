@@ -83,7 +83,8 @@ struct Args {
     #[arg(long, default_value_t = 0.0)]
     lambda: f64,
     /// SMDP updates for every method: a leaf's or cell's Q-value is updated
-    /// once per run of steps there with one action (not in the paper)
+    /// once per run of steps there with one action, and a tree sample that
+    /// stays in its leaf is valued with its own action (not in the paper)
     #[arg(long)]
     smdp: bool,
     /// Hold exploratory actions for up to this many control steps

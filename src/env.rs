@@ -6,7 +6,7 @@
 //! action and reports the reward and a [`Status`]; `Terminated` means the MDP
 //! ended (learners bootstrap with 0), `Truncated` means a time limit cut the
 //! episode (learners bootstrap from the last observation). All randomness
-//! comes from the explicit [`Rng`](crate::Rng) passed in.
+//! comes from the explicit [`Rng`] passed in.
 
 use crate::error::{Error, Result};
 use crate::rng::Rng;

@@ -80,8 +80,10 @@ pub struct UTreeParams {
     /// SMDP updates on the leaves (**default** off, the paper's one-step
     /// updates): a Q-value is updated once per run of steps in the same leaf
     /// with the same action, towards the run's discounted return plus the
-    /// discounted value of the leaf and action that follow. **Not in the
-    /// paper**: see [`crate::segment`].
+    /// discounted value of the leaf and action that follow; and a sample
+    /// whose next observation is in its own leaf is valued with its own
+    /// action's Q instead of the max (`hold` of [`Tree::sample_values`]).
+    /// **Not in the paper**: see [`crate::segment`].
     #[serde(default)]
     pub smdp: bool,
     /// Store a sample every this many control steps of an episode (its
