@@ -434,7 +434,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         next_node: u32,
         rng: &mut Rng,
     ) {
-        let keep = self.step % self.params.sample_stride == 0;
+        let keep = self.stores_this_step();
         self.pending.push_back(Pending {
             keep,
             leaf,
@@ -457,6 +457,14 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 break;
             }
         }
+    }
+
+    /// Whether this step's sample is stored (`sample_stride`; no division
+    /// on the default stride 1, the hot path).
+    #[inline]
+    fn stores_this_step(&self) -> bool {
+        let n = self.params.sample_stride;
+        n == 1 || self.step % n == 0
     }
 
     /// The tree.
@@ -691,7 +699,7 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         };
         if self.params.sample_steps > 1 {
             self.store_multi_step(leaf, obs, action, step, next_obs, next_node, rng);
-        } else if self.step % self.params.sample_stride == 0 {
+        } else if self.stores_this_step() {
             let steps = if terminal { 0 } else { 1 };
             self.store(leaf, obs, action, step.reward, next_obs, steps, next_node, rng);
         }
