@@ -523,50 +523,49 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// `model_q`: set `Q(leaf, a)` to the mean of the values just computed
     /// over the samples of `a` (actions below `min_side` samples keep theirs).
     fn set_sample_means(&mut self, leaf: LeafId) {
-        let a = self.tree.n_actions();
-        let (mut sum, mut n) = (vec![0.0; a], vec![0usize; a]);
-        let block = &self.tree.leaf(leaf).samples;
-        for (i, &v) in self.values.iter().enumerate() {
-            sum[block.action(i)] += v;
-            n[block.action(i)] += 1;
-        }
-        let min = self.params.split.min_side.max(1);
-        let row: Vec<f64> = (0..a)
-            .map(|x| {
-                if n[x] >= min {
-                    sum[x] / n[x] as f64
-                } else {
-                    self.tree.q(leaf)[x]
-                }
-            })
-            .collect();
-        self.tree.set_q_row(leaf, &row);
+        let [means] = self.action_means(leaf, |_| 0);
+        self.set_row_from_means(leaf, &means);
     }
 
     /// Per side of candidate `c` of `leaf` and per action, the mean of the
     /// sample values just computed (`None` below `min_side` samples).
     fn side_means(&self, leaf: LeafId, c: &Candidate) -> [Vec<Option<f64>>; 2] {
-        let a = self.tree.n_actions();
         let block = &self.tree.leaf(leaf).samples;
         let coder = self.tree.coder();
-        let (mut sum, mut n) = (vec![[0.0; 2]; a], vec![[0usize; 2]; a]);
+        self.action_means(leaf, |i| usize::from(block.feature(coder, i, c.feature) > c.threshold))
+    }
+
+    /// Per group (`group` maps a sample's slot to one of `G` groups) and per
+    /// action, the mean of the sample values just computed over the
+    /// group's samples of that action (`None` below `min_side` samples).
+    fn action_means<const G: usize>(&self, leaf: LeafId, group: impl Fn(usize) -> usize) -> [Vec<Option<f64>>; G] {
+        let a = self.tree.n_actions();
+        let block = &self.tree.leaf(leaf).samples;
+        let (mut sum, mut n) = (vec![[0.0; G]; a], vec![[0usize; G]; a]);
         for (i, &v) in self.values.iter().enumerate() {
-            let side = if block.feature(coder, i, c.feature) <= c.threshold {
-                0
-            } else {
-                1
-            };
-            let act = block.action(i);
-            sum[act][side] += v;
-            n[act][side] += 1;
+            let (act, g) = (block.action(i), group(i));
+            sum[act][g] += v;
+            n[act][g] += 1;
         }
         let min = self.params.split.min_side.max(1);
-        let side = |k: usize| {
+        std::array::from_fn(|g| {
             (0..a)
-                .map(|x| (n[x][k] >= min).then(|| sum[x][k] / n[x][k] as f64))
+                .map(|x| (n[x][g] >= min).then(|| sum[x][g] / n[x][g] as f64))
                 .collect()
-        };
-        [side(0), side(1)]
+        })
+    }
+
+    /// Set `leaf`'s Q-values to `means`, keeping its own where a mean is
+    /// missing.
+    fn set_row_from_means(&mut self, leaf: LeafId, means: &[Option<f64>]) {
+        let row: Vec<f64> = self
+            .tree
+            .q(leaf)
+            .iter()
+            .zip(means)
+            .map(|(&q, m)| m.unwrap_or(q))
+            .collect();
+        self.tree.set_q_row(leaf, &row);
     }
 
     /// The processing phase: evaluate every leaf that received samples since
@@ -602,16 +601,8 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                         .tree
                         .split(leaf, c.feature, c.threshold, c.score.value, self.params.child_q)?;
                     if let Some([ml, mr]) = means {
-                        for (child, m) in [(l, ml), (r, mr)] {
-                            let row: Vec<f64> = self
-                                .tree
-                                .q(child)
-                                .iter()
-                                .zip(&m)
-                                .map(|(&q, m)| m.unwrap_or(q))
-                                .collect();
-                            self.tree.set_q_row(child, &row);
-                        }
+                        self.set_row_from_means(l, &ml);
+                        self.set_row_from_means(r, &mr);
                     }
                     self.queued.push(false);
                     splits += 1;

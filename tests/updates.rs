@@ -52,6 +52,16 @@ fn eps(e: f64) -> EpsilonSchedule {
     }
 }
 
+/// A SANDS tree on the line with `p`'s settings, exploring at rate `e`.
+fn line_tree(p: UTreeParams, e: f64) -> UTree<Sands, UnbiasedStore> {
+    UTree::new(
+        Line::new().spec(),
+        p.epsilon(eps(e)).check().unwrap(),
+        Sands::new(0.1).unwrap(),
+    )
+    .unwrap()
+}
+
 /// Drive `agent` on the line for `episodes` episodes of at most 120 steps
 /// and check every step against SMDP SARSA: a Q-value changes only when
 /// its segment (same state, same action) ends, and then by exactly
@@ -142,16 +152,12 @@ fn smdp_sarsa_updates_a_cell_once_per_segment() {
 
 #[test]
 fn smdp_utree_updates_a_leaf_once_per_segment() {
-    let env = Line::new();
     let p = UTreeParams::new()
-        .epsilon(eps(0.2))
         .capacity(60)
         .min_leaf_samples(30)
         .threshold(-1.0)
-        .smdp(true)
-        .check()
-        .unwrap();
-    let mut a: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap();
+        .smdp(true);
+    let mut a = line_tree(p, 0.2);
     let long = check_smdp(
         &mut a,
         30,
@@ -182,16 +188,12 @@ fn episode<A: Agent>(agent: &mut A) -> usize {
 #[test]
 fn a_sample_stride_stores_every_nth_step() {
     for (stride, k) in [(1u32, 1u8), (3, 1), (4, 5)] {
-        let env = Line::new();
         let p = UTreeParams::new()
-            .epsilon(eps(0.5))
             .capacity(1000)
             .min_leaf_samples(1000)
             .sample_stride(stride)
-            .sample_steps(k)
-            .check()
-            .unwrap();
-        let mut a: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap();
+            .sample_steps(k);
+        let mut a = line_tree(p, 0.5);
         let n = episode(&mut a);
         assert_eq!(
             a.stats().samples,
@@ -205,15 +207,8 @@ fn a_sample_stride_stores_every_nth_step() {
 #[test]
 fn model_q_sets_a_leaf_to_its_sample_means() {
     for model_q in [false, true] {
-        let env = Line::new();
-        let p = UTreeParams::new()
-            .epsilon(eps(0.5))
-            .capacity(600)
-            .min_leaf_samples(600)
-            .model_q(model_q)
-            .check()
-            .unwrap();
-        let mut a: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap();
+        let p = UTreeParams::new().capacity(600).min_leaf_samples(600).model_q(model_q);
+        let mut a = line_tree(p, 0.5);
         let mut rng = rng_from_seed(3);
         let mut env = TimeLimit::new(Line::new(), 120);
         let mut obs = Vec::new();
