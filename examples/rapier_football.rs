@@ -136,6 +136,10 @@ struct Args {
     /// (defaults: the grid's, 0.1 and 0.03)
     #[arg(long, default_value = "")]
     tau: String,
+    /// A tree deeper than this also gets `<method>_tree_top.dot`: its top
+    /// levels, with each deeper subtree drawn as one box
+    #[arg(long, default_value_t = 6)]
+    dot_depth: u32,
     /// Print one JSON object as the last line
     #[arg(long)]
     json: bool,
@@ -435,15 +439,17 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         .find(|o| o.method == Method::Sands)
         .or_else(|| outcomes.iter().find(|o| !matches!(o.trained, Trained::Sarsa(_))));
     if let Some(o) = tree_outcome {
-        let (dot, rules, counts, gaps) = match &o.trained {
+        let (dot, top, rules, counts, gaps) = match &o.trained {
             Trained::Biased(t) => (
                 utree::export::to_dot(t.tree()),
+                utree::export::to_dot_top(t.tree(), args.dot_depth),
                 utree::export::to_rules(t.tree()),
                 t.tree().split_counts(),
                 q_summary(t.tree()),
             ),
             Trained::Unbiased(t) => (
                 utree::export::to_dot(t.tree()),
+                utree::export::to_dot_top(t.tree(), args.dot_depth),
                 utree::export::to_rules(t.tree()),
                 t.tree().split_counts(),
                 q_summary(t.tree()),
@@ -452,6 +458,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let name = o.method.name();
         std::fs::write(args.out.join(format!("{name}_tree.dot")), dot)?;
+        if o.res.depth > args.dot_depth {
+            std::fs::write(args.out.join(format!("{name}_tree_top.dot")), top)?;
+        }
         std::fs::write(args.out.join(format!("{name}_rules.txt")), rules)?;
         let mut used: Vec<(usize, &str)> = counts
             .iter()

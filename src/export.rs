@@ -58,6 +58,77 @@ pub fn to_dot<S: SampleStore>(tree: &Tree<S>) -> String {
     out
 }
 
+/// Graphviz DOT of the tree's top `max_depth` levels, for trees too big
+/// to draw whole: the nodes down to depth `max_depth` (the root is depth 0)
+/// are drawn as in [`to_dot`], and each subtree below is one grey box
+/// with its leaf count and the greedy actions most common among its
+/// leaves (with their share). `max_depth` at or above the tree's depth
+/// gives the whole tree, with the same labels as [`to_dot`].
+pub fn to_dot_top<S: SampleStore>(tree: &Tree<S>, max_depth: u32) -> String {
+    let mut out = String::from("digraph utree {\n  node [fontname=\"Helvetica\", fontsize=10];\n");
+    let mut stack: Vec<(NodeId, u32)> = vec![(0, 0)];
+    let mut counts = vec![0usize; tree.n_actions()];
+    while let Some((i, depth)) = stack.pop() {
+        match tree.nodes()[i as usize] {
+            Node::Split {
+                feature,
+                threshold,
+                left,
+                right,
+                ..
+            } if depth < max_depth => {
+                let _ = writeln!(
+                    out,
+                    "  n{i} [shape=box, label=\"{} <= {}\"];\n  n{i} -> n{left} [label=\"yes\"];\n  n{i} -> n{right} [label=\"no\"];",
+                    feature_label(tree, feature as usize),
+                    fmt_num(threshold)
+                );
+                stack.push((right, depth + 1));
+                stack.push((left, depth + 1));
+            }
+            Node::Split { .. } => {
+                counts.iter_mut().for_each(|c| *c = 0);
+                let mut n = 0usize;
+                let mut sub = vec![i];
+                while let Some(j) = sub.pop() {
+                    match tree.nodes()[j as usize] {
+                        Node::Split { left, right, .. } => sub.extend([right, left]),
+                        Node::Leaf { leaf } => {
+                            counts[argmax(tree.q(leaf))] += 1;
+                            n += 1;
+                        }
+                    }
+                }
+                let mut order: Vec<usize> = (0..counts.len()).filter(|&a| counts[a] > 0).collect();
+                order.sort_by_key(|&a| std::cmp::Reverse(counts[a]));
+                let top = order
+                    .iter()
+                    .take(2)
+                    .map(|&a| format!("{} {:.0}%", tree.spec().actions[a], 100.0 * counts[a] as f64 / n as f64))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                let _ = writeln!(
+                    out,
+                    "  n{i} [shape=box, style=\"filled,dashed\", fillcolor=\"#eeeeee\", label=\"subtree: {n} leaves\\n{top}\"];"
+                );
+            }
+            Node::Leaf { leaf } => {
+                let q = tree.q(leaf);
+                let a = argmax(q);
+                let _ = writeln!(
+                    out,
+                    "  n{i} [shape=ellipse, style=filled, fillcolor=\"#e8f0fe\", label=\"L{leaf}: {}\\nQ={} n={}\"];",
+                    tree.spec().actions[a],
+                    fmt_num(q[a]),
+                    tree.leaf(leaf).samples.len()
+                );
+            }
+        }
+    }
+    out.push_str("}\n");
+    out
+}
+
 /// One rule per leaf: `if f1 <= t and f2 > u then action (Q=..)`.
 pub fn to_rules<S: SampleStore>(tree: &Tree<S>) -> String {
     let mut out = String::new();
@@ -107,5 +178,67 @@ fn rules_rec<S: SampleStore>(tree: &Tree<S>, node: NodeId, path: &mut Vec<(usize
                 fmt_num(q[a])
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{EnvSpec, Feature};
+    use crate::store::BiasedStore;
+    use crate::tree::ChildQ;
+
+    /// Four leaves at depth 2 on one feature; leaf `i`'s greedy action is
+    /// `a1` for the two leftmost, `a0` for the others.
+    fn four_leaves() -> Tree<BiasedStore> {
+        let spec = EnvSpec {
+            name: "dot".into(),
+            features: vec![Feature::continuous("x", -1.0, 1.0)],
+            actions: vec!["a0".into(), "a1".into()],
+        };
+        let mut t: Tree<BiasedStore> = Tree::new(&spec, 8).unwrap();
+        let (l, r) = t.split(0, 0, 0.0, 1.0, ChildQ::CopyParent).unwrap();
+        let (ll, lr) = t.split(l, 0, -0.5, 1.0, ChildQ::CopyParent).unwrap();
+        let (rl, rr) = t.split(r, 0, 0.5, 1.0, ChildQ::CopyParent).unwrap();
+        for leaf in [ll, lr] {
+            t.set_q_row(leaf, &[0.0, 1.0]);
+        }
+        for leaf in [rl, rr] {
+            t.set_q_row(leaf, &[1.0, 0.0]);
+        }
+        t
+    }
+
+    fn sorted_lines(s: &str) -> Vec<&str> {
+        let mut v: Vec<&str> = s.lines().collect();
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn dot_top_collapses_the_subtrees_below_its_depth() {
+        let t = four_leaves();
+        let top = to_dot_top(&t, 1);
+        assert_eq!(top.matches("subtree: 2 leaves").count(), 2, "{top}");
+        assert_eq!(top.matches("a1 100%").count(), 1, "{top}");
+        assert_eq!(top.matches("a0 100%").count(), 1, "{top}");
+        assert!(!top.contains("ellipse"), "no leaf is drawn at depth 1: {top}");
+        assert_eq!(top.matches(" -> ").count(), 2, "{top}");
+        // Only the root at depth 0.
+        let root = to_dot_top(&t, 0);
+        assert!(
+            root.contains("subtree: 4 leaves\\na0 50%, a1 50%") || root.contains("subtree: 4 leaves\\na1 50%, a0 50%"),
+            "{root}"
+        );
+    }
+
+    #[test]
+    fn dot_top_at_full_depth_is_the_whole_tree() {
+        let t = four_leaves();
+        let full = to_dot(&t);
+        for depth in [2, 3, 100] {
+            assert_eq!(sorted_lines(&to_dot_top(&t, depth)), sorted_lines(&full));
+        }
+        assert_eq!(full.matches("ellipse").count(), 4);
     }
 }
