@@ -18,7 +18,13 @@ fn feature_label<S: SampleStore>(tree: &Tree<S>, f: usize) -> String {
 fn fmt_num(v: f64) -> String {
     let s = format!("{v:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    s.to_string()
+    // A threshold within 0.00005 below zero (float noise in a midpoint
+    // between opposite values) reads as 0, not -0.
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
 }
 
 /// Graphviz DOT of the tree: internal nodes show their test, leaves their
@@ -230,6 +236,15 @@ mod tests {
             root.contains("subtree: 4 leaves\\na0 50%, a1 50%") || root.contains("subtree: 4 leaves\\na1 50%, a0 50%"),
             "{root}"
         );
+    }
+
+    #[test]
+    fn numbers_are_short_and_never_minus_zero() {
+        assert_eq!(fmt_num(0.25), "0.25");
+        assert_eq!(fmt_num(-1.5e-17), "0");
+        assert_eq!(fmt_num(-0.00004), "0");
+        assert_eq!(fmt_num(-0.0001), "-0.0001");
+        assert_eq!(fmt_num(2.0), "2");
     }
 
     #[test]
