@@ -7,6 +7,19 @@
 //! the goal gives every step a gradient to learn from. Shaping lives in the
 //! learner ([`Shaped`] wraps an [`Agent`]): the environment, the episode
 //! statistics and every reported figure stay those of the real task.
+//!
+//! **Mind the discount.** A step that leaves the potential unchanged (the
+//! robot stands still) is shaped to `r + (gamma - 1) * phi(s)`: with a
+//! potential below zero (minus a distance) that is a bonus of
+//! `(1 - gamma) * |phi(s)|` for doing nothing. The optimal policies do not
+//! change, but while the values are still being learned the bonus pulls
+//! the learner into waiting wherever it exceeds the task's step cost. Keep
+//! `(1 - gamma) * max |phi|` below the step cost: on the physics football
+//! (step cost 0.01, `|phi|` up to about 4.5 at 3 per metre) gamma 0.99
+//! pays up to +0.035 per idle step and gamma 0.999 at most 0.0045; with
+//! the latter the goal rates against static opponents rise from 0.045 to
+//! 0.64 (flat SARSA) and from 0.25 to 0.55 (SANDS) (README, physics
+//! football).
 
 use crate::env::{Status, Step};
 use crate::error::Result;
