@@ -138,7 +138,7 @@ struct Args {
     tau: String,
     /// A tree deeper than this also gets `<method>_tree_top.dot`: its top
     /// levels, with each deeper subtree drawn as one box
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = 4)]
     dot_depth: u32,
     /// Print one JSON object as the last line
     #[arg(long)]
