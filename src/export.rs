@@ -3,7 +3,7 @@
 
 use crate::policy::argmax;
 use crate::store::SampleStore;
-use crate::tree::{Node, NodeId, Tree};
+use crate::tree::{LeafId, Node, NodeId, Tree};
 use std::fmt::Write;
 
 fn feature_label<S: SampleStore>(tree: &Tree<S>, f: usize) -> String {
@@ -27,6 +27,37 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
+/// A split node's DOT line and its two edges.
+fn dot_split<S: SampleStore>(
+    out: &mut String,
+    tree: &Tree<S>,
+    i: NodeId,
+    feature: u32,
+    threshold: f64,
+    left: NodeId,
+    right: NodeId,
+) {
+    let _ = writeln!(
+        out,
+        "  n{i} [shape=box, label=\"{} <= {}\"];\n  n{i} -> n{left} [label=\"yes\"];\n  n{i} -> n{right} [label=\"no\"];",
+        feature_label(tree, feature as usize),
+        fmt_num(threshold)
+    );
+}
+
+/// A leaf's DOT line: its greedy action, that action's Q and the sample count.
+fn dot_leaf<S: SampleStore>(out: &mut String, tree: &Tree<S>, i: NodeId, leaf: LeafId) {
+    let q = tree.q(leaf);
+    let a = argmax(q);
+    let _ = writeln!(
+        out,
+        "  n{i} [shape=ellipse, style=filled, fillcolor=\"#e8f0fe\", label=\"L{leaf}: {}\\nQ={} n={}\"];",
+        tree.spec().actions[a],
+        fmt_num(q[a]),
+        tree.leaf(leaf).samples.len()
+    );
+}
+
 /// Graphviz DOT of the tree: internal nodes show their test, leaves their
 /// greedy action, its Q-value and sample count.
 pub fn to_dot<S: SampleStore>(tree: &Tree<S>) -> String {
@@ -39,25 +70,8 @@ pub fn to_dot<S: SampleStore>(tree: &Tree<S>) -> String {
                 left,
                 right,
                 ..
-            } => {
-                let _ = writeln!(
-                    out,
-                    "  n{i} [shape=box, label=\"{} <= {}\"];\n  n{i} -> n{left} [label=\"yes\"];\n  n{i} -> n{right} [label=\"no\"];",
-                    feature_label(tree, feature as usize),
-                    fmt_num(threshold)
-                );
-            }
-            Node::Leaf { leaf } => {
-                let q = tree.q(leaf);
-                let a = argmax(q);
-                let _ = writeln!(
-                    out,
-                    "  n{i} [shape=ellipse, style=filled, fillcolor=\"#e8f0fe\", label=\"L{leaf}: {}\\nQ={} n={}\"];",
-                    tree.spec().actions[a],
-                    fmt_num(q[a]),
-                    tree.leaf(leaf).samples.len()
-                );
-            }
+            } => dot_split(&mut out, tree, i as NodeId, feature, threshold, left, right),
+            Node::Leaf { leaf } => dot_leaf(&mut out, tree, i as NodeId, leaf),
         }
     }
     out.push_str("}\n");
@@ -83,12 +97,7 @@ pub fn to_dot_top<S: SampleStore>(tree: &Tree<S>, max_depth: u32) -> String {
                 right,
                 ..
             } if depth < max_depth => {
-                let _ = writeln!(
-                    out,
-                    "  n{i} [shape=box, label=\"{} <= {}\"];\n  n{i} -> n{left} [label=\"yes\"];\n  n{i} -> n{right} [label=\"no\"];",
-                    feature_label(tree, feature as usize),
-                    fmt_num(threshold)
-                );
+                dot_split(&mut out, tree, i, feature, threshold, left, right);
                 stack.push((right, depth + 1));
                 stack.push((left, depth + 1));
             }
@@ -118,17 +127,7 @@ pub fn to_dot_top<S: SampleStore>(tree: &Tree<S>, max_depth: u32) -> String {
                     "  n{i} [shape=box, style=\"filled,dashed\", fillcolor=\"#eeeeee\", label=\"subtree: {n} leaves\\n{top}\"];"
                 );
             }
-            Node::Leaf { leaf } => {
-                let q = tree.q(leaf);
-                let a = argmax(q);
-                let _ = writeln!(
-                    out,
-                    "  n{i} [shape=ellipse, style=filled, fillcolor=\"#e8f0fe\", label=\"L{leaf}: {}\\nQ={} n={}\"];",
-                    tree.spec().actions[a],
-                    fmt_num(q[a]),
-                    tree.leaf(leaf).samples.len()
-                );
-            }
+            Node::Leaf { leaf } => dot_leaf(&mut out, tree, i, leaf),
         }
     }
     out.push_str("}\n");
