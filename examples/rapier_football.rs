@@ -442,14 +442,14 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         let (dot, top, rules, counts, gaps) = match &o.trained {
             Trained::Biased(t) => (
                 utree::export::to_dot(t.tree()),
-                utree::export::to_dot_top(t.tree(), args.dot_depth),
+                (o.res.depth > args.dot_depth).then(|| utree::export::to_dot_top(t.tree(), args.dot_depth)),
                 utree::export::to_rules(t.tree()),
                 t.tree().split_counts(),
                 q_summary(t.tree()),
             ),
             Trained::Unbiased(t) => (
                 utree::export::to_dot(t.tree()),
-                utree::export::to_dot_top(t.tree(), args.dot_depth),
+                (o.res.depth > args.dot_depth).then(|| utree::export::to_dot_top(t.tree(), args.dot_depth)),
                 utree::export::to_rules(t.tree()),
                 t.tree().split_counts(),
                 q_summary(t.tree()),
@@ -458,7 +458,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let name = o.method.name();
         std::fs::write(args.out.join(format!("{name}_tree.dot")), dot)?;
-        if o.res.depth > args.dot_depth {
+        if let Some(top) = top {
             std::fs::write(args.out.join(format!("{name}_tree_top.dot")), top)?;
         }
         std::fs::write(args.out.join(format!("{name}_rules.txt")), rules)?;
