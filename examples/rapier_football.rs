@@ -439,21 +439,16 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         .find(|o| o.method == Method::Sands)
         .or_else(|| outcomes.iter().find(|o| !matches!(o.trained, Trained::Sarsa(_))));
     if let Some(o) = tree_outcome {
-        let (dot, top, rules, counts, gaps) = match &o.trained {
-            Trained::Biased(t) => (
-                utree::export::to_dot(t.tree()),
-                (o.res.depth > args.dot_depth).then(|| utree::export::to_dot_top(t.tree(), args.dot_depth)),
-                utree::export::to_rules(t.tree()),
-                t.tree().split_counts(),
-                q_summary(t.tree()),
-            ),
-            Trained::Unbiased(t) => (
-                utree::export::to_dot(t.tree()),
-                (o.res.depth > args.dot_depth).then(|| utree::export::to_dot_top(t.tree(), args.dot_depth)),
-                utree::export::to_rules(t.tree()),
-                t.tree().split_counts(),
-                q_summary(t.tree()),
-            ),
+        let top_depth = (o.res.depth > args.dot_depth).then_some(args.dot_depth);
+        let TreeFiles {
+            dot,
+            top,
+            rules,
+            counts,
+            gaps,
+        } = match &o.trained {
+            Trained::Biased(t) => tree_files(t.tree(), top_depth),
+            Trained::Unbiased(t) => tree_files(t.tree(), top_depth),
             Trained::Sarsa(_) => unreachable!(),
         };
         let name = o.method.name();
@@ -535,6 +530,26 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     Ok(())
+}
+
+/// What the example writes and prints about a learned tree.
+struct TreeFiles {
+    dot: String,
+    /// The top levels only, when the tree is deeper than `--dot-depth`.
+    top: Option<String>,
+    rules: String,
+    counts: Vec<usize>,
+    gaps: (f64, f64, f64, f64),
+}
+
+fn tree_files<S: utree::store::SampleStore>(tree: &utree::tree::Tree<S>, top_depth: Option<u32>) -> TreeFiles {
+    TreeFiles {
+        dot: utree::export::to_dot(tree),
+        top: top_depth.map(|d| utree::export::to_dot_top(tree, d)),
+        rules: utree::export::to_rules(tree),
+        counts: tree.split_counts(),
+        gaps: q_summary(tree),
+    }
 }
 
 /// The learned Q-values of a tree: median and 90th percentile over the
