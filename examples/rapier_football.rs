@@ -99,6 +99,10 @@ struct Args {
     /// the capacity)
     #[arg(long)]
     min_leaf_samples: Option<usize>,
+    /// Stop splitting a tree once it has this many leaves (default: no
+    /// limit); the leaves keep learning their Q-values
+    #[arg(long)]
+    max_leaves: Option<usize>,
     /// Initial Q-values of every learner: a number, or `pessimistic` for
     /// -0.01 / (1 - gamma), the value of never scoring (default 0, the paper's)
     #[arg(long, default_value = "0")]
@@ -202,6 +206,7 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
     cfg.utree.sample_stride = args.sample_stride;
     cfg.utree.model_q = args.model_q;
     cfg.utree.min_leaf_samples = args.min_leaf_samples.unwrap_or(args.capacity * 2 / 3);
+    cfg.utree.max_leaves = args.max_leaves;
     // Continuous features: score 24 quantile thresholds per feature.
     cfg.utree.split.max_thresholds = Some(24);
     cfg.curve_every = (args.episodes / 50).max(1);

@@ -268,6 +268,13 @@ impl UTreeParams {
         if self.split.max_thresholds == Some(0) {
             return Err(Error::param("max_thresholds", 0, "use None for no cap, or at least 1"));
         }
+        if self.max_leaves == Some(0) {
+            return Err(Error::param(
+                "max_leaves",
+                0,
+                "a tree has at least 1 leaf: use None for no limit, or at least 1 (1 = never split)",
+            ));
+        }
         if !self.q_init.is_finite() {
             return Err(Error::param(
                 "q_init",
@@ -592,10 +599,11 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             if !self.params.model_q {
                 self.revalue(leaf);
             }
-            let best = self.best_candidate(leaf);
+            // A full tree is not evaluated: no candidate could be split.
+            let room = self.params.max_leaves.is_none_or(|m| self.tree.n_leaves() < m);
+            let best = if room { self.best_candidate(leaf) } else { None };
             if let Some(c) = best {
-                let room = self.params.max_leaves.is_none_or(|m| self.tree.n_leaves() < m);
-                if c.score.value > self.params.threshold && room {
+                if c.score.value > self.params.threshold {
                     let means = (self.params.child_q == ChildQ::SampleMean).then(|| self.side_means(leaf, &c));
                     let (l, r) = self
                         .tree

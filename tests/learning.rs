@@ -71,6 +71,38 @@ fn reevaluate_after_skips_evaluations_of_leaves_with_few_new_samples() {
     assert!(m1 < 30.0 && m12 < 30.0, "moves {m1} / {m12}");
 }
 
+/// A leaf cap: the tree grows to exactly the cap (an uncapped tree grows
+/// past it on the same run), then stops evaluating leaves, and keeps
+/// learning its Q-values.
+#[test]
+fn max_leaves_caps_the_tree_and_stops_its_evaluations() {
+    let run = |cap: Option<usize>, episodes: usize| {
+        let mut env = GridFootball::with_opponents(Opponents::Static);
+        let p = UTreeParams::new().threshold(0.01).max_leaves(cap).check().unwrap();
+        let mut a = UTree::<_, UnbiasedStore>::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap();
+        train(&mut env, &mut a, episodes, 1, 1000, |_, _, _| {}).unwrap();
+        a.tree().check_invariants().unwrap();
+        a
+    };
+    let free = run(None, 15_000);
+    assert!(free.tree().n_leaves() > 30, "{} leaves", free.tree().n_leaves());
+    let capped = run(Some(12), 15_000);
+    assert_eq!(capped.tree().n_leaves(), 12);
+    // Once full, a longer run makes no further evaluations.
+    let capped_longer = run(Some(12), 16_000);
+    assert_eq!(capped_longer.tree().n_leaves(), 12);
+    assert_eq!(
+        capped_longer.process_stats().evaluations,
+        capped.process_stats().evaluations,
+        "a full tree is not evaluated"
+    );
+    assert_ne!(
+        capped_longer.to_json().unwrap(),
+        capped.to_json().unwrap(),
+        "the Q-values keep learning"
+    );
+}
+
 #[test]
 fn frozen_episodes_are_greedy_at_epsilon_zero_and_explore_above() {
     let mut env = GridFootball::with_opponents(Opponents::Static);
@@ -264,6 +296,8 @@ fn bad_specs_and_params_are_clear_errors() {
     assert!(UTreeParams::new().min_side(0).check().is_err());
     let e = UTreeParams::new().reevaluate_after(0).check().unwrap_err();
     assert!(e.to_string().contains("reevaluate_after"), "{e}");
+    let e = UTreeParams::new().max_leaves(Some(0)).check().unwrap_err();
+    assert!(e.to_string().contains("max_leaves"), "{e}");
     let eps = EpsilonSchedule {
         decay: 1.5,
         ..Default::default()
