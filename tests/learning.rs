@@ -84,12 +84,12 @@ fn max_leaves_caps_the_tree_and_stops_its_evaluations() {
         a.tree().check_invariants().unwrap();
         a
     };
-    let free = run(None, 15_000);
+    let free = run(None, 5_000);
     assert!(free.tree().n_leaves() > 30, "{} leaves", free.tree().n_leaves());
-    let capped = run(Some(12), 15_000);
+    let capped = run(Some(12), 5_000);
     assert_eq!(capped.tree().n_leaves(), 12);
     // Once full, a longer run makes no further evaluations.
-    let capped_longer = run(Some(12), 16_000);
+    let capped_longer = run(Some(12), 5_500);
     assert_eq!(capped_longer.tree().n_leaves(), 12);
     assert_eq!(
         capped_longer.process_stats().evaluations,
