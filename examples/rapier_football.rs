@@ -707,9 +707,9 @@ fn render_episode(frames: &[Snapshot], kind: Opponents) -> String {
 /// Learning curves: control steps per episode and goal rate, per block.
 fn curves(outcomes: &[Outcome], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
     use plotters::prelude::*;
-    let root = SVGBackend::new(path, (1100, 420)).into_drawing_area();
+    let root = SVGBackend::new(path, (1500, 420)).into_drawing_area();
     root.fill(&WHITE)?;
-    let (left, right) = root.split_horizontally(550);
+    let panels = root.split_evenly((1, 3));
     let every = outcomes.first().map(|o| o.res.curve_every).unwrap_or(1) as f64;
     let n = outcomes.iter().map(|o| o.res.moves_curve.len()).max().unwrap_or(1) as f64;
     let along = |ys: Vec<f64>| -> Vec<(f64, f64)> {
@@ -722,6 +722,10 @@ fn curves(outcomes: &[Outcome], path: &Path) -> Result<(), Box<dyn std::error::E
         .iter()
         .map(|o| (o.method, along(o.res.moves_curve.clone())))
         .collect();
+    let goals: Vec<_> = outcomes
+        .iter()
+        .map(|o| (o.method, along(o.res.goal_curve.clone())))
+        .collect();
     let leaves: Vec<_> = outcomes
         .iter()
         .filter(|o| o.method != Method::Sarsa)
@@ -730,13 +734,20 @@ fn curves(outcomes: &[Outcome], path: &Path) -> Result<(), Box<dyn std::error::E
     let lmax = leaves.iter().flat_map(|l| l.1.iter().map(|p| p.1)).fold(10.0, f64::max) * 1.1;
     let x = n * every;
     line_panel(
-        &left,
+        &panels[0],
+        "goal rate (learning episodes)",
+        "goals per episode (block)",
+        (x, 1.0),
+        &goals,
+    )?;
+    line_panel(
+        &panels[1],
         "control steps per episode",
         "steps (block mean)",
         (x, 620.0),
         &steps,
     )?;
-    line_panel(&right, "leaves (trees) over episodes", "leaves", (x, lmax), &leaves)?;
+    line_panel(&panels[2], "leaves (trees) over episodes", "leaves", (x, lmax), &leaves)?;
     root.present()?;
     Ok(())
 }

@@ -143,6 +143,11 @@ pub struct RunResult {
     pub moves_curve: Vec<f64>,
     /// Leaves after every `curve_every` episodes.
     pub leaves_curve: Vec<usize>,
+    /// Fraction of the episodes of every block of `curve_every` (the last
+    /// may be shorter, as in `moves_curve`) that ended with a positive final
+    /// reward: the goal rate of `goal_rate_last`, per block.
+    #[serde(default)]
+    pub goal_curve: Vec<f64>,
     /// Episodes per curve point.
     pub curve_every: usize,
     /// Leaf evaluations made.
@@ -223,6 +228,8 @@ struct Monitor {
     last_from: usize,
     goals_last: usize,
     block: u64,
+    block_goals: u32,
+    goal_curve: Vec<f64>,
 }
 
 impl Monitor {
@@ -231,16 +238,20 @@ impl Monitor {
             last_from: cfg.episodes - (cfg.episodes / 10).max(1),
             goals_last: 0,
             block: 0,
+            block_goals: 0,
+            goal_curve: Vec::new(),
         }
     }
 
     /// Record episode `e`; whether the run goes on.
     fn after(&mut self, cfg: &RunConfig, e: usize, st: &EpisodeStats, size: usize) -> bool {
-        if e >= self.last_from && st.status == crate::env::Status::Terminated && st.last_reward > 0.0 {
+        let goal = st.status == crate::env::Status::Terminated && st.last_reward > 0.0;
+        if goal && e >= self.last_from {
             self.goals_last += 1;
         }
         let every = cfg.curve_every.max(1);
         self.block += st.moves as u64;
+        self.block_goals += goal as u32;
         let mut go_on = cfg.stop_above_size.is_none_or(|m| size <= m);
         if (e + 1) % every == 0 {
             let stuck = cfg
@@ -248,6 +259,8 @@ impl Monitor {
                 .is_some_and(|m| e + 1 >= cfg.episodes / 10 && self.block as f64 / every as f64 > m);
             go_on &= !stuck;
             self.block = 0;
+            self.goal_curve.push(self.block_goals as f64 / every as f64);
+            self.block_goals = 0;
         }
         go_on
     }
@@ -276,6 +289,14 @@ impl Monitor {
             goal_rate_last: self.goals_last as f64 / (cfg.episodes - self.last_from) as f64,
             moves_curve: log.moves_curve(cfg.curve_every),
             leaves_curve: log.sizes.clone(),
+            goal_curve: {
+                let mut c = self.goal_curve.clone();
+                let rest = n % cfg.curve_every.max(1);
+                if rest > 0 {
+                    c.push(self.block_goals as f64 / rest as f64);
+                }
+                c
+            },
             curve_every: cfg.curve_every,
             evaluations: 0,
             steps: log.moves.iter().map(|&m| m as u64).sum(),

@@ -714,6 +714,33 @@ fn screening_stops_a_run_stuck_at_the_episode_cap() {
     assert!(!full.stopped && full.episodes == 400 && full.moves_last > 500.0);
 }
 
+/// The goal-rate curve counts, per block of `curve_every` episodes (the
+/// last one shorter), the episodes that end with a goal, as the progress
+/// callback sees them; its last full block is `goal_rate_last` when that
+/// block is the last 10%.
+#[test]
+fn goal_curve_counts_the_goals_of_every_block() {
+    for episodes in [400, 410] {
+        let mut env = GridFootball::with_opponents(Opponents::Static);
+        let mut cfg = RunConfig::new(Method::Sarsa, episodes, 4);
+        cfg.curve_every = 40;
+        let mut goals = Vec::new();
+        let (res, _) = run(&mut env, &cfg, |_, st| {
+            goals.push(st.status == Status::Terminated && st.last_reward > 0.0)
+        })
+        .unwrap();
+        assert_eq!(res.goal_curve.len(), episodes.div_ceil(40));
+        for (i, (rate, block)) in res.goal_curve.iter().zip(goals.chunks(40)).enumerate() {
+            let expect = block.iter().filter(|&&g| g).count() as f64 / block.len() as f64;
+            assert_eq!(*rate, expect, "{episodes} episodes, block {i}");
+        }
+        assert!(goals.iter().any(|&g| g), "no goal in {episodes} episodes");
+        if episodes == 400 {
+            assert_eq!(res.goal_curve[9], res.goal_rate_last);
+        }
+    }
+}
+
 #[test]
 fn lockstep_runs_are_bit_identical_to_runs_one_at_a_time() {
     // Flat SARSA (the case lockstep is for), a tree on each store, and a
