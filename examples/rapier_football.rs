@@ -704,7 +704,7 @@ fn render_episode(frames: &[Snapshot], kind: Opponents) -> String {
     s
 }
 
-/// Learning curves: control steps per episode and goal rate, per block.
+/// Learning curves: goal rate, control steps per episode and leaves, per block.
 fn curves(outcomes: &[Outcome], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
     use plotters::prelude::*;
     let root = SVGBackend::new(path, (1500, 420)).into_drawing_area();

@@ -596,13 +596,14 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 continue;
             }
             self.tree.mark_evaluated(leaf);
+            // A full tree is not evaluated: no candidate could be split.
+            if self.params.max_leaves.is_some_and(|m| self.tree.n_leaves() >= m) {
+                continue;
+            }
             if !self.params.model_q {
                 self.revalue(leaf);
             }
-            // A full tree is not evaluated: no candidate could be split.
-            let room = self.params.max_leaves.is_none_or(|m| self.tree.n_leaves() < m);
-            let best = if room { self.best_candidate(leaf) } else { None };
-            if let Some(c) = best {
+            if let Some(c) = self.best_candidate(leaf) {
                 if c.score.value > self.params.threshold {
                     let means = (self.params.child_q == ChildQ::SampleMean).then(|| self.side_means(leaf, &c));
                     let (l, r) = self
