@@ -712,24 +712,24 @@ fn curves(outcomes: &[Outcome], path: &Path) -> Result<(), Box<dyn std::error::E
     let panels = root.split_evenly((1, 3));
     let every = outcomes.first().map(|o| o.res.curve_every).unwrap_or(1) as f64;
     let n = outcomes.iter().map(|o| o.res.moves_curve.len()).max().unwrap_or(1) as f64;
-    let along = |ys: Vec<f64>| -> Vec<(f64, f64)> {
-        ys.into_iter()
+    let along = |ys: &[f64]| -> Vec<(f64, f64)> {
+        ys.iter()
             .enumerate()
-            .map(|(i, y)| ((i + 1) as f64 * every, y))
+            .map(|(i, &y)| ((i + 1) as f64 * every, y))
             .collect()
     };
-    let steps: Vec<_> = outcomes
-        .iter()
-        .map(|o| (o.method, along(o.res.moves_curve.clone())))
-        .collect();
-    let goals: Vec<_> = outcomes
-        .iter()
-        .map(|o| (o.method, along(o.res.goal_curve.clone())))
-        .collect();
+    let per_method = |curve: fn(&RunResult) -> &[f64]| -> Vec<_> {
+        outcomes.iter().map(|o| (o.method, along(curve(&o.res)))).collect()
+    };
+    let steps = per_method(|r| &r.moves_curve);
+    let goals = per_method(|r| &r.goal_curve);
     let leaves: Vec<_> = outcomes
         .iter()
         .filter(|o| o.method != Method::Sarsa)
-        .map(|o| (o.method, along(o.res.leaves_curve.iter().map(|&l| l as f64).collect())))
+        .map(|o| {
+            let ls: Vec<f64> = o.res.leaves_curve.iter().map(|&l| l as f64).collect();
+            (o.method, along(&ls))
+        })
         .collect();
     let lmax = leaves.iter().flat_map(|l| l.1.iter().map(|p| p.1)).fold(10.0, f64::max) * 1.1;
     let x = n * every;
