@@ -103,6 +103,21 @@ struct Args {
     /// limit); the leaves keep learning their Q-values
     #[arg(long)]
     max_leaves: Option<usize>,
+    /// Samples of an action a candidate split needs on each side for that
+    /// action to count (the criteria spec's default 3); larger values keep
+    /// the criteria from splitting off a few lucky samples
+    #[arg(long, default_value_t = 3)]
+    min_side: usize,
+    /// Thresholds scored per continuous feature: the first candidate at or
+    /// after each of this many evenly spaced quantiles of the leaf's samples
+    #[arg(long, default_value_t = 24)]
+    max_thresholds: usize,
+    /// Permutation gate on splits: a candidate that beats the threshold
+    /// must also beat the best candidate on each of this many shuffles of
+    /// the leaf's sample values within each action (0 = off, the paper's;
+    /// 19 tests at the 5% level)
+    #[arg(long, default_value_t = 0)]
+    null_permutations: u32,
     /// Initial Q-values of every learner: a number, or `pessimistic` for
     /// -0.01 / (1 - gamma), the value of never scoring (default 0, the paper's)
     #[arg(long, default_value = "0")]
@@ -207,8 +222,10 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
     cfg.utree.model_q = args.model_q;
     cfg.utree.min_leaf_samples = args.min_leaf_samples.unwrap_or(args.capacity * 2 / 3);
     cfg.utree.max_leaves = args.max_leaves;
-    // Continuous features: score 24 quantile thresholds per feature.
-    cfg.utree.split.max_thresholds = Some(24);
+    cfg.utree.split.min_side = args.min_side;
+    cfg.utree.null_permutations = args.null_permutations;
+    // Continuous features: score quantile thresholds only.
+    cfg.utree.split.max_thresholds = Some(args.max_thresholds);
     cfg.curve_every = (args.episodes / 50).max(1);
     Ok(cfg)
 }
@@ -504,6 +521,11 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     if args.json {
         let mut per = serde_json::Map::new();
         for o in &outcomes {
+            let process = match &o.trained {
+                Trained::Biased(t) => Some(t.process_stats()),
+                Trained::Unbiased(t) => Some(t.process_stats()),
+                Trained::Sarsa(_) => None,
+            };
             per.insert(
                 o.method.name().into(),
                 serde_json::json!({
@@ -514,6 +536,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                     "wall_s": o.res.wall_s,
                     "greedy": o.eval.map(|e| e[0].json()),
                     "explore": o.eval.map(|e| e[1].json()),
+                    "process": process,
                 }),
             );
         }

@@ -8,7 +8,7 @@ use crate::criterion::Criterion;
 use crate::env::{EnvSpec, Status, Step};
 use crate::error::{Error, Result};
 use crate::policy::{argmax, EpsilonSchedule, Explorer};
-use crate::rng::Rng;
+use crate::rng::{splitmix64, Rng};
 use crate::segment::{td_target, Segment};
 use crate::split::{Candidate, SplitParams, Splitter};
 use crate::store::SampleStore;
@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 /// criterion), children copy the parent's Q, a processing phase after every
 /// episode that re-evaluates every leaf with a new sample
 /// (`reevaluate_after = 1`), no cap on thresholds or leaves, one-step SARSA
-/// (`lambda = 0`).
+/// (`lambda = 0`), no permutation gate (`null_permutations = 0`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UTreeParams {
     /// Learning rate, in `(0, 1]`.
@@ -103,6 +103,20 @@ pub struct UTreeParams {
     /// paper.**
     #[serde(default)]
     pub model_q: bool,
+    /// Permutation gate on splits (**default** 0, off: the paper's
+    /// threshold test alone). With `k > 0`, a leaf whose best candidate
+    /// beats the threshold is split only if that score is also strictly
+    /// above the best candidate's score on each of `k` copies of the
+    /// leaf's samples whose values `V(T)` are shuffled among the samples of
+    /// the same action. The best of many candidates is biased upward even
+    /// when no feature matters; the shuffled copies measure that bias on
+    /// the leaf's own data, so a split passes a test at level
+    /// `1 / (k + 1)` (e.g. `k = 19`: 5%) that its feature and threshold
+    /// separate values, corrected for the number of candidates tried.
+    /// Costs `k` further split searches per candidate that beats the
+    /// threshold. **Not in the paper.**
+    #[serde(default)]
+    pub null_permutations: u32,
 }
 
 fn one_u8() -> u8 {
@@ -133,6 +147,7 @@ impl Default for UTreeParams {
             smdp: false,
             sample_stride: 1,
             model_q: false,
+            null_permutations: 0,
         }
     }
 }
@@ -170,6 +185,11 @@ impl UTreeParams {
     /// Set the minimum samples for a leaf evaluation.
     pub fn min_leaf_samples(mut self, n: usize) -> Self {
         self.min_leaf_samples = n;
+        self
+    }
+    /// Set the permutation gate's shuffle count (0 = off, the paper's).
+    pub fn null_permutations(mut self, k: u32) -> Self {
+        self.null_permutations = k;
         self
     }
     /// Set `min_side`.
@@ -323,6 +343,13 @@ pub struct ProcessStats {
     pub splits: u64,
     /// Samples re-valued.
     pub values: u64,
+    /// Split searches on shuffled values (`null_permutations`).
+    #[serde(default)]
+    pub null_searches: u64,
+    /// Candidates that beat the threshold but not their shuffled copies
+    /// (`null_permutations`), so were not split.
+    #[serde(default)]
+    pub null_rejections: u64,
 }
 
 /// A U-Tree learner, generic over its split criterion `C` and sample store `S`.
@@ -343,6 +370,9 @@ pub struct UTree<C, S> {
     splitter: Splitter,
     #[serde(skip)]
     values: Vec<f64>,
+    /// Shuffled values and per-action slot lists (`null_permutations`).
+    #[serde(skip)]
+    null: NullScratch,
     #[serde(skip)]
     traces: Traces,
     #[serde(skip)]
@@ -356,6 +386,14 @@ pub struct UTree<C, S> {
     /// Control steps of the current episode so far (`sample_stride`).
     #[serde(skip)]
     step: u32,
+}
+
+/// Scratch space of the permutation gate.
+#[derive(Debug, Clone, Default)]
+struct NullScratch {
+    values: Vec<f64>,
+    /// Sample slots per action.
+    slots: Vec<Vec<u32>>,
 }
 
 /// A step waiting for the rest of its multi-step sample.
@@ -398,6 +436,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             stats: ProcessStats::default(),
             splitter: Splitter::new(),
             values: Vec::new(),
+            null: NullScratch::default(),
             traces: Traces::default(),
             explorer: Explorer::default(),
             pending: Default::default(),
@@ -527,6 +566,54 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         )
     }
 
+    /// The permutation gate (`null_permutations`): whether `score`, the
+    /// best candidate's on the values just computed, is strictly above the
+    /// best candidate's on each of `k` within-action shuffles of them. The
+    /// shuffles are drawn from a hash of the episode count and the leaf, so
+    /// a run stays reproducible without touching the agent's generator.
+    fn beats_its_null(&mut self, leaf: LeafId, score: f64) -> bool {
+        let k = self.params.null_permutations;
+        if k == 0 {
+            return true;
+        }
+        let block = &self.tree.leaf(leaf).samples;
+        let NullScratch { values, slots } = &mut self.null;
+        slots.resize_with(self.tree.n_actions(), Vec::new);
+        slots.iter_mut().for_each(Vec::clear);
+        for i in 0..block.len() {
+            slots[block.action(i)].push(i as u32);
+        }
+        let mut state = splitmix64(self.episodes ^ (u64::from(leaf) << 40));
+        let mut draw = |n: usize| {
+            state = splitmix64(state);
+            ((u128::from(state) * n as u128) >> 64) as usize
+        };
+        values.clone_from(&self.values);
+        for _ in 0..k {
+            // Fisher-Yates within each action's slots.
+            for s in slots.iter() {
+                for j in (1..s.len()).rev() {
+                    let o = draw(j + 1);
+                    values.swap(s[j] as usize, s[o] as usize);
+                }
+            }
+            let null = self.splitter.best_split(
+                self.tree.spec(),
+                self.tree.coder(),
+                &self.params.split,
+                &mut self.criterion,
+                block,
+                values,
+            );
+            self.stats.null_searches += 1;
+            if null.is_some_and(|n| n.score.value >= score) {
+                self.stats.null_rejections += 1;
+                return false;
+            }
+        }
+        true
+    }
+
     /// `model_q`: set `Q(leaf, a)` to the mean of the values just computed
     /// over the samples of `a` (actions below `min_side` samples keep theirs).
     fn set_sample_means(&mut self, leaf: LeafId) {
@@ -604,7 +691,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 self.revalue(leaf);
             }
             if let Some(c) = self.best_candidate(leaf) {
-                if c.score.value > self.params.threshold {
+                if c.score.value > self.params.threshold && self.beats_its_null(leaf, c.score.value) {
                     let means = (self.params.child_q == ChildQ::SampleMean).then(|| self.side_means(leaf, &c));
                     let (l, r) = self
                         .tree

@@ -695,6 +695,59 @@ fn sample_mean_children_start_at_their_sides_sample_means() {
     assert!(e.contains("`copy`"), "{e}");
 }
 
+/// The permutation gate (`null_permutations`, not in the paper): when the
+/// values do not depend on the feature, nearly every best candidate beats
+/// the threshold, and the gate rejects nearly all of them (a test at the 5%
+/// level with 19 shuffles); when the best action flips at x = 0.5, every
+/// leaf still splits.
+#[test]
+fn the_permutation_gate_rejects_splits_of_noise_and_keeps_real_ones() {
+    let spec = EnvSpec {
+        name: "line".into(),
+        features: vec![Feature::continuous("x", 0.0, 1.0)],
+        actions: vec!["a".into(), "b".into()],
+    };
+    let noise =
+        |trial: u64, i: usize| (utree::rng::splitmix64(trial * 1000 + i as u64) >> 11) as f64 / (1u64 << 53) as f64;
+    // Splits made over 20 leaves, each of 50 samples (x, action, reward).
+    let splits = |k: u32, reward: &dyn Fn(u64, usize, f64, usize) -> f64| {
+        let (mut made, mut rejected) = (0, 0);
+        for trial in 0..20 {
+            let p = UTreeParams::new()
+                .threshold(-1.0)
+                .capacity(60)
+                .min_leaf_samples(40)
+                .null_permutations(k)
+                .check()
+                .unwrap();
+            let mut agent: UTree<Sands, UnbiasedStore> = UTree::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();
+            let mut rng = rng_from_seed(trial);
+            for i in 0..50 {
+                let (x, a) = ((i as f64 + 0.5) / 50.0, i % 2);
+                agent.begin_episode(&[x], &mut rng);
+                agent.observe(&[x], a, Step::terminated(reward(trial, i, x, a)), &[x], &mut rng);
+            }
+            made += agent.process().unwrap();
+            let st = agent.process_stats();
+            rejected += st.null_rejections;
+            assert!(st.null_searches >= st.null_rejections && st.null_searches <= u64::from(k));
+        }
+        assert_eq!(
+            made as u64 + rejected,
+            20,
+            "every leaf's best candidate beats threshold -1"
+        );
+        made
+    };
+    let pure_noise = |t: u64, i: usize, _x: f64, _a: usize| noise(t, i);
+    assert_eq!(splits(0, &pure_noise), 20, "without the gate every leaf splits");
+    let made = splits(19, &pure_noise);
+    assert!(made <= 3, "{made} of 20 noise leaves passed a 5% test");
+    // Action 0 pays below 0.5, action 1 above: the split changes the policy.
+    let flip = |t: u64, i: usize, x: f64, a: usize| f64::from(u8::from((x < 0.5) == (a == 0))) + 0.3 * noise(t, i);
+    assert_eq!(splits(19, &flip), 20, "every real split passes");
+}
+
 #[test]
 fn screening_stops_a_run_stuck_at_the_episode_cap() {
     // Above KS's start-up barrier the tree stays one leaf and nearly every
