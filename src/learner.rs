@@ -114,7 +114,10 @@ pub struct UTreeParams {
     /// `1 / (k + 1)` (e.g. `k = 19`: 5%) that its feature and threshold
     /// separate values, corrected for the number of candidates tried.
     /// Costs `k` further split searches per candidate that beats the
-    /// threshold. **Not in the paper.**
+    /// threshold. The test covers one evaluation: a leaf re-evaluated after
+    /// every new sample (`reevaluate_after = 1`) gets a new chance each
+    /// time, so the gate delays splits more than it prevents them unless
+    /// `reevaluate_after` spaces the evaluations out. **Not in the paper.**
     #[serde(default)]
     pub null_permutations: u32,
 }
