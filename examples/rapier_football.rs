@@ -110,6 +110,7 @@ struct Args {
     min_side: usize,
     /// Thresholds scored per continuous feature: the first candidate at or
     /// after each of this many evenly spaced quantiles of the leaf's samples
+    /// (0 = every midpoint between sample values, the spec's candidates)
     #[arg(long, default_value_t = 24)]
     max_thresholds: usize,
     /// Permutation gate on splits: a candidate that beats the threshold
@@ -224,8 +225,8 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
     cfg.utree.max_leaves = args.max_leaves;
     cfg.utree.split.min_side = args.min_side;
     cfg.utree.null_permutations = args.null_permutations;
-    // Continuous features: score quantile thresholds only.
-    cfg.utree.split.max_thresholds = Some(args.max_thresholds);
+    // Continuous features: score quantile thresholds only (0: no cap).
+    cfg.utree.split.max_thresholds = (args.max_thresholds > 0).then_some(args.max_thresholds);
     cfg.curve_every = (args.episodes / 50).max(1);
     Ok(cfg)
 }

@@ -632,17 +632,22 @@ fn q_init_sets_the_starting_q_values() {
     assert!(bad.check().is_err());
 }
 
+/// One continuous feature `x` in `[0, 1]` and two actions.
+fn line_spec() -> EnvSpec {
+    EnvSpec {
+        name: "line".into(),
+        features: vec![Feature::continuous("x", 0.0, 1.0)],
+        actions: vec!["a".into(), "b".into()],
+    }
+}
+
 /// With `ChildQ::SampleMean`, each child of a split starts with the mean
 /// `V(T)` of its side's samples per action (terminal samples: `V(T) = r`),
 /// and keeps the parent's `Q(a)` for an action with fewer than `min_side`
 /// samples on its side.
 #[test]
 fn sample_mean_children_start_at_their_sides_sample_means() {
-    let spec = EnvSpec {
-        name: "line".into(),
-        features: vec![Feature::continuous("x", 0.0, 1.0)],
-        actions: vec!["a".into(), "b".into()],
-    };
+    let spec = line_spec();
     let p = UTreeParams::new()
         .threshold(-1.0)
         .capacity(60)
@@ -702,11 +707,7 @@ fn sample_mean_children_start_at_their_sides_sample_means() {
 /// leaf still splits.
 #[test]
 fn the_permutation_gate_rejects_splits_of_noise_and_keeps_real_ones() {
-    let spec = EnvSpec {
-        name: "line".into(),
-        features: vec![Feature::continuous("x", 0.0, 1.0)],
-        actions: vec!["a".into(), "b".into()],
-    };
+    let spec = line_spec();
     let noise =
         |trial: u64, i: usize| (utree::rng::splitmix64(trial * 1000 + i as u64) >> 11) as f64 / (1u64 << 53) as f64;
     // Splits made over 20 leaves, each of 50 samples (x, action, reward).
