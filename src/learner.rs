@@ -391,6 +391,21 @@ pub struct UTree<C, S> {
     step: u32,
 }
 
+/// The best candidate of `leaf`'s samples with values `values` (one split
+/// search; a free function so that the values may be a field of the
+/// learner).
+fn search<C: Criterion, S: SampleStore>(
+    splitter: &mut Splitter,
+    tree: &Tree<S>,
+    params: &UTreeParams,
+    criterion: &mut C,
+    leaf: LeafId,
+    values: &[f64],
+) -> Option<Candidate> {
+    let block = &tree.leaf(leaf).samples;
+    splitter.best_split(tree.spec(), tree.coder(), &params.split, criterion, block, values)
+}
+
 /// Scratch space of the permutation gate.
 #[derive(Debug, Clone, Default)]
 struct NullScratch {
@@ -558,13 +573,12 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// The best candidate of `leaf` on the values just computed.
     fn best_candidate(&mut self, leaf: LeafId) -> Option<Candidate> {
         self.stats.evaluations += 1;
-        let block = &self.tree.leaf(leaf).samples;
-        self.splitter.best_split(
-            self.tree.spec(),
-            self.tree.coder(),
-            &self.params.split,
+        search(
+            &mut self.splitter,
+            &self.tree,
+            &self.params,
             &mut self.criterion,
-            block,
+            leaf,
             &self.values,
         )
     }
@@ -600,12 +614,12 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                     values.swap(s[j] as usize, s[o] as usize);
                 }
             }
-            let null = self.splitter.best_split(
-                self.tree.spec(),
-                self.tree.coder(),
-                &self.params.split,
+            let null = search(
+                &mut self.splitter,
+                &self.tree,
+                &self.params,
                 &mut self.criterion,
-                block,
+                leaf,
                 values,
             );
             self.stats.null_searches += 1;
