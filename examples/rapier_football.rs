@@ -67,6 +67,9 @@ struct Args {
     /// break the loops a deterministic memoryless policy can fall into)
     #[arg(long, default_value_t = 0.1)]
     eval_eps: f64,
+    /// Learning rate of every method's SARSA update (the paper's 0.1)
+    #[arg(long, default_value_t = 0.1)]
+    alpha: f64,
     /// Discount per 0.1 s control step
     #[arg(long, default_value_t = 0.95)]
     gamma: f64,
@@ -210,6 +213,7 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
     };
     let mut cfg = RunConfig::new(method, args.episodes, seed)
         .gamma(args.gamma)
+        .alpha(args.alpha)
         .lambda(args.lambda)
         .smdp(args.smdp)
         .epsilon(eps)

@@ -88,6 +88,12 @@ impl RunConfig {
         self.sarsa.gamma = gamma;
         self
     }
+    /// Set the learning rate of both learners (the paper's 0.1 by default).
+    pub fn alpha(mut self, alpha: f64) -> Self {
+        self.utree.alpha = alpha;
+        self.sarsa.alpha = alpha;
+        self
+    }
     /// Set the trace decay of both learners (0 = one-step SARSA).
     pub fn lambda(mut self, lambda: f64) -> Self {
         self.utree.lambda = lambda;
