@@ -397,13 +397,13 @@ pub struct UTree<C, S> {
 fn search<C: Criterion, S: SampleStore>(
     splitter: &mut Splitter,
     tree: &Tree<S>,
-    params: &UTreeParams,
+    params: &SplitParams,
     criterion: &mut C,
     leaf: LeafId,
     values: &[f64],
 ) -> Option<Candidate> {
     let block = &tree.leaf(leaf).samples;
-    splitter.best_split(tree.spec(), tree.coder(), &params.split, criterion, block, values)
+    splitter.best_split(tree.spec(), tree.coder(), params, criterion, block, values)
 }
 
 /// Scratch space of the permutation gate.
@@ -576,7 +576,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         search(
             &mut self.splitter,
             &self.tree,
-            &self.params,
+            &self.params.split,
             &mut self.criterion,
             leaf,
             &self.values,
@@ -617,7 +617,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             let null = search(
                 &mut self.splitter,
                 &self.tree,
-                &self.params,
+                &self.params.split,
                 &mut self.criterion,
                 leaf,
                 values,
