@@ -155,6 +155,11 @@ struct Args {
     /// Split thresholds, e.g. `sands=0.01,smgr=0.2`
     #[arg(long, default_value = "")]
     thresholds: String,
+    /// SANDS in its advantage form: each action's policy change is scored on
+    /// its advantage over the leaf's policy on each side, so the score does
+    /// not move with the level of the values (not in the paper)
+    #[arg(long)]
+    sands_advantage: bool,
     /// Softmax temperatures of SANDS and SMGR, e.g. `sands=0.01,smgr=0.003`
     /// (defaults: the grid's, 0.1 and 0.03)
     #[arg(long, default_value = "")]
@@ -220,6 +225,7 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
         .q_init(q_init);
     cfg.sarsa.bins = args.bins;
     cfg.utree.reevaluate_after = args.reevaluate_after;
+    cfg.sands_advantage = args.sands_advantage;
     cfg.utree.child_q = args.child_q.parse().map_err(|e: utree::Error| e.to_string())?;
     cfg.utree.capacity = args.capacity;
     cfg.utree.sample_steps = args.sample_steps;

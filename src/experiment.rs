@@ -28,6 +28,10 @@ pub struct RunConfig {
     pub threshold: Option<f64>,
     /// Softmax temperature of SANDS/SMGR (default: [`Method::default_tau`]).
     pub tau: Option<f64>,
+    /// SANDS in its advantage form (see [`crate::criterion::Sands`]; not in
+    /// the paper). Default: `false`, the paper's eq. 16.
+    #[serde(default)]
+    pub sands_advantage: bool,
     /// U-Tree parameters other than the threshold.
     pub utree: UTreeParams,
     /// SARSA parameters (for [`Method::Sarsa`]).
@@ -64,6 +68,7 @@ impl RunConfig {
             seed,
             threshold: None,
             tau: None,
+            sands_advantage: false,
             utree: UTreeParams::default(),
             sarsa: SarsaParams::default(),
             igr_bins: 10,
@@ -409,7 +414,10 @@ fn with_agents<T: Train>(spec: &EnvSpec, cfgs: &[RunConfig], t: T) -> Result<T::
     fn trees<S: SampleStore>(spec: &EnvSpec, cfgs: &[RunConfig]) -> Result<Vec<(UTree<AnyCriterion, S>, f64)>> {
         cfgs.iter()
             .map(|c| {
-                let crit = c.method.criterion(c.tau(), c.igr_bins)?.expect("tree method");
+                let mut crit = c.method.criterion(c.tau(), c.igr_bins)?.expect("tree method");
+                if let AnyCriterion::Sands(s) = &mut crit {
+                    s.advantage = c.sands_advantage;
+                }
                 let params = c.utree.clone().threshold(c.threshold()).check()?;
                 let gamma = params.gamma;
                 Ok((UTree::new(spec, params, crit)?, gamma))

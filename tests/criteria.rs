@@ -310,3 +310,69 @@ fn bad_criterion_parameters_are_rejected() {
     assert!(Smgr::new(f64::NAN).is_err());
     assert!(Igr::new(1).unwrap_err().to_string().contains("bins"));
 }
+
+/// Stats of a 4-action candidate with side means `q1`, `q2` shifted by `c`.
+fn shifted(lc: &[u32; 4], tc: &[u32; 4], q1: &[f64; 4], q2: &[f64; 4], c: f64) -> (Vec<f64>, Vec<f64>) {
+    let ls: Vec<f64> = (0..4).map(|a| (q1[a] + c) * lc[a] as f64).collect();
+    let ts: Vec<f64> = (0..4).map(|a| ls[a] + (q2[a] + c) * (tc[a] - lc[a]) as f64).collect();
+    (ls, ts)
+}
+
+#[test]
+fn sands_advantage_form_ignores_the_level_of_the_values_and_the_paper_form_does_not() {
+    let tau = 0.1;
+    let lc = [12u32, 20, 9, 30];
+    let tc = [40u32, 50, 30, 60];
+    let q1 = [0.05, -0.02, 0.11, 0.0];
+    let q2 = [-0.04, 0.08, 0.01, 0.03];
+    let sup = [true; 4];
+    let (ls0, ts0) = shifted(&lc, &tc, &q1, &q2, 0.0);
+    let (ls, ts) = shifted(&lc, &tc, &q1, &q2, -10.0);
+    let (c0, c) = (stats(&lc, &tc, &ls0, &ts0, &sup), stats(&lc, &tc, &ls, &ts, &sup));
+    let mut adv = Sands::new(tau).unwrap().with_advantage(true);
+    let (a0, a) = (adv.terms(&c0), adv.terms(&c));
+    for k in 0..4 {
+        assert!(close(a0[k], a[k], 1e-9), "action {k}: {} vs {}", a0[k], a[k]);
+    }
+    assert!(close(adv.score(&c0).unwrap().value, adv.score(&c).unwrap().value, 1e-9));
+    // The paper's per-action terms move with the shift: by
+    // c * sum_i rho_i^a (pi_i(a) - pi(a)), far more than the gain itself.
+    let mut paper = Sands::new(tau).unwrap();
+    let (p0, p) = (paper.terms(&c0), paper.terms(&c));
+    let moved = (0..4).map(|k| (p[k] - p0[k]).abs()).fold(0.0, f64::max);
+    let gain = a0.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    assert!(
+        moved > 10.0 * gain,
+        "shift moved the paper's terms by {moved}, gain {gain}"
+    );
+}
+
+#[test]
+fn sands_forms_agree_at_zero_baseline_and_sum_to_the_same_gain() {
+    // With rho_i^a the same for every action the baselines cancel in the sum
+    // over actions: both forms give the expected gain of the children's
+    // softmax policies over the leaf's.
+    let tau = 0.25;
+    let lc = [10u32, 20, 30, 40];
+    let tc = [30u32, 60, 90, 120];
+    let q1 = [0.3, -0.2, 0.9, 0.1];
+    let q2 = [-0.5, 0.4, 0.2, 0.6];
+    let sup = [true; 4];
+    let (ls, ts) = shifted(&lc, &tc, &q1, &q2, 0.0);
+    let c = stats(&lc, &tc, &ls, &ts, &sup);
+    let paper: f64 = Sands::new(tau).unwrap().terms(&c).iter().sum();
+    let adv: f64 = Sands::new(tau).unwrap().with_advantage(true).terms(&c).iter().sum();
+    assert!(close(paper, adv, 1e-12), "{paper} vs {adv}");
+    // By hand: sum_i rho_i sum_a (pi_i(a) - pi(a)) Qhat(S_i, a).
+    let softmax = |q: &[f64]| {
+        let z: f64 = q.iter().map(|v| (v / tau).exp()).sum();
+        q.iter().map(|v| (v / tau).exp() / z).collect::<Vec<_>>()
+    };
+    let qp: Vec<f64> = (0..4).map(|a| c.q_parent(a)).collect();
+    let (p, p1, p2) = (softmax(&qp), softmax(&q1), softmax(&q2));
+    let rho = 1.0 / 3.0;
+    let gain: f64 = (0..4)
+        .map(|a| rho * (p1[a] - p[a]) * q1[a] + (1.0 - rho) * (p2[a] - p[a]) * q2[a])
+        .sum();
+    assert!(close(adv, gain, 1e-12), "{adv} vs {gain}");
+}

@@ -6,6 +6,18 @@
 //! over the supported actions, `rho_i^a = m_i^a / m^a` (estimators of the
 //! reconstructed section 4.3). The expected gain in return of replacing the
 //! leaf's softmax policy by the children's, judged on the greedy action.
+//!
+//! **Advantage form** (not in the paper, off by default: [`Sands::advantage`]):
+//! `max_a sum_i rho_i^a (pi_i(a) - pi(a)) (Qhat(S_i, a) - V_i)` with
+//! `V_i = sum_b pi(b) Qhat(S_i, b)`, the value of the leaf's policy on side
+//! `i`. Summed over the actions both forms give the same gain, but the
+//! paper's per-action term also moves with the level of the values: adding
+//! `c` to every `Qhat` adds `c sum_i rho_i^a (pi_i(a) - pi(a))`, which is not
+//! zero because the softmax is not linear. Where the values sit far from
+//! zero (long discounted tasks: about -10 at gamma 0.999 and a step cost of
+//! 0.01) that level term outweighs the real gain and nearly every search
+//! passes any small threshold. The advantage form is invariant to a shift of
+//! all values.
 
 use super::{softmax_supported, CandidateStats, Criterion, Score};
 use crate::error::{Error, Result};
@@ -16,6 +28,11 @@ use serde::{Deserialize, Serialize};
 pub struct Sands {
     /// Softmax temperature, `> 0`.
     pub tau: f64,
+    /// Score each action's policy change on its advantage over the leaf's
+    /// policy on each side, not on its raw value (see the module doc; not in
+    /// the paper). **Default** `false`, the paper's eq. 16.
+    #[serde(default)]
+    pub advantage: bool,
     #[serde(skip)]
     buf: Buf,
 }
@@ -95,26 +112,53 @@ impl Sands {
         check_tau(tau)?;
         Ok(Sands {
             tau,
+            advantage: false,
             buf: Buf::default(),
         })
     }
 
-    /// The per-action SANDS term `sum_i rho_i^a (pi_i(a) - pi(a)) Qhat(S_i, a)`
-    /// of every action (NaN for unsupported ones).
+    /// The same criterion in its advantage form (`true`) or the paper's
+    /// (`false`, the default); see the module doc.
+    pub fn with_advantage(mut self, on: bool) -> Self {
+        self.advantage = on;
+        self
+    }
+
+    /// The baselines `(V_1, V_2)` of the two sides: zero in the paper's form,
+    /// the leaf policy's value on each side in the advantage form.
+    #[inline]
+    fn baselines(&self, c: &CandidateStats) -> (f64, f64) {
+        if !self.advantage {
+            return (0.0, 0.0);
+        }
+        let b = &self.buf;
+        let (mut v1, mut v2) = (0.0, 0.0);
+        for a in 0..c.n_actions() {
+            if c.supported[a] {
+                v1 += b.pi[a] * b.q1[a];
+                v2 += b.pi[a] * b.q2[a];
+            }
+        }
+        (v1, v2)
+    }
+
+    /// The per-action SANDS term `sum_i rho_i^a (pi_i(a) - pi(a)) (Qhat(S_i, a) - V_i)`
+    /// of every action (NaN for unsupported ones; `V_i = 0` in the paper's form).
     pub fn terms(&mut self, c: &CandidateStats) -> Vec<f64> {
         self.buf.invalidate();
         self.buf.fill(c, self.tau);
-        (0..c.n_actions()).map(|a| self.term(c, a)).collect()
+        let v = self.baselines(c);
+        (0..c.n_actions()).map(|a| self.term(c, a, v)).collect()
     }
 
     #[inline]
-    fn term(&self, c: &CandidateStats, a: usize) -> f64 {
+    fn term(&self, c: &CandidateStats, a: usize, (v1, v2): (f64, f64)) -> f64 {
         if !c.supported[a] {
             return f64::NAN;
         }
         let r1 = c.rho_left(a);
         let b = &self.buf;
-        r1 * (b.pi1[a] - b.pi[a]) * b.q1[a] + (1.0 - r1) * (b.pi2[a] - b.pi[a]) * b.q2[a]
+        r1 * (b.pi1[a] - b.pi[a]) * (b.q1[a] - v1) + (1.0 - r1) * (b.pi2[a] - b.pi[a]) * (b.q2[a] - v2)
     }
 }
 
@@ -133,10 +177,11 @@ impl Criterion for Sands {
 
     fn score(&mut self, c: &CandidateStats) -> Option<Score> {
         self.buf.fill(c, self.tau);
+        let v = self.baselines(c);
         let mut best: Option<(f64, usize)> = None;
         for a in 0..c.n_actions() {
             if c.supported[a] {
-                let t = self.term(c, a);
+                let t = self.term(c, a, v);
                 if best.is_none_or(|(v, _)| t > v) {
                     best = Some((t, a));
                 }
