@@ -34,6 +34,11 @@ struct Args {
     /// Softmax temperature of SANDS/SMGR (default: tuned value)
     #[arg(long)]
     tau: Option<f64>,
+    /// SANDS in its advantage form: each action's policy change is scored on
+    /// its advantage over the leaf's policy on each side, so the score does
+    /// not move with the level of the values (not in the paper)
+    #[arg(long)]
+    sands_advantage: bool,
     /// Minimum samples before a leaf is evaluated (default 240)
     #[arg(long)]
     min_leaf_samples: Option<usize>,
@@ -108,6 +113,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         .epsilon(eps);
     cfg.threshold = args.threshold;
     cfg.tau = args.tau;
+    cfg.sands_advantage = args.sands_advantage;
     if let Some(n) = args.min_leaf_samples {
         cfg.utree.min_leaf_samples = n;
     }
