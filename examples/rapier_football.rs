@@ -47,8 +47,11 @@ struct Args {
     /// Output folder
     #[arg(long, default_value = "out/rapier_football")]
     out: std::path::PathBuf,
-    /// Bins per continuous feature of the flat SARSA table
-    #[arg(long, default_value_t = 6)]
+    /// Bins per continuous feature of the flat SARSA table (3: of the 2, 3,
+    /// 4 and 6 measured, the grid at which flat SARSA learned most in 8,000
+    /// episodes with either observation group; a finer grid pays at longer
+    /// budgets; see README)
+    #[arg(long, default_value_t = 3)]
     bins: usize,
     /// Exploration rate of the first episode
     #[arg(long, default_value_t = 1.0)]
