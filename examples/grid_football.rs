@@ -197,6 +197,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             "seed": res.seed,
             "threshold": res.threshold,
             "tau": res.tau,
+            "sands_advantage": res.sands_advantage,
             "moves_last": res.moves_last,
             "goal_rate_last": res.goal_rate_last,
             "leaves": leaves,

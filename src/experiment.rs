@@ -140,6 +140,9 @@ pub struct RunResult {
     pub threshold: Option<f64>,
     /// Temperature used (SANDS/SMGR).
     pub tau: Option<f64>,
+    /// SANDS ran in its advantage form (left out of the JSON when false).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub sands_advantage: bool,
     /// Mean moves over the last 10% of the episodes.
     pub moves_last: f64,
     /// Leaves of the tree, or visited states of the table.
@@ -293,6 +296,7 @@ impl Monitor {
             episodes: n,
             threshold: (cfg.method != Method::Sarsa).then(|| cfg.threshold()),
             tau: matches!(cfg.method, Method::Sands | Method::Smgr).then(|| cfg.tau()),
+            sands_advantage: cfg.method == Method::Sands && cfg.sands_advantage,
             moves_last: log.mean_moves_last(0.1),
             leaves: agent.size(),
             table_cells: None,

@@ -237,8 +237,7 @@ fn equation_19_identity_holds() {
     let tc = [30u32, 60, 90, 120];
     let q1 = [0.3, -0.2, 0.9, 0.1];
     let q2 = [-0.5, 0.4, 0.2, 0.6];
-    let ls: Vec<f64> = (0..4).map(|a| q1[a] * lc[a] as f64).collect();
-    let ts: Vec<f64> = (0..4).map(|a| ls[a] + q2[a] * (tc[a] - lc[a]) as f64).collect();
+    let (ls, ts) = shifted(&lc, &tc, &q1, &q2, 0.0);
     let sup = [true; 4];
     let c = stats(&lc, &tc, &ls, &ts, &sup);
     let sands: f64 = Sands::new(tau).unwrap().terms(&c).iter().sum();
@@ -348,7 +347,7 @@ fn sands_advantage_form_ignores_the_level_of_the_values_and_the_paper_form_does_
 }
 
 #[test]
-fn sands_forms_agree_at_zero_baseline_and_sum_to_the_same_gain() {
+fn sands_forms_sum_to_the_same_gain() {
     // With rho_i^a the same for every action the baselines cancel in the sum
     // over actions: both forms give the expected gain of the children's
     // softmax policies over the leaf's.

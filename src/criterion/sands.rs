@@ -15,9 +15,10 @@
 //! `c` to every `Qhat` adds `c sum_i rho_i^a (pi_i(a) - pi(a))`, which is not
 //! zero because the softmax is not linear. Where the values sit far from
 //! zero (long discounted tasks: about -10 at gamma 0.999 and a step cost of
-//! 0.01) that level term outweighs the real gain and nearly every search
-//! passes any small threshold. The advantage form is invariant to a shift of
-//! all values.
+//! 0.01) that level term can outweigh the real gain, and the max over the
+//! actions picks the action where it is largest. The advantage form is
+//! invariant to a shift of all values (README, "Extensions beyond the
+//! paper", has what it changes on the grid and the physics football).
 
 use super::{softmax_supported, CandidateStats, Criterion, Score};
 use crate::error::{Error, Result};
