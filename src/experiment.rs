@@ -86,6 +86,15 @@ impl RunConfig {
     pub fn tau(&self) -> f64 {
         self.tau.unwrap_or(self.method.default_tau())
     }
+    /// The criterion of a tree method with this configuration's settings
+    /// (temperature, IGR bins, SANDS form); `None` for SARSA.
+    pub fn criterion(&self) -> Result<Option<AnyCriterion>> {
+        let mut crit = self.method.criterion(self.tau(), self.igr_bins)?;
+        if let Some(AnyCriterion::Sands(s)) = &mut crit {
+            s.advantage = self.sands_advantage;
+        }
+        Ok(crit)
+    }
     /// Set the discount of both learners (tree and table), so that a
     /// comparison runs them alike.
     pub fn gamma(mut self, gamma: f64) -> Self {
@@ -418,10 +427,7 @@ fn with_agents<T: Train>(spec: &EnvSpec, cfgs: &[RunConfig], t: T) -> Result<T::
     fn trees<S: SampleStore>(spec: &EnvSpec, cfgs: &[RunConfig]) -> Result<Vec<(UTree<AnyCriterion, S>, f64)>> {
         cfgs.iter()
             .map(|c| {
-                let mut crit = c.method.criterion(c.tau(), c.igr_bins)?.expect("tree method");
-                if let AnyCriterion::Sands(s) = &mut crit {
-                    s.advantage = c.sands_advantage;
-                }
+                let crit = c.criterion()?.expect("tree method");
                 let params = c.utree.clone().threshold(c.threshold()).check()?;
                 let gamma = params.gamma;
                 Ok((UTree::new(spec, params, crit)?, gamma))

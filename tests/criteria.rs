@@ -233,10 +233,7 @@ fn equation_19_identity_holds() {
     // With rho_i^a = rho_i for every action (1/3 of each action's samples on
     // the left), sum_a SMGR-numerator(a) = SANDS_sum / tau + log sum_a prod_i pi_i(a)^rho_i.
     let tau = 0.37;
-    let lc = [10u32, 20, 30, 40];
-    let tc = [30u32, 60, 90, 120];
-    let q1 = [0.3, -0.2, 0.9, 0.1];
-    let q2 = [-0.5, 0.4, 0.2, 0.6];
+    let (lc, tc, q1, q2) = EVEN_RHO;
     let (ls, ts) = shifted(&lc, &tc, &q1, &q2, 0.0);
     let sup = [true; 4];
     let c = stats(&lc, &tc, &ls, &ts, &sup);
@@ -310,6 +307,15 @@ fn bad_criterion_parameters_are_rejected() {
     assert!(Igr::new(1).unwrap_err().to_string().contains("bins"));
 }
 
+/// A 4-action candidate with a third of every action's samples on the left
+/// (`rho_i^a = rho_i`): left counts, total counts, left and right means.
+const EVEN_RHO: ([u32; 4], [u32; 4], [f64; 4], [f64; 4]) = (
+    [10, 20, 30, 40],
+    [30, 60, 90, 120],
+    [0.3, -0.2, 0.9, 0.1],
+    [-0.5, 0.4, 0.2, 0.6],
+);
+
 /// Stats of a 4-action candidate with side means `q1`, `q2` shifted by `c`.
 fn shifted(lc: &[u32; 4], tc: &[u32; 4], q1: &[f64; 4], q2: &[f64; 4], c: f64) -> (Vec<f64>, Vec<f64>) {
     let ls: Vec<f64> = (0..4).map(|a| (q1[a] + c) * lc[a] as f64).collect();
@@ -352,10 +358,7 @@ fn sands_forms_sum_to_the_same_gain() {
     // over actions: both forms give the expected gain of the children's
     // softmax policies over the leaf's.
     let tau = 0.25;
-    let lc = [10u32, 20, 30, 40];
-    let tc = [30u32, 60, 90, 120];
-    let q1 = [0.3, -0.2, 0.9, 0.1];
-    let q2 = [-0.5, 0.4, 0.2, 0.6];
+    let (lc, tc, q1, q2) = EVEN_RHO;
     let sup = [true; 4];
     let (ls, ts) = shifted(&lc, &tc, &q1, &q2, 0.0);
     let c = stats(&lc, &tc, &ls, &ts, &sup);
