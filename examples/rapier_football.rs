@@ -142,6 +142,11 @@ struct Args {
     /// the paper's)
     #[arg(long, default_value_t = 1)]
     sample_stride: u32,
+    /// Start each tree from the flat table's grid with this many bins per
+    /// feature, for the criterion to refine (0 = one leaf, the paper's; not
+    /// in the paper)
+    #[arg(long, default_value_t = 0)]
+    initial_bins: usize,
     /// Re-evaluate a full leaf only after this many new samples (1 = the
     /// spec's rule)
     #[arg(long, default_value_t = 1)]
@@ -228,6 +233,7 @@ fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfi
         .q_init(q_init);
     cfg.sarsa.bins = args.bins;
     cfg.utree.reevaluate_after = args.reevaluate_after;
+    cfg.utree.initial_bins = args.initial_bins;
     cfg.sands_advantage = args.sands_advantage;
     cfg.utree.child_q = args.child_q.parse().map_err(|e: utree::Error| e.to_string())?;
     cfg.utree.capacity = args.capacity;
@@ -483,8 +489,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             counts,
             gaps,
         } = match &o.trained {
-            Trained::Biased(t) => tree_files(t.tree(), top_depth),
-            Trained::Unbiased(t) => tree_files(t.tree(), top_depth),
+            Trained::Biased(t) => tree_files(t.tree(), t.learned_split_counts(), top_depth),
+            Trained::Unbiased(t) => tree_files(t.tree(), t.learned_split_counts(), top_depth),
             Trained::Sarsa(_) => unreachable!(),
         };
         let name = o.method.name();
@@ -584,12 +590,17 @@ struct TreeFiles {
     gaps: (f64, f64, f64, f64),
 }
 
-fn tree_files<S: utree::store::SampleStore>(tree: &utree::tree::Tree<S>, top_depth: Option<u32>) -> TreeFiles {
+/// `counts`: the learned splits per feature (without a starting grid's).
+fn tree_files<S: utree::store::SampleStore>(
+    tree: &utree::tree::Tree<S>,
+    counts: Vec<usize>,
+    top_depth: Option<u32>,
+) -> TreeFiles {
     TreeFiles {
         dot: utree::export::to_dot(tree),
         top: top_depth.map(|d| utree::export::to_dot_top(tree, d)),
         rules: utree::export::to_rules(tree),
-        counts: tree.split_counts(),
+        counts,
         gaps: q_summary(tree),
     }
 }

@@ -5,7 +5,7 @@
 
 use crate::config::{check_td, Checked};
 use crate::criterion::Criterion;
-use crate::env::{EnvSpec, Status, Step};
+use crate::env::{EnvSpec, FeatureKind, Status, Step};
 use crate::error::{Error, Result};
 use crate::policy::{argmax, EpsilonSchedule, Explorer};
 use crate::rng::{splitmix64, Rng};
@@ -26,7 +26,8 @@ use serde::{Deserialize, Serialize};
 /// criterion), children copy the parent's Q, a processing phase after every
 /// episode that re-evaluates every leaf with a new sample
 /// (`reevaluate_after = 1`), no cap on thresholds or leaves, one-step SARSA
-/// (`lambda = 0`), no permutation gate (`null_permutations = 0`).
+/// (`lambda = 0`), no permutation gate (`null_permutations = 0`), one leaf
+/// to start with (`initial_bins = 0`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UTreeParams {
     /// Learning rate, in `(0, 1]`.
@@ -120,6 +121,16 @@ pub struct UTreeParams {
     /// `reevaluate_after` spaces the evaluations out. **Not in the paper.**
     #[serde(default)]
     pub null_permutations: u32,
+    /// The tree's first partition (**default** 0: one leaf, the paper's).
+    /// With `b > 0` the tree starts as the flat table's grid: every
+    /// continuous feature cut into `b` equal bins over its declared bounds,
+    /// every discrete feature into one cell per value (the partition of
+    /// [`crate::sarsa::Discretizer`] with `b` bins), and the criterion
+    /// refines it where the samples say a distinction matters. The grid's
+    /// splits are made before any sample, with score 0; they are counted in
+    /// [`UTree::grid_splits`]. **Not in the paper.**
+    #[serde(default)]
+    pub initial_bins: usize,
 }
 
 fn one_u8() -> u8 {
@@ -151,6 +162,7 @@ impl Default for UTreeParams {
             sample_stride: 1,
             model_q: false,
             null_permutations: 0,
+            initial_bins: 0,
         }
     }
 }
@@ -193,6 +205,12 @@ impl UTreeParams {
     /// Set the permutation gate's shuffle count (0 = off, the paper's).
     pub fn null_permutations(mut self, k: u32) -> Self {
         self.null_permutations = k;
+        self
+    }
+    /// Start the tree from the flat table's grid of `b` bins per continuous
+    /// feature (0: one leaf).
+    pub fn initial_bins(mut self, b: usize) -> Self {
+        self.initial_bins = b;
         self
     }
     /// Set `min_side`.
@@ -369,6 +387,10 @@ pub struct UTree<C, S> {
     /// Whether a leaf is in `dirty`.
     queued: Vec<bool>,
     stats: ProcessStats,
+    /// Splits of the starting grid (`initial_bins`); the nodes they made
+    /// come first in the tree.
+    #[serde(default)]
+    grid_splits: usize,
     #[serde(skip)]
     splitter: Splitter,
     #[serde(skip)]
@@ -404,6 +426,56 @@ fn search<C: Criterion, S: SampleStore>(
 ) -> Option<Candidate> {
     let block = &tree.leaf(leaf).samples;
     splitter.best_split(tree.spec(), tree.coder(), params, criterion, block, values)
+}
+
+/// Most leaves a starting grid (`initial_bins`) may have.
+pub const MAX_GRID_LEAVES: u64 = 1 << 20;
+
+/// The cuts of the flat table's grid per feature: `bins - 1` equal steps
+/// inside a continuous feature's bounds, `v + 0.5` between a discrete
+/// feature's values.
+fn grid_edges(spec: &EnvSpec, bins: usize) -> Vec<Vec<f64>> {
+    spec.features
+        .iter()
+        .map(|f| match f.kind {
+            FeatureKind::Discrete { min, max } => (min..max).map(|v| v as f64 + 0.5).collect(),
+            FeatureKind::Continuous { low, high } => {
+                (1..bins).map(|k| low + (high - low) * k as f64 / bins as f64).collect()
+            }
+        })
+        .collect()
+}
+
+/// Cut a one-leaf `tree` into the flat table's grid with `bins` bins per
+/// continuous feature (nothing with `bins = 0`); returns the splits made.
+fn seed_grid<S: SampleStore>(tree: &mut Tree<S>, spec: &EnvSpec, bins: usize) -> Result<usize> {
+    if bins == 0 {
+        return Ok(0);
+    }
+    let edges = grid_edges(spec, bins);
+    let cells = edges
+        .iter()
+        .try_fold(1u64, |n, e| n.checked_mul(e.len() as u64 + 1))
+        .filter(|&n| n <= MAX_GRID_LEAVES);
+    if cells.is_none() {
+        return Err(Error::param(
+            "initial_bins",
+            bins,
+            format!("the starting grid would have more than {MAX_GRID_LEAVES} leaves; use fewer bins or features"),
+        ));
+    }
+    let mut splits = 0;
+    for (f, cuts) in edges.iter().enumerate() {
+        for leaf in 0..tree.n_leaves() as LeafId {
+            // The left child keeps the leaf's id: cut the right part again.
+            let mut rest = leaf;
+            for &t in cuts {
+                rest = tree.split(rest, f, t, 0.0, ChildQ::CopyParent)?.1;
+                splits += 1;
+            }
+        }
+    }
+    Ok(splits)
 }
 
 /// Scratch space of the permutation gate.
@@ -442,6 +514,8 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 ),
             ));
         }
+        let grid_splits = seed_grid(&mut tree, spec, params.initial_bins)?;
+        let queued = vec![false; tree.n_leaves()];
         Ok(UTree {
             eps: params.epsilon.start,
             params,
@@ -450,8 +524,9 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             episodes: 0,
             cur_leaf: 0,
             dirty: Vec::new(),
-            queued: vec![false],
+            queued,
             stats: ProcessStats::default(),
+            grid_splits,
             splitter: Splitter::new(),
             values: Vec::new(),
             null: NullScratch::default(),
@@ -546,6 +621,29 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// Size figures of the tree.
     pub fn stats(&self) -> TreeStats {
         self.tree.stats()
+    }
+    /// Splits of the starting grid (`initial_bins`; 0 for the paper's
+    /// one-leaf start). The tree's first `2 * grid_splits + 1` nodes are the
+    /// grid's.
+    pub fn grid_splits(&self) -> usize {
+        self.grid_splits
+    }
+    /// How many of the learned splits (not the starting grid's) test each
+    /// feature (index = feature).
+    pub fn learned_split_counts(&self) -> Vec<usize> {
+        let mut counts = self.tree.split_counts();
+        if self.params.initial_bins > 0 {
+            // Feature f of the grid was cut in every cell of the features before it.
+            let mut cells = 1;
+            for (c, cuts) in counts
+                .iter_mut()
+                .zip(grid_edges(self.tree.spec(), self.params.initial_bins))
+            {
+                *c -= cells * cuts.len();
+                cells *= cuts.len() + 1;
+            }
+        }
+        counts
     }
     /// Processing-phase counters.
     pub fn process_stats(&self) -> ProcessStats {

@@ -198,3 +198,50 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// A tree started from the flat table's grid (`initial_bins`) is that
+    /// grid: two observations share a leaf exactly when they share a cell,
+    /// also outside the declared bounds (both clamp to the end bins).
+    #[test]
+    fn a_grid_start_is_the_flat_tables_partition(
+        bins in 1usize..6,
+        obs in prop::collection::vec((0i64..10, -1.5f64..1.5, 0i64..2), 2..60),
+    ) {
+        use utree::criterion::Sands;
+        use utree::learner::{UTree, UTreeParams};
+        use utree::sarsa::Discretizer;
+        let spec = spec();
+        let p = UTreeParams::new().initial_bins(bins).check().unwrap();
+        let t = UTree::<_, UnbiasedStore>::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();
+        let grid = Discretizer::new(&spec, bins).unwrap();
+        prop_assert_eq!(t.tree().n_leaves() as u64, grid.cells());
+        prop_assert_eq!(t.grid_splits() as u64, grid.cells() - 1);
+        prop_assert_eq!(t.learned_split_counts(), vec![0, 0, 0]);
+        prop_assert_eq!(t.tree().split_counts(), vec![9, 10 * (bins - 1), 10 * bins]);
+        t.tree().check_invariants().unwrap();
+        let obs: Vec<Vec<f64>> = obs.iter().map(|&(d, c, b)| vec![d as f64, c, b as f64]).collect();
+        for o in &obs {
+            for p in &obs {
+                prop_assert_eq!(t.tree().lookup(o) == t.tree().lookup(p), grid.index(o) == grid.index(p));
+            }
+        }
+    }
+}
+
+#[test]
+fn a_grid_start_too_large_for_the_tree_is_an_error() {
+    use utree::criterion::Sands;
+    use utree::learner::{UTree, UTreeParams};
+    let spec = EnvSpec {
+        name: "wide".into(),
+        features: (0..8).map(|i| Feature::continuous(format!("x{i}"), 0.0, 1.0)).collect(),
+        actions: vec!["a".into(), "b".into()],
+    };
+    let p = UTreeParams::new().initial_bins(8).check().unwrap();
+    let e = UTree::<_, UnbiasedStore>::new(&spec, p, Sands::new(0.1).unwrap()).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("initial_bins") && msg.contains("fewer bins"), "{msg}");
+}
