@@ -541,24 +541,35 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     if args.json {
         let mut per = serde_json::Map::new();
         for o in &outcomes {
-            let process = match &o.trained {
-                Trained::Biased(t) => Some(t.process_stats()),
-                Trained::Unbiased(t) => Some(t.process_stats()),
-                Trained::Sarsa(_) => None,
+            let (process, counts, grid_splits) = match &o.trained {
+                Trained::Biased(t) => (Some(t.process_stats()), t.learned_split_counts(), t.grid_splits()),
+                Trained::Unbiased(t) => (Some(t.process_stats()), t.learned_split_counts(), t.grid_splits()),
+                Trained::Sarsa(_) => (None, Vec::new(), 0),
             };
-            per.insert(
-                o.method.name().into(),
-                serde_json::json!({
-                    "goal_rate": o.res.goal_rate_last,
-                    "own_goal_rate": o.own_goal_rate,
-                    "mean_steps": o.res.moves_last,
-                    "leaves": o.res.leaves,
-                    "wall_s": o.res.wall_s,
-                    "greedy": o.eval.map(|e| e[0].json()),
-                    "explore": o.eval.map(|e| e[1].json()),
-                    "process": process,
-                }),
-            );
+            // The learned splits per feature (not the starting grid's).
+            let splits: serde_json::Map<String, serde_json::Value> = counts
+                .iter()
+                .zip(&spec.features)
+                .filter(|(c, _)| **c > 0)
+                .map(|(c, f)| (f.name.clone(), (*c).into()))
+                .collect();
+            let mut m = serde_json::json!({
+                "goal_rate": o.res.goal_rate_last,
+                "own_goal_rate": o.own_goal_rate,
+                "mean_steps": o.res.moves_last,
+                "leaves": o.res.leaves,
+                "wall_s": o.res.wall_s,
+                "greedy": o.eval.map(|e| e[0].json()),
+                "explore": o.eval.map(|e| e[1].json()),
+                "process": process,
+            });
+            if process.is_some() {
+                m["splits"] = splits.into();
+            }
+            if grid_splits > 0 {
+                m["grid_splits"] = grid_splits.into();
+            }
+            per.insert(o.method.name().into(), m);
         }
         println!(
             "{}",
@@ -574,6 +585,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                     "greedy": e[0].json(), "explore": e[1].json(),
                 })),
                 "wall_s": wall,
+                "argv": std::env::args().skip(1).collect::<Vec<_>>(),
             })
         );
     }

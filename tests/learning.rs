@@ -438,6 +438,45 @@ fn rapier_football_example_quick_mode() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// `--initial-bins`: the tree starts as the flat table's grid (3 bins on
+/// each of the 6 egocentric features: 729 leaves), and the JSON tells the
+/// grid's splits from the learned ones.
+#[test]
+fn rapier_football_example_grid_start() {
+    let out = std::env::temp_dir().join(format!("utree-rfg-{}", std::process::id()));
+    let mut args: Vec<std::ffi::OsString> = [
+        "--episodes",
+        "6",
+        "--eval-episodes",
+        "1",
+        "--methods",
+        "sands",
+        "--obs",
+        "egocentric",
+        "--initial-bins",
+        "3",
+        "--json",
+        "--quiet",
+        "--out",
+    ]
+    .map(Into::into)
+    .into();
+    args.push(out.clone().into());
+    let v = example_json("rapier_football", &args);
+    let s = &v["methods"]["sands"];
+    assert_eq!(s["grid_splits"], 728);
+    assert!(s["leaves"].as_u64().unwrap() >= 729);
+    let learned: u64 = s["splits"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|c| c.as_u64().unwrap())
+        .sum();
+    assert_eq!(learned, s["process"]["splits"].as_u64().unwrap());
+    assert_eq!(v["argv"][9], "3");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 #[test]
 fn custom_robot_example_quick_mode() {
     let s = run_example("custom_robot", &["--episodes", "60", "--seed", "3"]);
