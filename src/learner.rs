@@ -387,8 +387,7 @@ pub struct UTree<C, S> {
     /// Whether a leaf is in `dirty`.
     queued: Vec<bool>,
     stats: ProcessStats,
-    /// Splits of the starting grid (`initial_bins`); the nodes they made
-    /// come first in the tree.
+    /// Splits of the starting grid (`initial_bins`).
     #[serde(default)]
     grid_splits: usize,
     #[serde(skip)]
@@ -452,11 +451,15 @@ fn seed_grid<S: SampleStore>(tree: &mut Tree<S>, spec: &EnvSpec, bins: usize) ->
     if bins == 0 {
         return Ok(0);
     }
-    let edges = grid_edges(spec, bins);
-    let cells = edges
-        .iter()
-        .try_fold(1u64, |n, e| n.checked_mul(e.len() as u64 + 1))
-        .filter(|&n| n <= MAX_GRID_LEAVES);
+    // Count the cells before listing the cuts: a wide discrete feature
+    // would otherwise allocate its cuts first.
+    let cells = spec.features.iter().try_fold(1u64, |n, f| {
+        let k = match f.kind {
+            FeatureKind::Discrete { .. } => f.cardinality()?,
+            FeatureKind::Continuous { .. } => bins as u64,
+        };
+        n.checked_mul(k).filter(|&n| n <= MAX_GRID_LEAVES)
+    });
     if cells.is_none() {
         return Err(Error::param(
             "initial_bins",
@@ -464,6 +467,7 @@ fn seed_grid<S: SampleStore>(tree: &mut Tree<S>, spec: &EnvSpec, bins: usize) ->
             format!("the starting grid would have more than {MAX_GRID_LEAVES} leaves; use fewer bins or features"),
         ));
     }
+    let edges = grid_edges(spec, bins);
     let mut splits = 0;
     for (f, cuts) in edges.iter().enumerate() {
         for leaf in 0..tree.n_leaves() as LeafId {
@@ -623,8 +627,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         self.tree.stats()
     }
     /// Splits of the starting grid (`initial_bins`; 0 for the paper's
-    /// one-leaf start). The tree's first `2 * grid_splits + 1` nodes are the
-    /// grid's.
+    /// one-leaf start), made before any sample, with score 0.
     pub fn grid_splits(&self) -> usize {
         self.grid_splits
     }

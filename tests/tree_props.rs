@@ -244,4 +244,13 @@ fn a_grid_start_too_large_for_the_tree_is_an_error() {
     let e = UTree::<_, UnbiasedStore>::new(&spec, p, Sands::new(0.1).unwrap()).unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains("initial_bins") && msg.contains("fewer bins"), "{msg}");
+    // A wide discrete feature (one cell per value) is refused before its
+    // cuts are listed.
+    let wide = EnvSpec {
+        name: "wide-discrete".into(),
+        features: vec![Feature::discrete("w", 0, 1 << 40)],
+        actions: vec!["a".into(), "b".into()],
+    };
+    let p = UTreeParams::new().initial_bins(2).check().unwrap();
+    assert!(UTree::<_, UnbiasedStore>::new(&wide, p, Sands::new(0.1).unwrap()).is_err());
 }
