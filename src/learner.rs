@@ -387,9 +387,6 @@ pub struct UTree<C, S> {
     /// Whether a leaf is in `dirty`.
     queued: Vec<bool>,
     stats: ProcessStats,
-    /// Splits of the starting grid (`initial_bins`).
-    #[serde(default)]
-    grid_splits: usize,
     #[serde(skip)]
     splitter: Splitter,
     #[serde(skip)]
@@ -445,21 +442,23 @@ fn grid_edges(spec: &EnvSpec, bins: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Cells per feature of the flat table's grid with `bins` bins: `bins` for
+/// a continuous feature, one per value for a discrete one.
+fn grid_shape(spec: &EnvSpec, bins: usize) -> impl Iterator<Item = u64> + '_ {
+    spec.features
+        .iter()
+        .map(move |f| f.cardinality().unwrap_or(bins as u64))
+}
+
 /// Cut a one-leaf `tree` into the flat table's grid with `bins` bins per
-/// continuous feature (nothing with `bins = 0`); returns the splits made.
-fn seed_grid<S: SampleStore>(tree: &mut Tree<S>, spec: &EnvSpec, bins: usize) -> Result<usize> {
+/// continuous feature (nothing with `bins = 0`).
+fn seed_grid<S: SampleStore>(tree: &mut Tree<S>, spec: &EnvSpec, bins: usize) -> Result<()> {
     if bins == 0 {
-        return Ok(0);
+        return Ok(());
     }
     // Count the cells before listing the cuts: a wide discrete feature
     // would otherwise allocate its cuts first.
-    let cells = spec.features.iter().try_fold(1u64, |n, f| {
-        let k = match f.kind {
-            FeatureKind::Discrete { .. } => f.cardinality()?,
-            FeatureKind::Continuous { .. } => bins as u64,
-        };
-        n.checked_mul(k).filter(|&n| n <= MAX_GRID_LEAVES)
-    });
+    let cells = grid_shape(spec, bins).try_fold(1u64, |n, k| n.checked_mul(k).filter(|&n| n <= MAX_GRID_LEAVES));
     if cells.is_none() {
         return Err(Error::param(
             "initial_bins",
@@ -467,19 +466,16 @@ fn seed_grid<S: SampleStore>(tree: &mut Tree<S>, spec: &EnvSpec, bins: usize) ->
             format!("the starting grid would have more than {MAX_GRID_LEAVES} leaves; use fewer bins or features"),
         ));
     }
-    let edges = grid_edges(spec, bins);
-    let mut splits = 0;
-    for (f, cuts) in edges.iter().enumerate() {
+    for (f, cuts) in grid_edges(spec, bins).iter().enumerate() {
         for leaf in 0..tree.n_leaves() as LeafId {
             // The left child keeps the leaf's id: cut the right part again.
             let mut rest = leaf;
             for &t in cuts {
                 rest = tree.split(rest, f, t, 0.0, ChildQ::CopyParent)?.1;
-                splits += 1;
             }
         }
     }
-    Ok(splits)
+    Ok(())
 }
 
 /// Scratch space of the permutation gate.
@@ -518,7 +514,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 ),
             ));
         }
-        let grid_splits = seed_grid(&mut tree, spec, params.initial_bins)?;
+        seed_grid(&mut tree, spec, params.initial_bins)?;
         let queued = vec![false; tree.n_leaves()];
         Ok(UTree {
             eps: params.epsilon.start,
@@ -530,7 +526,6 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             dirty: Vec::new(),
             queued,
             stats: ProcessStats::default(),
-            grid_splits,
             splitter: Splitter::new(),
             values: Vec::new(),
             null: NullScratch::default(),
@@ -629,21 +624,25 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// Splits of the starting grid (`initial_bins`; 0 for the paper's
     /// one-leaf start), made before any sample, with score 0.
     pub fn grid_splits(&self) -> usize {
-        self.grid_splits
+        match self.params.initial_bins {
+            0 => 0,
+            b => grid_shape(self.tree.spec(), b).product::<u64>() as usize - 1,
+        }
     }
     /// How many of the learned splits (not the starting grid's) test each
     /// feature (index = feature).
     pub fn learned_split_counts(&self) -> Vec<usize> {
         let mut counts = self.tree.split_counts();
         if self.params.initial_bins > 0 {
-            // Feature f of the grid was cut in every cell of the features before it.
+            // Feature f of the grid was cut `k - 1` times in every cell of
+            // the features before it.
             let mut cells = 1;
-            for (c, cuts) in counts
+            for (c, k) in counts
                 .iter_mut()
-                .zip(grid_edges(self.tree.spec(), self.params.initial_bins))
+                .zip(grid_shape(self.tree.spec(), self.params.initial_bins))
             {
-                *c -= cells * cuts.len();
-                cells *= cuts.len() + 1;
+                *c -= cells * (k as usize - 1);
+                cells *= k as usize;
             }
         }
         counts
