@@ -5,10 +5,11 @@
 
 use crate::config::{check_td, Checked};
 use crate::criterion::Criterion;
-use crate::env::{EnvSpec, FeatureKind, Status, Step};
+use crate::env::{EnvSpec, Status, Step};
 use crate::error::{Error, Result};
 use crate::policy::{argmax, EpsilonSchedule, Explorer};
 use crate::rng::{splitmix64, Rng};
+use crate::sarsa::Discretizer;
 use crate::segment::{td_target, Segment};
 use crate::split::{Candidate, SplitParams, Splitter};
 use crate::store::SampleStore;
@@ -427,27 +428,12 @@ fn search<C: Criterion, S: SampleStore>(
 /// Most leaves a starting grid (`initial_bins`) may have.
 pub const MAX_GRID_LEAVES: u64 = 1 << 20;
 
-/// The cuts of the flat table's grid per feature: `bins - 1` equal steps
-/// inside a continuous feature's bounds, `v + 0.5` between a discrete
-/// feature's values.
-fn grid_edges(spec: &EnvSpec, bins: usize) -> Vec<Vec<f64>> {
-    spec.features
-        .iter()
-        .map(|f| match f.kind {
-            FeatureKind::Discrete { min, max } => (min..max).map(|v| v as f64 + 0.5).collect(),
-            FeatureKind::Continuous { low, high } => {
-                (1..bins).map(|k| low + (high - low) * k as f64 / bins as f64).collect()
-            }
-        })
-        .collect()
-}
-
-/// Cells per feature of the flat table's grid with `bins` bins: `bins` for
-/// a continuous feature, one per value for a discrete one.
-fn grid_shape(spec: &EnvSpec, bins: usize) -> impl Iterator<Item = u64> + '_ {
-    spec.features
-        .iter()
-        .map(move |f| f.cardinality().unwrap_or(bins as u64))
+/// The flat table's grid with `bins` bins, as a starting partition (`None`
+/// when it has more than [`MAX_GRID_LEAVES`] cells).
+fn grid(spec: &EnvSpec, bins: usize) -> Option<Discretizer> {
+    Discretizer::new(spec, bins)
+        .ok()
+        .filter(|g| g.cells() <= MAX_GRID_LEAVES)
 }
 
 /// Cut a one-leaf `tree` into the flat table's grid with `bins` bins per
@@ -456,21 +442,19 @@ fn seed_grid<S: SampleStore>(tree: &mut Tree<S>, spec: &EnvSpec, bins: usize) ->
     if bins == 0 {
         return Ok(());
     }
-    // Count the cells before listing the cuts: a wide discrete feature
-    // would otherwise allocate its cuts first.
-    let cells = grid_shape(spec, bins).try_fold(1u64, |n, k| n.checked_mul(k).filter(|&n| n <= MAX_GRID_LEAVES));
-    if cells.is_none() {
+    let Some(grid) = grid(spec, bins) else {
         return Err(Error::param(
             "initial_bins",
             bins,
             format!("the starting grid would have more than {MAX_GRID_LEAVES} leaves; use fewer bins or features"),
         ));
-    }
-    for (f, cuts) in grid_edges(spec, bins).iter().enumerate() {
+    };
+    for f in 0..spec.n_features() {
+        let cuts = grid.cuts(f);
         for leaf in 0..tree.n_leaves() as LeafId {
             // The left child keeps the leaf's id: cut the right part again.
             let mut rest = leaf;
-            for &t in cuts {
+            for &t in &cuts {
                 rest = tree.split(rest, f, t, 0.0, ChildQ::CopyParent)?.1;
             }
         }
@@ -624,28 +608,28 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// Splits of the starting grid (`initial_bins`; 0 for the paper's
     /// one-leaf start), made before any sample, with score 0.
     pub fn grid_splits(&self) -> usize {
-        match self.params.initial_bins {
-            0 => 0,
-            b => grid_shape(self.tree.spec(), b).product::<u64>() as usize - 1,
-        }
+        self.grid().map_or(0, |g| g.cells() as usize - 1)
     }
     /// How many of the learned splits (not the starting grid's) test each
     /// feature (index = feature).
     pub fn learned_split_counts(&self) -> Vec<usize> {
         let mut counts = self.tree.split_counts();
-        if self.params.initial_bins > 0 {
+        if let Some(g) = self.grid() {
             // Feature f of the grid was cut `k - 1` times in every cell of
             // the features before it.
             let mut cells = 1;
-            for (c, k) in counts
-                .iter_mut()
-                .zip(grid_shape(self.tree.spec(), self.params.initial_bins))
-            {
+            for (c, k) in counts.iter_mut().zip(g.shape()) {
                 *c -= cells * (k as usize - 1);
                 cells *= k as usize;
             }
         }
         counts
+    }
+    /// The starting grid, if the tree had one.
+    fn grid(&self) -> Option<Discretizer> {
+        (self.params.initial_bins > 0)
+            .then(|| grid(self.tree.spec(), self.params.initial_bins))
+            .flatten()
     }
     /// Processing-phase counters.
     pub fn process_stats(&self) -> ProcessStats {

@@ -180,6 +180,27 @@ impl Discretizer {
         self.cells
     }
 
+    /// Cells along each feature (index = feature): `bins` for a continuous
+    /// feature, one per value for a discrete one.
+    pub fn shape(&self) -> impl Iterator<Item = u64> + '_ {
+        self.axes.iter().map(|a| match *a {
+            Axis::Discrete { n, .. } | Axis::Continuous { n, .. } => n,
+        })
+    }
+
+    /// The thresholds between the cells along feature `f`, in increasing
+    /// order (`shape` minus one of them): `low + i * width` inside a
+    /// continuous feature's bounds, `v + 0.5` between a discrete feature's
+    /// values. Splitting at each (`x <= t` to the left) gives this table's
+    /// cells, but for values exactly on a threshold, which [`Self::index`]
+    /// puts in the upper cell.
+    pub fn cuts(&self, f: usize) -> Vec<f64> {
+        match self.axes[f] {
+            Axis::Discrete { min, n } => (1..n).map(|i| (min + i as i64) as f64 - 0.5).collect(),
+            Axis::Continuous { low, width, n } => (1..n).map(|i| low + i as f64 * width).collect(),
+        }
+    }
+
     /// Cell index of `obs`.
     #[inline]
     pub fn index(&self, obs: &[f64]) -> u64 {

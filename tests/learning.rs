@@ -354,6 +354,14 @@ fn example_json<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S]) -> serde_json
     serde_json::from_str(last).unwrap_or_else(|e| panic!("{name}: last line is not JSON ({e}): {last}"))
 }
 
+/// `args`, then `--json --quiet --out <out>`.
+fn json_args(args: &[&str], out: &std::path::Path) -> Vec<std::ffi::OsString> {
+    let mut v: Vec<std::ffi::OsString> = args.iter().map(Into::into).collect();
+    v.extend(["--json", "--quiet", "--out"].map(Into::into));
+    v.push(out.into());
+    v
+}
+
 /// Run an example with bad arguments; it must fail. Returns its standard error.
 fn example_error(name: &str, args: &[&str]) -> String {
     let o = std::process::Command::new(example(name)).args(args).output().unwrap();
@@ -400,21 +408,10 @@ fn grid_football_example_quick_mode() {
 #[test]
 fn rapier_football_example_quick_mode() {
     let out = std::env::temp_dir().join(format!("utree-rf-{}", std::process::id()));
-    let mut args: Vec<std::ffi::OsString> = [
-        "--episodes",
-        "12",
-        "--eval-episodes",
-        "3",
-        "--seed",
-        "2",
-        "--json",
-        "--quiet",
-        "--out",
-    ]
-    .map(Into::into)
-    .into();
-    args.push(out.clone().into());
-    let v = example_json("rapier_football", &args);
+    let v = example_json(
+        "rapier_football",
+        &json_args(&["--episodes", "12", "--eval-episodes", "3", "--seed", "2"], &out),
+    );
     for m in ["sarsa", "sands", "smgr"] {
         for k in ["goal_rate", "mean_steps", "leaves", "wall_s"] {
             assert!(v["methods"][m].get(k).is_some(), "missing {m}.{k}");
@@ -444,7 +441,7 @@ fn rapier_football_example_quick_mode() {
 #[test]
 fn rapier_football_example_grid_start() {
     let out = std::env::temp_dir().join(format!("utree-rfg-{}", std::process::id()));
-    let mut args: Vec<std::ffi::OsString> = [
+    let args = [
         "--episodes",
         "6",
         "--eval-episodes",
@@ -455,14 +452,8 @@ fn rapier_football_example_grid_start() {
         "egocentric",
         "--initial-bins",
         "3",
-        "--json",
-        "--quiet",
-        "--out",
-    ]
-    .map(Into::into)
-    .into();
-    args.push(out.clone().into());
-    let v = example_json("rapier_football", &args);
+    ];
+    let v = example_json("rapier_football", &json_args(&args, &out));
     let s = &v["methods"]["sands"];
     assert_eq!(s["grid_splits"], 728);
     assert!(s["leaves"].as_u64().unwrap() >= 729);
