@@ -5,27 +5,30 @@
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
-use utree::criterion::{Igr, Ks, Sands, Smgr};
 use utree::env::Env;
-use utree::learner::{UTree, UTreeParams};
+use utree::learn::{UTree, UTreeParams};
 use utree::rng::rng_from_seed;
+use utree::split::{Igr, Ks, Sands, Smgr};
 use utree::split::{SplitParams, Splitter};
-use utree::store::UnbiasedStore;
 use utree::train::train;
+use utree::tree::store::UnbiasedStore;
 use utree_envs::grid::{GridFootball, Opponents};
 use utree_envs::physics::PhysicsFootball;
 
 /// Scores nothing: measures the splitter's sweep alone.
 struct NullCriterion;
 
-impl utree::criterion::Criterion for NullCriterion {
+impl utree::split::Criterion for NullCriterion {
     fn name(&self) -> &'static str {
         "null"
+    }
+    fn default_threshold(&self, _store: utree::tree::StoreKind) -> f64 {
+        0.0
     }
     fn needs_updates(&self) -> bool {
         false
     }
-    fn score(&mut self, _c: &utree::criterion::CandidateStats) -> Option<utree::criterion::Score> {
+    fn score(&mut self, _c: &utree::split::CandidateStats) -> Option<utree::split::Score> {
         None
     }
 }
@@ -115,7 +118,7 @@ fn bench_tree(c: &mut Criterion) {
     assert_eq!(tree.leaf(leaf).samples.len(), 360);
     let mut t = tree.clone();
     let mut values = Vec::new();
-    t.sample_values(leaf, 0.95, false, &mut values);
+    t.sample_values(leaf, 0.95, &mut values);
     let spec = tree.spec().clone();
     let block = tree.leaf(leaf).samples.clone();
     let coder = tree.coder().clone();
@@ -125,12 +128,12 @@ fn bench_tree(c: &mut Criterion) {
     g.bench_function("revalue_samples", |b| {
         b.iter_batched_ref(
             || t.clone(),
-            |t| t.sample_values(leaf, 0.95, false, &mut values),
+            |t| t.sample_values(leaf, 0.95, &mut values),
             BatchSize::LargeInput,
         )
     });
     let mut values = Vec::new();
-    t.sample_values(leaf, 0.95, false, &mut values);
+    t.sample_values(leaf, 0.95, &mut values);
     let mut null = NullCriterion;
     g.bench_function("split_sweep_only", |b| {
         b.iter(|| black_box(s.best_split(&spec, &coder, &p, &mut null, &block, &values)))

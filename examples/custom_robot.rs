@@ -153,7 +153,6 @@ fn main() -> utree::Result<()> {
         start: 1.0,
         decay: 0.999,
         min: 0.02,
-        persistence: None,
     };
     // Flat SARSA on a uniform grid of 8 bins per feature.
     let t0 = Instant::now();
@@ -204,7 +203,7 @@ fn main() -> utree::Result<()> {
         tree.tree().n_leaves(),
         t_t
     );
-    let rules = utree::export::to_rules(tree.tree());
+    let rules = utree::tree::export::to_rules(tree.tree());
     println!(
         "\nThe learned SANDS rules ({} leaves; first 15):",
         tree.tree().n_leaves()

@@ -7,10 +7,10 @@
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use utree::criterion::Method;
-use utree::experiment::{run, RunConfig, Trained};
-use utree::export;
-use utree::policy::{EpsilonSchedule, Persistence};
+use utree::learn::explore::EpsilonSchedule;
+use utree::split::Method;
+use utree::train::experiment::{run, RunConfig, Trained};
+use utree::tree::export;
 use utree_envs::grid::{GridConfig, GridFootball, Opponents};
 
 #[derive(Parser, Debug)]
@@ -57,11 +57,6 @@ struct Args {
     /// paper's 0.2,0.99999,0)
     #[arg(long, default_value = "0.2,0.99999,0")]
     epsilon: String,
-    /// Exploration persistence (not in the paper): hold each exploratory
-    /// action for a zeta(2)-distributed number of steps, at most this many
-    /// (0 = off: the paper's one-step exploration)
-    #[arg(long, default_value_t = 0)]
-    persist: u32,
     /// Write the learned tree as Graphviz DOT to this file
     #[arg(long)]
     dot: Option<std::path::PathBuf>,
@@ -99,15 +94,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let [start, decay, min] = e[..] else {
         return Err(format!("--epsilon takes three numbers start,decay,min, got `{}`", args.epsilon).into());
     };
-    let eps = EpsilonSchedule {
-        start,
-        decay,
-        min,
-        persistence: (args.persist > 0).then_some(Persistence {
-            mu: 2.0,
-            max_steps: args.persist,
-        }),
-    };
+    let eps = EpsilonSchedule { start, decay, min };
     let mut cfg = RunConfig::new(method, args.episodes, args.seed)
         .lambda(args.lambda)
         .epsilon(eps);
@@ -117,8 +104,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(n) = args.min_leaf_samples {
         cfg.utree.min_leaf_samples = n;
     }
-    cfg.utree.reevaluate_after = args.reevaluate_after;
-    cfg.utree.child_q = args.child_q.parse()?;
+    cfg.utree.extensions.reevaluate_after = args.reevaluate_after;
+    cfg.utree.extensions.child_q = args.child_q.parse()?;
     let pb = if args.quiet {
         ProgressBar::hidden()
     } else {

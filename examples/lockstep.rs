@@ -8,10 +8,10 @@
 
 use clap::Parser;
 use std::time::Instant;
-use utree::criterion::Method;
-use utree::experiment::RunConfig;
+use utree::learn::sarsa::Sarsa;
 use utree::rng::derive_seed;
-use utree::sarsa::Sarsa;
+use utree::split::Method;
+use utree::train::experiment::RunConfig;
 use utree::train::train_lockstep;
 use utree_envs::grid::{GridConfig, GridFootball, Opponents};
 

@@ -14,11 +14,11 @@ use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
-use utree::criterion::Method;
 use utree::env::{Env, Status};
-use utree::experiment::{run, RunConfig, RunResult, Trained};
-use utree::policy::{EpsilonSchedule, Persistence};
+use utree::learn::explore::EpsilonSchedule;
 use utree::rng::{derive_seed, rng_from_seed};
+use utree::split::Method;
+use utree::train::experiment::{run, RunConfig, RunResult, Trained};
 use utree::train::{Agent, EpisodeStats};
 use utree_envs::grid::Opponents;
 use utree_envs::physics::{
@@ -88,15 +88,6 @@ struct Args {
     /// Trace decay of SARSA(lambda) for every method (0 = the paper's one-step SARSA)
     #[arg(long, default_value_t = 0.0)]
     lambda: f64,
-    /// SMDP updates for every method: a leaf's or cell's Q-value is updated
-    /// once per run of steps there with one action, and a tree sample that
-    /// stays in its leaf is valued with its own action (not in the paper)
-    #[arg(long)]
-    smdp: bool,
-    /// Hold exploratory actions for up to this many control steps
-    /// (epsilon-z-greedy with a zeta(2) hold length; 0 = one-step epsilon-greedy)
-    #[arg(long, default_value_t = 0)]
-    persist: u32,
     /// Samples per leaf (the paper's 360; the unbiased store keeps
     /// capacity / 6 per action)
     #[arg(long, default_value_t = 360)]
@@ -119,29 +110,10 @@ struct Args {
     /// (0 = every midpoint between sample values, the spec's candidates)
     #[arg(long, default_value_t = 24)]
     max_thresholds: usize,
-    /// Permutation gate on splits: a candidate that beats the threshold
-    /// must also beat the best candidate on each of this many shuffles of
-    /// the leaf's sample values within each action (0 = off, the paper's;
-    /// 19 tests at the 5% level)
-    #[arg(long, default_value_t = 0)]
-    null_permutations: u32,
-    /// Initial Q-values of every learner: a number, or `pessimistic` for
-    /// -0.01 / (1 - gamma), the value of never scoring (default 0, the paper's)
-    #[arg(long, default_value = "0")]
-    q_init: String,
     /// Steps per tree sample: k-step returns with a gamma^k bootstrap
     /// (1 = the paper's one-step samples)
     #[arg(long, default_value_t = 1)]
     sample_steps: u8,
-    /// Sample-based value iteration: every processing phase sets a visited
-    /// leaf's Q-values to its samples' mean values per action (not in the
-    /// paper)
-    #[arg(long)]
-    model_q: bool,
-    /// Store a tree sample every this many control steps (1 = every step,
-    /// the paper's)
-    #[arg(long, default_value_t = 1)]
-    sample_stride: u32,
     /// Start each tree from the flat table's grid with this many bins per
     /// feature, for the criterion to refine (0 = one leaf, the paper's; not
     /// in the paper)
@@ -209,41 +181,26 @@ fn per_method(flag: &str, list: &str) -> Result<std::collections::BTreeMap<Metho
 
 /// The configuration of one method's run on the physics football.
 fn physics_run_config(method: Method, seed: u64, args: &Args) -> Result<RunConfig, String> {
-    let q_init = match args.q_init.trim() {
-        "pessimistic" => -0.01 / (1.0 - args.gamma),
-        v => v
-            .parse::<f64>()
-            .map_err(|_| format!("--q-init takes a number or `pessimistic`, got `{v}`"))?,
-    };
     let eps = EpsilonSchedule {
         start: args.eps_start,
         decay: args.eps_decay,
         min: args.eps_min.min(args.eps_start),
-        persistence: (args.persist > 0).then_some(Persistence {
-            mu: 2.0,
-            max_steps: args.persist,
-        }),
     };
     let mut cfg = RunConfig::new(method, args.episodes, seed)
         .gamma(args.gamma)
         .alpha(args.alpha)
         .lambda(args.lambda)
-        .smdp(args.smdp)
-        .epsilon(eps)
-        .q_init(q_init);
+        .epsilon(eps);
     cfg.sarsa.bins = args.bins;
-    cfg.utree.reevaluate_after = args.reevaluate_after;
-    cfg.utree.initial_bins = args.initial_bins;
+    cfg.utree.extensions.reevaluate_after = args.reevaluate_after;
+    cfg.utree.extensions.initial_bins = args.initial_bins;
     cfg.sands_advantage = args.sands_advantage;
-    cfg.utree.child_q = args.child_q.parse().map_err(|e: utree::Error| e.to_string())?;
+    cfg.utree.extensions.child_q = args.child_q.parse().map_err(|e: utree::Error| e.to_string())?;
     cfg.utree.capacity = args.capacity;
-    cfg.utree.sample_steps = args.sample_steps;
-    cfg.utree.sample_stride = args.sample_stride;
-    cfg.utree.model_q = args.model_q;
+    cfg.utree.extensions.sample_steps = args.sample_steps;
     cfg.utree.min_leaf_samples = args.min_leaf_samples.unwrap_or(args.capacity * 2 / 3);
-    cfg.utree.max_leaves = args.max_leaves;
+    cfg.utree.extensions.max_leaves = args.max_leaves;
     cfg.utree.split.min_side = args.min_side;
-    cfg.utree.null_permutations = args.null_permutations;
     // Continuous features: score quantile thresholds only (0: no cap).
     cfg.utree.split.max_thresholds = (args.max_thresholds > 0).then_some(args.max_thresholds);
     cfg.curve_every = (args.episodes / 50).max(1);
@@ -603,15 +560,15 @@ struct TreeFiles {
 }
 
 /// `counts`: the learned splits per feature (without a starting grid's).
-fn tree_files<S: utree::store::SampleStore>(
+fn tree_files<S: utree::tree::store::SampleStore>(
     tree: &utree::tree::Tree<S>,
     counts: Vec<usize>,
     top_depth: Option<u32>,
 ) -> TreeFiles {
     TreeFiles {
-        dot: utree::export::to_dot(tree),
-        top: top_depth.map(|d| utree::export::to_dot_top(tree, d)),
-        rules: utree::export::to_rules(tree),
+        dot: utree::tree::export::to_dot(tree),
+        top: top_depth.map(|d| utree::tree::export::to_dot_top(tree, d)),
+        rules: utree::tree::export::to_rules(tree),
         counts,
         gaps: q_summary(tree),
     }
@@ -620,7 +577,7 @@ fn tree_files<S: utree::store::SampleStore>(
 /// The learned Q-values of a tree: median and 90th percentile over the
 /// leaves of the action gap (best minus second-best Q), and the range of the
 /// leaves' greedy Q.
-fn q_summary<S: utree::store::SampleStore>(tree: &utree::tree::Tree<S>) -> (f64, f64, f64, f64) {
+fn q_summary<S: utree::tree::store::SampleStore>(tree: &utree::tree::Tree<S>) -> (f64, f64, f64, f64) {
     let mut gaps = Vec::with_capacity(tree.n_leaves());
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for l in 0..tree.n_leaves() {

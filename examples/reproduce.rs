@@ -22,10 +22,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Instant;
-use utree::criterion::Method;
 use utree::exact::Mdp;
-use utree::experiment::{run, run_lockstep, RunConfig, RunResult, Trained};
 use utree::rng::derive_seed;
+use utree::split::Method;
+use utree::train::experiment::{run, run_lockstep, RunConfig, RunResult, Trained};
 use utree::tree::ChildQ;
 use utree_envs::grid::{GridConfig, GridFootball, GridModel, GridState, Opponents};
 
@@ -193,8 +193,8 @@ impl Record {
             greedy_moves: None,
             greedy_s: None,
             stopped: res.stopped,
-            reevaluate_after: cfg.utree.reevaluate_after,
-            child_q: cfg.utree.child_q,
+            reevaluate_after: cfg.utree.extensions.reevaluate_after,
+            child_q: cfg.utree.extensions.child_q,
             lockstep: 1,
         }
     }
@@ -576,8 +576,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                         let chosen = tuned.get(&kind).and_then(|t| t.get(&method));
                         cfg.threshold = thresholds.get(&method).copied().or(chosen.map(|c| c.threshold));
                         cfg.tau = taus.get(&method).copied().or(chosen.and_then(|c| c.tau));
-                        cfg.utree.reevaluate_after = args.reevaluate_after;
-                        cfg.utree.child_q = child_q.or(chosen.and_then(|c| c.child_q)).unwrap_or_default();
+                        cfg.utree.extensions.reevaluate_after = args.reevaluate_after;
+                        cfg.utree.extensions.child_q = child_q.or(chosen.and_then(|c| c.child_q)).unwrap_or_default();
                         cfgs.push(cfg);
                     }
                     let trained = if batch.len() == 1 {
@@ -761,8 +761,8 @@ fn tune(
             cfg.tau = tau;
             cfg.stop_above_size = (args.tune_stop_leaves > 0).then_some(args.tune_stop_leaves);
             cfg.stop_above_moves = (args.tune_stop_moves > 0.0).then_some(args.tune_stop_moves);
-            cfg.utree.reevaluate_after = args.reevaluate_after;
-            cfg.utree.child_q = child_q;
+            cfg.utree.extensions.reevaluate_after = args.reevaluate_after;
+            cfg.utree.extensions.child_q = child_q;
             let (res, _) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
             pb.inc(1);
             pb.set_message(format!("{method} {t} vs {kind}: {:.2}", res.moves_last));

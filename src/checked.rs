@@ -23,18 +23,3 @@ impl<P> Checked<P> {
         self.0
     }
 }
-
-/// Check `alpha` (learning rate) and `gamma` (discount) ranges.
-pub(crate) fn check_td(alpha: f64, gamma: f64) -> crate::Result<()> {
-    if !(alpha > 0.0 && alpha <= 1.0) {
-        return Err(crate::Error::param(
-            "alpha",
-            alpha,
-            "the learning rate must be in (0, 1]",
-        ));
-    }
-    if !(0.0..1.0).contains(&gamma) {
-        return Err(crate::Error::param("gamma", gamma, "the discount must be in [0, 1)"));
-    }
-    Ok(())
-}

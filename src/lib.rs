@@ -4,12 +4,23 @@
 //! split criteria of Asadpour, Nili Ahmadabadi and Siegwart (2006): SANDS
 //! and SMGR, the classic KS and IGR, and unbiased (per-action) sampling.
 //!
-//! The data flow, one module per step:
+//! The data flow, one folder per stage:
 //!
 //! ```text
-//! env (Env, EnvSpec) -> observation -> tree (lookup) -> leaf (Q-values, store)
-//!     -> sample (V(T), eq. 1) -> criterion (score) -> split (splitter) -> learner
+//! env/    Env, EnvSpec: reset / step -> observation, reward, Status
+//!   |
+//! tree/   observation -> leaf (lookup); a leaf holds Q-values and samples
+//!   |                    (SampleBlock, kept by a SampleStore)
+//! split/  a leaf's samples, valued V(T) (eq. 1) -> Criterion (SANDS, SMGR,
+//!   |      KS, IGR) scores candidates -> Splitter picks the best
+//! learn/  UTree: SARSA on the leaves (td), epsilon-greedy (explore), the
+//!   |      processing phase that splits; Sarsa: the flat table baseline
+//! train/  the loop: Agent, train, TrainLog; RunConfig -> RunResult
+//! exact/  optimal values and exact episode lengths of enumerable models
 //! ```
+//!
+//! Beside them: [`q`] (greedy action over a Q-row), [`rng`] (seeding),
+//! [`checked`] (validated parameters), [`error`].
 //!
 //! A minimal run:
 //!
@@ -47,25 +58,15 @@
 
 #![warn(missing_docs)]
 
-pub mod config;
-pub mod criterion;
+pub mod checked;
 pub mod env;
 pub mod error;
 pub mod exact;
-pub mod experiment;
-pub mod export;
-pub mod learner;
-pub mod pages;
-pub mod policy;
-pub mod prefetch;
+pub mod learn;
+mod mem;
+pub mod q;
 pub mod rng;
-pub mod sample;
-pub mod sarsa;
-pub mod segment;
-pub mod shaping;
 pub mod split;
-pub mod store;
-pub mod trace;
 pub mod train;
 pub mod tree;
 
@@ -74,15 +75,12 @@ pub use rng::Rng;
 
 /// The common imports.
 pub mod prelude {
-    pub use crate::config::Checked;
-    pub use crate::criterion::{AnyCriterion, Criterion, Igr, Ks, Method, Sands, Smgr};
+    pub use crate::checked::Checked;
     pub use crate::env::{Env, EnvSpec, Feature, FeatureKind, Status, Step, TimeLimit};
-    pub use crate::learner::{UTree, UTreeParams};
-    pub use crate::policy::EpsilonSchedule;
+    pub use crate::learn::{EpsilonSchedule, Extensions, Sarsa, SarsaParams, UTree, UTreeParams};
     pub use crate::rng::{rng_from_seed, Rng};
-    pub use crate::sarsa::{Sarsa, SarsaParams};
-    pub use crate::store::{BiasedStore, SampleStore, UnbiasedStore};
+    pub use crate::split::{AnyCriterion, Criterion, Igr, Ks, Method, Sands, Smgr};
     pub use crate::train::{train, Agent, TrainLog};
-    pub use crate::tree::{ChildQ, Tree, TreeStats};
+    pub use crate::tree::{BiasedStore, ChildQ, SampleStore, StoreKind, Tree, TreeStats, UnbiasedStore};
     pub use crate::{Error, Result};
 }

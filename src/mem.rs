@@ -1,10 +1,15 @@
-//! Memory pages. A table far larger than the caches (flat SARSA's Q-table on
-//! the midfielder grid: 3,001,250 cells x 6 actions x 8 bytes = 144 MB) is
-//! read at a random row on every step. With 4 KiB pages almost every such
-//! read also misses the TLB and waits for a page walk (measured here on a
-//! 144 MB table: 241 ns per dependent read, 173 ns with 2 MiB pages).
+//! Memory hints (crate-private).
+//!
+//! Pages: a table far larger than the caches (flat SARSA's Q-table on a
+//! large grid) is read at a random row on every step; with 4 KiB pages
+//! almost every such read also misses the TLB and waits for a page walk.
 //! [`filled_vec`] asks the kernel to back a large vector with transparent
 //! huge pages.
+//!
+//! Cache hints: a U-Tree step stores its sample in a leaf that was chosen
+//! one step earlier; hinting that leaf's bookkeeping into the cache when the
+//! action is chosen lets the misses overlap the environment step and the
+//! next lookup instead of stalling the store ([`prefetch`]).
 
 /// Smallest vector (bytes) worth huge pages: one 2 MiB page.
 const HUGE_PAGE: usize = 2 << 20;
@@ -14,7 +19,7 @@ const HUGE_PAGE: usize = 2 << 20;
 /// mode) and the vector spans at least one 2 MiB page. Elsewhere, or when
 /// the kernel declines, an ordinary vector: the advice changes how memory
 /// is mapped, never its contents.
-pub fn filled_vec<T: Clone>(n: usize, value: T) -> Vec<T> {
+pub(crate) fn filled_vec<T: Clone>(n: usize, value: T) -> Vec<T> {
     let mut v = Vec::with_capacity(n);
     advise_huge_pages(v.as_mut_ptr() as usize, n.saturating_mul(std::mem::size_of::<T>()));
     v.resize(n, value);
@@ -37,6 +42,20 @@ fn advise_huge_pages(addr: usize, len: usize) {
     unsafe {
         libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
     }
+}
+
+/// Hint the cache line holding `*p` into all cache levels. A no-op on
+/// targets without a prefetch instruction; never faults.
+#[inline(always)]
+pub(crate) fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `prefetch` is a hint: it reads nothing the program sees and
+    // cannot fault, whatever the address; SSE is part of the x86_64 baseline.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 #[cfg(test)]

@@ -1,11 +1,11 @@
 //! Criterion values computed by hand or from a reference implementation
 //! (SciPy 1.x, `scipy.stats.kstwobign.sf`), and the eq. 19 identity.
 
-use utree::criterion::ks::{kolmogorov_sf, ks_pvalue, ks_statistic};
-use utree::criterion::{CandidateStats, Criterion, Igr, Ks, Sands, Smgr};
 use utree::env::{EnvSpec, Feature};
-use utree::sample::{Coder, SampleBlock};
+use utree::split::ks::{kolmogorov_sf, ks_pvalue, ks_statistic};
+use utree::split::{CandidateStats, Criterion, Igr, Ks, Sands, Smgr};
 use utree::split::{SplitParams, Splitter};
+use utree::tree::sample::{Coder, SampleBlock};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + b.abs())

@@ -5,7 +5,7 @@
 
 use proptest::prelude::*;
 use utree::env::{EnvSpec, Feature, ObsCheck};
-use utree::sarsa::Discretizer;
+use utree::learn::Discretizer;
 
 /// A value that is often valid, often just outside, sometimes not an
 /// integer or not finite.

@@ -1,8 +1,8 @@
 //! End-to-end learning behaviour: determinism, save/load, checks on what an
 //! environment returns, parameter validation, and the examples' quick modes.
 
-use utree::experiment::{run, RunConfig};
 use utree::prelude::*;
+use utree::train::experiment::{run, RunConfig};
 use utree::train::run_greedy_episode;
 use utree_envs::grid::{GridFootball, Opponents};
 
@@ -523,7 +523,6 @@ fn sarsa_lambda_carries_a_goal_back_to_the_start_in_one_episode() {
             start: 0.0,
             decay: 1.0,
             min: 0.0,
-            persistence: None,
         };
         let p = SarsaParams::new()
             .gamma(0.99)
@@ -583,7 +582,6 @@ fn multi_step_samples_hold_k_step_returns() {
                 start: 0.0,
                 decay: 1.0,
                 min: 0.0,
-                persistence: None,
             })
             .check()
             .unwrap();
@@ -631,35 +629,6 @@ fn multi_step_samples_hold_k_step_returns() {
         assert_eq!(got, want, "truncated: {truncated}");
     }
     assert!(UTreeParams::new().sample_steps(0).check().is_err());
-}
-
-/// `q_init` (not in the paper) sets the Q-values of the first leaf and of
-/// every table cell before its first update; children copy their parent.
-#[test]
-fn q_init_sets_the_starting_q_values() {
-    let env = GridFootball::with_opponents(Opponents::Static);
-    let p = UTreeParams::new().q_init(-0.2).check().unwrap();
-    let t = UTree::<_, UnbiasedStore>::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap();
-    assert_eq!(t.tree().q(0), &[-0.2; 6]);
-    let mut sp = SarsaParams::new();
-    sp.q_init = -0.2;
-    let s = Sarsa::new(env.spec(), sp.check().unwrap()).unwrap();
-    assert_eq!(
-        s.q_values(&[1.0, 1.0, 2.0, 2.0, 0.0, 3.0, 2.0, 3.0, 4.0]),
-        vec![-0.2; 6]
-    );
-    let mut sparse = SarsaParams::new();
-    sparse.q_init = -0.2;
-    sparse.dense_limit = 0;
-    let s = Sarsa::new(env.spec(), sparse.check().unwrap()).unwrap();
-    assert_eq!(
-        s.q_values(&[1.0, 1.0, 2.0, 2.0, 0.0, 3.0, 2.0, 3.0, 4.0]),
-        vec![-0.2; 6]
-    );
-    assert!(UTreeParams::new().q_init(f64::NAN).check().is_err());
-    let mut bad = SarsaParams::new();
-    bad.q_init = f64::INFINITY;
-    assert!(bad.check().is_err());
 }
 
 /// One continuous feature `x` in `[0, 1]` and two actions.
@@ -728,55 +697,6 @@ fn sample_mean_children_start_at_their_sides_sample_means() {
     assert!("mean".parse::<ChildQ>().unwrap() == ChildQ::SampleMean);
     let e = "average".parse::<ChildQ>().unwrap_err().to_string();
     assert!(e.contains("`copy`"), "{e}");
-}
-
-/// The permutation gate (`null_permutations`, not in the paper): when the
-/// values do not depend on the feature, nearly every best candidate beats
-/// the threshold, and the gate rejects nearly all of them (a test at the 5%
-/// level with 19 shuffles); when the best action flips at x = 0.5, every
-/// leaf still splits.
-#[test]
-fn the_permutation_gate_rejects_splits_of_noise_and_keeps_real_ones() {
-    let spec = line_spec();
-    let noise =
-        |trial: u64, i: usize| (utree::rng::splitmix64(trial * 1000 + i as u64) >> 11) as f64 / (1u64 << 53) as f64;
-    // Splits made over 20 leaves, each of 50 samples (x, action, reward).
-    let splits = |k: u32, reward: &dyn Fn(u64, usize, f64, usize) -> f64| {
-        let (mut made, mut rejected) = (0, 0);
-        for trial in 0..20 {
-            let p = UTreeParams::new()
-                .threshold(-1.0)
-                .capacity(60)
-                .min_leaf_samples(40)
-                .null_permutations(k)
-                .check()
-                .unwrap();
-            let mut agent: UTree<Sands, UnbiasedStore> = UTree::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();
-            let mut rng = rng_from_seed(trial);
-            for i in 0..50 {
-                let (x, a) = ((i as f64 + 0.5) / 50.0, i % 2);
-                agent.begin_episode(&[x], &mut rng);
-                agent.observe(&[x], a, Step::terminated(reward(trial, i, x, a)), &[x], &mut rng);
-            }
-            made += agent.process().unwrap();
-            let st = agent.process_stats();
-            rejected += st.null_rejections;
-            assert!(st.null_searches >= st.null_rejections && st.null_searches <= u64::from(k));
-        }
-        assert_eq!(
-            made as u64 + rejected,
-            20,
-            "every leaf's best candidate beats threshold -1"
-        );
-        made
-    };
-    let pure_noise = |t: u64, i: usize, _x: f64, _a: usize| noise(t, i);
-    assert_eq!(splits(0, &pure_noise), 20, "without the gate every leaf splits");
-    let made = splits(19, &pure_noise);
-    assert!(made <= 3, "{made} of 20 noise leaves passed a 5% test");
-    // Action 0 pays below 0.5, action 1 above: the split changes the policy.
-    let flip = |t: u64, i: usize, x: f64, a: usize| f64::from(u8::from((x < 0.5) == (a == 0))) + 0.3 * noise(t, i);
-    assert_eq!(splits(19, &flip), 20, "every real split passes");
 }
 
 #[test]
@@ -854,7 +774,7 @@ fn lockstep_runs_are_bit_identical_to_runs_one_at_a_time() {
     for (m, cfgs) in cases {
         for kind in kinds {
             let mut envs: Vec<GridFootball> = cfgs.iter().map(|_| GridFootball::with_opponents(kind)).collect();
-            let together = utree::experiment::run_lockstep(&mut envs, &cfgs).unwrap();
+            let together = utree::train::experiment::run_lockstep(&mut envs, &cfgs).unwrap();
             assert_eq!(together.len(), cfgs.len());
             if m == Method::Ks {
                 assert!(
@@ -865,7 +785,7 @@ fn lockstep_runs_are_bit_identical_to_runs_one_at_a_time() {
             for (cfg, (res, trained)) in cfgs.iter().zip(&together) {
                 let mut env = GridFootball::with_opponents(kind);
                 let (alone, alone_trained) = run(&mut env, cfg, |_, _| {}).unwrap();
-                let strip = |r: &utree::experiment::RunResult| {
+                let strip = |r: &utree::train::experiment::RunResult| {
                     let mut r = r.clone();
                     r.wall_s = 0.0;
                     r
@@ -893,7 +813,7 @@ fn lockstep_runs_are_bit_identical_to_runs_one_at_a_time() {
         RunConfig::new(Method::Sarsa, 10, 1),
         RunConfig::new(Method::Sands, 10, 2),
     ];
-    let e = utree::experiment::run_lockstep(&mut envs, &mixed)
+    let e = utree::train::experiment::run_lockstep(&mut envs, &mixed)
         .unwrap_err()
         .to_string();
     assert!(e.contains("share the method"), "{e}");

@@ -4,7 +4,7 @@
 use proptest::prelude::*;
 use utree::env::{EnvSpec, Feature};
 use utree::rng::rng_from_seed;
-use utree::store::{BiasedStore, SampleStore, UnbiasedStore};
+use utree::tree::store::{BiasedStore, SampleStore, UnbiasedStore};
 use utree::tree::{ChildQ, Node, Tree};
 
 fn spec() -> EnvSpec {
@@ -210,9 +210,9 @@ proptest! {
         bins in 1usize..6,
         obs in prop::collection::vec((0i64..10, -1.5f64..1.5, 0i64..2), 2..60),
     ) {
-        use utree::criterion::Sands;
-        use utree::learner::{UTree, UTreeParams};
-        use utree::sarsa::Discretizer;
+        use utree::split::Sands;
+        use utree::learn::{UTree, UTreeParams};
+        use utree::learn::Discretizer;
         let spec = spec();
         let p = UTreeParams::new().initial_bins(bins).check().unwrap();
         let t = UTree::<_, UnbiasedStore>::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();
@@ -233,8 +233,8 @@ proptest! {
 
 #[test]
 fn a_grid_start_too_large_for_the_tree_is_an_error() {
-    use utree::criterion::Sands;
-    use utree::learner::{UTree, UTreeParams};
+    use utree::learn::{UTree, UTreeParams};
+    use utree::split::Sands;
     let spec = EnvSpec {
         name: "wide".into(),
         features: (0..8).map(|i| Feature::continuous(format!("x{i}"), 0.0, 1.0)).collect(),

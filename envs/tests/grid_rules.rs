@@ -391,7 +391,7 @@ fn same_seed_same_trajectory() {
 
 #[test]
 fn exact_optimum_static_and_offender() {
-    use utree::exact::{Mdp, Policy};
+    use utree::exact::{Mdp, Rule};
     use utree_envs::grid::GridModel;
     // Reference figures of the spec (the midfielder is checked by the `exact` example).
     for (kind, states, greedy, soft) in [
@@ -401,11 +401,11 @@ fn exact_optimum_static_and_offender() {
         let mdp = Mdp::build(&GridModel::new(GridConfig::new(kind)).unwrap()).unwrap();
         assert_eq!(mdp.n_states(), states);
         let (q, _) = mdp.solve(0.95, 0.0, 1e-12, 10_000);
-        let g = mdp.expected_moves(&Policy::Deterministic(mdp.greedy(&q, 1e-9)), 1000);
+        let g = mdp.expected_moves(&Rule::Deterministic(mdp.greedy(&q, 1e-9)), 1000);
         assert!((g.moves - greedy).abs() < 5e-5, "{kind}: greedy {}", g.moves);
         let (qe, _) = mdp.solve(0.95, 0.0774, 1e-12, 10_000);
         let e = mdp.expected_moves(
-            &Policy::EpsilonGreedy {
+            &Rule::EpsilonGreedy {
                 greedy: mdp.greedy(&qe, 1e-9),
                 epsilon: 0.0774,
             },
@@ -413,7 +413,7 @@ fn exact_optimum_static_and_offender() {
         );
         assert!((e.moves - soft).abs() < 5e-5, "{kind}: eps-soft {}", e.moves);
         // A policy that never scores is evaluated over the capped horizon.
-        let stay = mdp.expected_moves(&Policy::Deterministic(vec![5; mdp.n_states()]), 1000);
+        let stay = mdp.expected_moves(&Rule::Deterministic(vec![5; mdp.n_states()]), 1000);
         assert!((stay.moves - 1000.0).abs() < 1e-9, "{}", stay.moves);
         assert!(stay.never_ends > 0.999, "{stay:?}");
     }
@@ -449,7 +449,7 @@ fn brute_force_moves(model: &utree_envs::grid::GridModel, act: &dyn Fn(&GridStat
 #[test]
 fn exact_policy_evaluation_matches_brute_force_on_looping_and_slow_policies() {
     use rand::RngExt;
-    use utree::exact::{Mdp, Model, Policy};
+    use utree::exact::{Mdp, Model, Rule};
     use utree_envs::grid::GridModel;
     let all = [0.0, 0.05, 0.3, 1.0];
     for (kind, cap, shares) in [
@@ -478,7 +478,7 @@ fn exact_policy_evaluation_matches_brute_force_on_looping_and_slow_policies() {
                     }
                 })
                 .collect();
-            let exact = mdp.expected_moves(&Policy::Deterministic(pol.clone()), cap);
+            let exact = mdp.expected_moves(&Rule::Deterministic(pol.clone()), cap);
             let act = |s: &GridState| pol[index[&model.code(s)]] as usize;
             let brute = brute_force_moves(&model, &act, cap);
             assert!(

@@ -1,18 +1,15 @@
-//! The flat baseline: tabular SARSA over a discretised observation, with the
-//! paper's decaying epsilon-greedy schedule.
-//!
-//! Discrete features index the table by value; continuous features are cut
-//! into `bins` uniform bins over their declared bounds (values outside are
-//! clamped to the end bins). The table is dense when it has at most
-//! `dense_limit` cells and a hash map over visited cells otherwise.
+//! The flat baseline: tabular SARSA over a discretised observation
+//! ([`Discretizer`]), with the paper's decaying epsilon-greedy schedule.
+//! The table is dense when it has at most `dense_limit` cells and a hash
+//! map over visited cells otherwise.
 
-use crate::config::{check_td, Checked};
-use crate::env::{EnvSpec, FeatureKind, Status, Step};
+use super::discretize::Discretizer;
+use super::explore::{epsilon_greedy, EpsilonSchedule};
+use super::td::{check_lambda, check_td, sarsa_update, QValues, TdParams, Traces};
+use crate::checked::Checked;
+use crate::env::{EnvSpec, Status, Step};
 use crate::error::{Error, Result};
-use crate::policy::{EpsilonSchedule, Explorer};
 use crate::rng::Rng;
-use crate::segment::{td_target, Segment};
-use crate::trace::{check_lambda, Traces};
 use crate::train::Agent;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -35,18 +32,9 @@ pub struct SarsaParams {
     /// Largest table, in cells, that is stored densely.
     pub dense_limit: u64,
     /// Trace decay of SARSA(lambda), in `[0, 1]`; 0 (the default) is the
-    /// paper's one-step SARSA. **Not in the paper**: see [`crate::trace`].
+    /// paper's one-step SARSA. **Not in the paper**: see [`super::td`].
     #[serde(default)]
     pub lambda: f64,
-    /// Q-value of every cell before its first update (**default** 0, the
-    /// paper's; see [`crate::learner::UTreeParams::q_init`]). **Not in the
-    /// paper.**
-    #[serde(default)]
-    pub q_init: f64,
-    /// SMDP updates on the cells (**default** off, the paper's one-step
-    /// updates; see [`crate::segment`]). **Not in the paper.**
-    #[serde(default)]
-    pub smdp: bool,
 }
 
 impl Default for SarsaParams {
@@ -58,8 +46,6 @@ impl Default for SarsaParams {
             bins: 10,
             dense_limit: 4_000_000,
             lambda: 0.0,
-            q_init: 0.0,
-            smdp: false,
         }
     }
 }
@@ -94,11 +80,6 @@ impl SarsaParams {
         self.lambda = lambda;
         self
     }
-    /// Turn SMDP updates on the cells on or off (off = the paper's).
-    pub fn smdp(mut self, on: bool) -> Self {
-        self.smdp = on;
-        self
-    }
     /// Validate.
     pub fn check(self) -> Result<Checked<Self>> {
         check_td(self.alpha, self.gamma)?;
@@ -111,116 +92,7 @@ impl SarsaParams {
                 "use at least one bin per continuous feature",
             ));
         }
-        if !self.q_init.is_finite() {
-            return Err(Error::param(
-                "q_init",
-                self.q_init,
-                "the initial Q-value must be a finite number",
-            ));
-        }
         Ok(Checked(self))
-    }
-}
-
-/// Maps an observation to a table cell (mixed-radix index).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Discretizer {
-    axes: Vec<Axis>,
-    /// Place value of each axis in the mixed-radix index (the product of the
-    /// later axes' sizes): the index is a sum of independent products
-    /// rather than a chain of multiply-adds.
-    strides: Vec<u64>,
-    cells: u64,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-enum Axis {
-    Discrete { min: i64, n: u64 },
-    Continuous { low: f64, width: f64, n: u64 },
-}
-
-impl Discretizer {
-    /// Build from a spec with `bins` bins per continuous feature.
-    pub fn new(spec: &EnvSpec, bins: usize) -> Result<Self> {
-        spec.validate()?;
-        let mut cells: u64 = 1;
-        let mut axes = Vec::with_capacity(spec.n_features());
-        for f in &spec.features {
-            let axis = match f.kind {
-                FeatureKind::Discrete { min, max } => Axis::Discrete {
-                    min,
-                    n: (max - min + 1) as u64,
-                },
-                FeatureKind::Continuous { low, high } => Axis::Continuous {
-                    low,
-                    width: (high - low) / bins as f64,
-                    n: bins as u64,
-                },
-            };
-            let n = match axis {
-                Axis::Discrete { n, .. } | Axis::Continuous { n, .. } => n,
-            };
-            cells = cells.checked_mul(n).ok_or_else(|| {
-                Error::InvalidSpec("the flat table would have more than 2^64 cells; use fewer bins or features".into())
-            })?;
-            axes.push(axis);
-        }
-        let mut strides = vec![1u64; axes.len()];
-        for i in (0..axes.len().saturating_sub(1)).rev() {
-            let n = match axes[i + 1] {
-                Axis::Discrete { n, .. } | Axis::Continuous { n, .. } => n,
-            };
-            strides[i] = strides[i + 1] * n;
-        }
-        Ok(Discretizer { axes, strides, cells })
-    }
-
-    /// Number of cells (the flat table's state count).
-    pub fn cells(&self) -> u64 {
-        self.cells
-    }
-
-    /// Cells along each feature (index = feature): `bins` for a continuous
-    /// feature, one per value for a discrete one.
-    pub fn shape(&self) -> impl Iterator<Item = u64> + '_ {
-        self.axes.iter().map(|a| match *a {
-            Axis::Discrete { n, .. } | Axis::Continuous { n, .. } => n,
-        })
-    }
-
-    /// The thresholds between the cells along feature `f`, in increasing
-    /// order (`shape` minus one of them): `low + i * width` inside a
-    /// continuous feature's bounds, `v + 0.5` between a discrete feature's
-    /// values. Splitting at each (`x <= t` to the left) gives this table's
-    /// cells, but for values exactly on a threshold, which [`Self::index`]
-    /// puts in the upper cell.
-    pub fn cuts(&self, f: usize) -> Vec<f64> {
-        match self.axes[f] {
-            Axis::Discrete { min, n } => (1..n).map(|i| (min + i as i64) as f64 - 0.5).collect(),
-            Axis::Continuous { low, width, n } => (1..n).map(|i| low + i as f64 * width).collect(),
-        }
-    }
-
-    /// Cell index of `obs`.
-    #[inline]
-    pub fn index(&self, obs: &[f64]) -> u64 {
-        let mut idx = 0u64;
-        for ((axis, &stride), &v) in self.axes.iter().zip(&self.strides).zip(obs) {
-            let i = match *axis {
-                Axis::Discrete { min, n } => ((v as i64) - min).clamp(0, n as i64 - 1) as u64,
-                Axis::Continuous { low, width, n } => {
-                    // Truncation is the floor for x > 0 (and `floor` is a libm call).
-                    let x = (v - low) / width;
-                    if x > 0.0 {
-                        (x as u64).min(n - 1)
-                    } else {
-                        0
-                    }
-                }
-            };
-            idx += i * stride;
-        }
-        idx
     }
 }
 
@@ -249,11 +121,6 @@ pub struct Sarsa {
     row: usize,
     #[serde(skip)]
     traces: Traces,
-    #[serde(skip)]
-    explorer: Explorer,
-    /// The current run of steps in one cell with one action (`smdp`).
-    #[serde(skip)]
-    segment: Segment,
 }
 
 impl Sarsa {
@@ -263,7 +130,7 @@ impl Sarsa {
         let n_actions = spec.n_actions();
         let table = if disc.cells() <= params.dense_limit {
             Table::Dense {
-                q: crate::pages::filled_vec(disc.cells() as usize * n_actions, params.q_init),
+                q: crate::mem::filled_vec(disc.cells() as usize * n_actions, 0.0),
                 visited: vec![0; (disc.cells() as usize).div_ceil(64)],
                 n_visited: 0,
             }
@@ -281,8 +148,6 @@ impl Sarsa {
             table,
             row: 0,
             traces: Traces::default(),
-            explorer: Explorer::default(),
-            segment: Segment::default(),
         })
     }
 
@@ -312,7 +177,7 @@ impl Sarsa {
             Table::Dense { q, .. } => q[cell as usize * a..(cell as usize + 1) * a].to_vec(),
             Table::Sparse { rows, q } => match rows.get(&cell) {
                 Some(&r) => q[r as usize * a..(r as usize + 1) * a].to_vec(),
-                None => vec![self.params.q_init; a],
+                None => vec![0.0; a],
             },
         }
     }
@@ -335,16 +200,11 @@ impl Sarsa {
                 let next = rows.len() as u32;
                 let r = *rows.entry(cell).or_insert(next);
                 if r == next {
-                    q.extend(std::iter::repeat_n(self.params.q_init, self.n_actions));
+                    q.extend(std::iter::repeat_n(0.0, self.n_actions));
                 }
                 r as usize
             }
         }
-    }
-
-    #[inline]
-    fn q_mut(&mut self, row: usize, action: usize) -> &mut f64 {
-        &mut self.table.q_mut()[row * self.n_actions + action]
     }
 }
 
@@ -367,14 +227,29 @@ impl Table {
     }
 }
 
+/// The table's Q-values as the TD update sees them.
+struct Rows<'a> {
+    q: &'a mut [f64],
+    n_actions: usize,
+}
+
+impl QValues for Rows<'_> {
+    #[inline]
+    fn q(&self, row: u32, action: usize) -> f64 {
+        self.q[row as usize * self.n_actions + action]
+    }
+    #[inline]
+    fn set_q(&mut self, row: u32, action: usize, value: f64) {
+        self.q[row as usize * self.n_actions + action] = value;
+    }
+}
+
 impl Agent for Sarsa {
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
         self.traces.clear();
-        self.segment = Segment::default();
         self.row = self.row_of(obs);
-        self.explorer.reset();
         let q = self.table.row(self.row, self.n_actions);
-        self.explorer.act(q, self.eps, &self.params.epsilon, rng)
+        epsilon_greedy(q, self.eps, rng)
     }
 
     fn observe(&mut self, _obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
@@ -384,26 +259,27 @@ impl Agent for Sarsa {
         } else {
             let nr = self.row_of(next_obs);
             let q = self.table.row(nr, self.n_actions);
-            let na = self.explorer.act(q, self.eps, &self.params.epsilon, rng);
+            let na = epsilon_greedy(q, self.eps, rng);
             (q[na], nr, na)
         };
-        let goes_on = step.status == Status::Running && next_row == self.row && next_action == action;
-        let segment = self.params.smdp.then_some(&mut self.segment);
-        let Some((target, discount)) = td_target(segment, step.reward, self.params.gamma, next_q, goes_on) else {
-            return next_action;
+        let td = TdParams {
+            alpha: self.params.alpha,
+            gamma: self.params.gamma,
+            lambda: self.params.lambda,
         };
-        let alpha = self.params.alpha;
-        if self.params.lambda > 0.0 {
-            let delta = target - *self.q_mut(self.row, action);
-            self.traces.visit(self.row as u32, action);
-            let decay = discount * self.params.lambda;
-            let (q, a) = (self.table.q_mut(), self.n_actions);
-            self.traces
-                .apply(alpha * delta, decay, |r, b, d| q[r as usize * a + b] += d);
-        } else {
-            let q = self.q_mut(self.row, action);
-            *q += alpha * (target - *q);
-        }
+        let mut rows = Rows {
+            q: self.table.q_mut(),
+            n_actions: self.n_actions,
+        };
+        sarsa_update(
+            &mut rows,
+            &mut self.traces,
+            td,
+            self.row as u32,
+            action,
+            step.reward,
+            next_q,
+        );
         self.row = next_row;
         next_action
     }
@@ -415,7 +291,7 @@ impl Agent for Sarsa {
 
     fn greedy_action(&self, obs: &[f64]) -> usize {
         let q = self.q_values(obs);
-        crate::policy::argmax(&q)
+        crate::q::argmax(&q)
     }
 
     fn size(&self) -> usize {
@@ -434,11 +310,11 @@ impl Agent for Sarsa {
         let a = self.n_actions;
         if let Table::Dense { q, visited, .. } = &self.table {
             if let Some(row) = q.get(cell * a..(cell + 1) * a) {
-                crate::prefetch::prefetch(row.as_ptr());
-                crate::prefetch::prefetch(row.as_ptr().wrapping_add(a - 1));
+                crate::mem::prefetch(row.as_ptr());
+                crate::mem::prefetch(row.as_ptr().wrapping_add(a - 1));
             }
             if let Some(w) = visited.get(cell / 64) {
-                crate::prefetch::prefetch(w);
+                crate::mem::prefetch(w);
             }
         }
     }

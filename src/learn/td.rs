@@ -1,5 +1,7 @@
-//! Eligibility traces for SARSA(lambda): an extension beyond the paper
-//! (which uses one-step SARSA, `lambda = 0`, the default everywhere).
+//! The SARSA update both learners (the tree's leaves and the flat table's
+//! cells) make on every step: [`sarsa_update`], one-step as in the paper, or
+//! SARSA(lambda) with eligibility [`Traces`] (an extension beyond the paper,
+//! `lambda = 0` by default everywhere).
 //!
 //! With sparse rewards a one-step backup moves a goal's value back by one
 //! state per visit; a trace spreads every TD error over the recently
@@ -9,6 +11,70 @@
 //! so a step costs `O(log(CUTOFF) / log(gamma * lambda))` updates.
 
 use serde::{Deserialize, Serialize};
+
+/// The Q-values a TD update reads and writes, indexed by state (a leaf id
+/// of a tree or a row of a table) and action.
+pub(crate) trait QValues {
+    /// `Q(state, action)`.
+    fn q(&self, state: u32, action: usize) -> f64;
+    /// Set `Q(state, action)`.
+    fn set_q(&mut self, state: u32, action: usize, value: f64);
+}
+
+/// The step sizes of a SARSA update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct TdParams {
+    /// Learning rate.
+    pub alpha: f64,
+    /// Discount.
+    pub gamma: f64,
+    /// Trace decay (0: one-step SARSA).
+    pub lambda: f64,
+}
+
+/// One SARSA step from `(state, action)` with `reward` and the next pair's
+/// value `next_q` (0 after a terminal step): the TD error
+/// `delta = reward + gamma * next_q - Q(state, action)` moves
+/// `Q(state, action)` by `alpha * delta` (one-step SARSA, `lambda = 0`), or
+/// every traced pair by `alpha * delta` times its weight, the weights then
+/// decaying by `gamma * lambda` (SARSA(lambda), replacing traces).
+#[inline]
+pub(crate) fn sarsa_update<Q: QValues>(
+    q: &mut Q,
+    traces: &mut Traces,
+    td: TdParams,
+    state: u32,
+    action: usize,
+    reward: f64,
+    next_q: f64,
+) {
+    let target = reward + td.gamma * next_q;
+    let old = q.q(state, action);
+    if td.lambda > 0.0 {
+        traces.visit(state, action);
+        traces.apply(td.alpha * (target - old), td.gamma * td.lambda, |s, a, d| {
+            let v = q.q(s, a);
+            q.set_q(s, a, v + d);
+        });
+    } else {
+        q.set_q(state, action, old + td.alpha * (target - old));
+    }
+}
+
+/// Check `alpha` (learning rate) and `gamma` (discount) ranges.
+pub(crate) fn check_td(alpha: f64, gamma: f64) -> crate::Result<()> {
+    if !(alpha > 0.0 && alpha <= 1.0) {
+        return Err(crate::Error::param(
+            "alpha",
+            alpha,
+            "the learning rate must be in (0, 1]",
+        ));
+    }
+    if !(0.0..1.0).contains(&gamma) {
+        return Err(crate::Error::param("gamma", gamma, "the discount must be in [0, 1)"));
+    }
+    Ok(())
+}
 
 /// The traced `(state, action, weight)` triples of one episode. A state is
 /// a leaf id of a tree or a row of a table.

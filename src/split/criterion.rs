@@ -2,7 +2,7 @@
 //! into `S1 = {s_f <= t}` and `S2 = S \ S1`. Higher is better; a leaf splits
 //! when its best candidate's score exceeds the threshold.
 //!
-//! As in scikit-learn's tree module, the [`Splitter`](crate::split::Splitter)
+//! As in scikit-learn's tree module, the [`Splitter`](super::Splitter)
 //! walks features and thresholds and keeps the per-action running counts and
 //! value sums of the left side ([`CandidateStats`]); a criterion that needs
 //! more (KS ranks, IGR value bins) keeps its own running state through
@@ -12,26 +12,18 @@
 //!
 //! | criterion | module | paper |
 //! |---|---|---|
-//! | SANDS | [`sands`] | eq. 16 |
-//! | SMGR | [`smgr`] | eq. 18 (identity eq. 19) |
-//! | KS / UKS | [`ks`] | section 3.2 |
-//! | IGR / UIGR | [`igr`] | eqs. 3-5 |
+//! | SANDS | [`sands`](super::sands) | eq. 16 |
+//! | SMGR | [`smgr`](super::smgr) | eq. 18 (identity eq. 19) |
+//! | KS / UKS | [`ks`](super::ks) | section 3.2 |
+//! | IGR / UIGR | [`igr`](super::igr) | eqs. 3-5 |
 
-pub mod igr;
-pub mod ks;
-pub mod sands;
-pub mod smgr;
-
-pub use igr::Igr;
-pub use ks::Ks;
-pub use sands::Sands;
-pub use smgr::Smgr;
-
+use super::{Igr, Ks, Sands, Smgr};
+use crate::tree::StoreKind;
 use serde::{Deserialize, Serialize};
 
 /// Running statistics of one candidate split, maintained by the splitter.
 ///
-/// Notation of the criteria spec: `m^a` samples of action `a` in `S`,
+/// Notation of docs/rules/utree.md: `m^a` samples of action `a` in `S`,
 /// `m_1^a` of them on the left; `Qhat(S_i, a)` is the mean of `V(T)` over
 /// the samples of action `a` in `S_i`.
 #[derive(Debug, Clone, Copy)]
@@ -106,6 +98,11 @@ pub struct Score {
 pub trait Criterion: Send {
     /// Short name for reports.
     fn name(&self) -> &'static str;
+    /// The split threshold used when the parameters give none
+    /// ([`UTreeParams::threshold`](crate::learn::UTreeParams::threshold) is
+    /// `None`), for a tree on a `store` of this kind: the values tuned on the
+    /// grid football (docs/rules/utree.md).
+    fn default_threshold(&self, store: StoreKind) -> f64;
     /// Whether the criterion needs [`Criterion::update`] per sample. When
     /// false (SANDS, SMGR: [`CandidateStats`] is all they read), discrete
     /// features are swept per value from a histogram, without sorting.
@@ -205,15 +202,26 @@ impl Method {
         matches!(self, Method::Uks | Method::Uigr | Method::Smgr | Method::Sands)
     }
 
-    /// Default split threshold, tuned on the grid football (see README).
+    /// The store of a tree method ([`StoreKind::Unbiased`] for SARSA too,
+    /// which has none).
+    pub fn store(self) -> StoreKind {
+        if self.unbiased() {
+            StoreKind::Unbiased
+        } else {
+            StoreKind::Biased
+        }
+    }
+
+    /// Default split threshold: the criterion's
+    /// ([`Criterion::default_threshold`]) on the method's store; NaN for
+    /// SARSA.
     pub fn default_threshold(self) -> f64 {
         match self {
             Method::Sarsa => f64::NAN,
-            Method::Ks | Method::Uks => 0.85,
-            Method::Igr => 0.1,
-            Method::Uigr => 0.08,
-            Method::Smgr => 0.2,
-            Method::Sands => 0.01,
+            Method::Ks | Method::Uks => Ks::DEFAULT_THRESHOLD,
+            Method::Igr | Method::Uigr => Igr::default_threshold_for(self.store()),
+            Method::Smgr => Smgr::DEFAULT_THRESHOLD,
+            Method::Sands => Sands::DEFAULT_THRESHOLD,
         }
     }
 
@@ -270,6 +278,9 @@ macro_rules! dispatch {
 impl Criterion for AnyCriterion {
     fn name(&self) -> &'static str {
         dispatch!(self, c => c.name())
+    }
+    fn default_threshold(&self, store: StoreKind) -> f64 {
+        dispatch!(self, c => c.default_threshold(store))
     }
     fn needs_updates(&self) -> bool {
         dispatch!(self, c => c.needs_updates())

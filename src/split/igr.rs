@@ -59,7 +59,21 @@ impl Igr {
     }
 }
 
+impl Igr {
+    /// Default split threshold on a store of kind `store` (tuned on the grid
+    /// football): 0.1 for IGR (biased store), 0.08 for UIGR (unbiased).
+    pub fn default_threshold_for(store: crate::tree::StoreKind) -> f64 {
+        match store {
+            crate::tree::StoreKind::Biased => 0.1,
+            crate::tree::StoreKind::Unbiased => 0.08,
+        }
+    }
+}
+
 impl Criterion for Igr {
+    fn default_threshold(&self, store: crate::tree::StoreKind) -> f64 {
+        Self::default_threshold_for(store)
+    }
     fn name(&self) -> &'static str {
         "igr"
     }

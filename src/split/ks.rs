@@ -97,7 +97,16 @@ impl Ks {
     }
 }
 
+impl Ks {
+    /// Default split threshold, a confidence `1 - p` (tuned on the grid
+    /// football, for KS and UKS alike).
+    pub const DEFAULT_THRESHOLD: f64 = 0.85;
+}
+
 impl Criterion for Ks {
+    fn default_threshold(&self, _store: crate::tree::StoreKind) -> f64 {
+        Self::DEFAULT_THRESHOLD
+    }
     fn name(&self) -> &'static str {
         "ks"
     }

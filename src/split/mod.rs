@@ -4,13 +4,35 @@
 //!
 //! Candidates are the midpoints between consecutive distinct values of the
 //! feature among the leaf's samples; for a discrete feature the threshold is
-//! `v + 0.5` with `v` the lower value (criteria spec, "Candidate splits").
+//! `v + 0.5` with `v` the lower value (docs/rules/utree.md).
 //! Samples are ordered once per feature: a counting sort for discrete
 //! features, a sort for continuous ones; the sweep is then `O(m)`.
 
-use crate::criterion::{CandidateStats, Criterion, Score};
+//!
+//! | file | what |
+//! |---|---|
+//! | this module | [`Splitter`], [`SplitParams`], [`Candidate`] |
+//! | [`criterion`] | [`Criterion`], [`CandidateStats`], [`Score`], [`Method`], [`AnyCriterion`] |
+//! | [`sands`] | SANDS (eq. 16) |
+//! | [`smgr`] | SMGR (eq. 18) |
+//! | [`ks`] | KS (section 3.2) |
+//! | [`igr`] | IGR (eqs. 3-5) |
+
+pub mod criterion;
+pub mod igr;
+pub mod ks;
+pub mod sands;
+pub mod smgr;
+
+pub(crate) use criterion::softmax_supported;
+pub use criterion::{AnyCriterion, CandidateStats, Criterion, Method, Score};
+pub use igr::Igr;
+pub use ks::Ks;
+pub use sands::Sands;
+pub use smgr::Smgr;
+
 use crate::env::EnvSpec;
-use crate::sample::{Coder, SampleBlock};
+use crate::tree::{Coder, SampleBlock};
 use serde::{Deserialize, Serialize};
 
 /// Splitter settings.

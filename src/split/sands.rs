@@ -163,7 +163,15 @@ impl Sands {
     }
 }
 
+impl Sands {
+    /// Default split threshold (tuned on the grid football).
+    pub const DEFAULT_THRESHOLD: f64 = 0.01;
+}
+
 impl Criterion for Sands {
+    fn default_threshold(&self, _store: crate::tree::StoreKind) -> f64 {
+        Self::DEFAULT_THRESHOLD
+    }
     fn name(&self) -> &'static str {
         "sands"
     }

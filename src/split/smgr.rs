@@ -68,7 +68,15 @@ impl Smgr {
     }
 }
 
+impl Smgr {
+    /// Default split threshold (tuned on the grid football).
+    pub const DEFAULT_THRESHOLD: f64 = 0.2;
+}
+
 impl Criterion for Smgr {
+    fn default_threshold(&self, _store: crate::tree::StoreKind) -> f64 {
+        Self::DEFAULT_THRESHOLD
+    }
     fn name(&self) -> &'static str {
         "smgr"
     }

@@ -3,15 +3,12 @@
 //! [`RunConfig`], get a [`RunResult`] (serde, one JSON line per run) and the
 //! trained agent.
 
-use crate::criterion::{AnyCriterion, Method};
+use super::{train_lockstep, train_while, Agent, EpisodeStats, TrainLog};
 use crate::env::{Env, EnvSpec};
 use crate::error::{Error, Result};
-use crate::learner::{UTree, UTreeParams};
-use crate::policy::EpsilonSchedule;
-use crate::sarsa::{Sarsa, SarsaParams};
-use crate::shaping::{Potential, Shaped};
-use crate::store::{BiasedStore, SampleStore, UnbiasedStore};
-use crate::train::{train_lockstep, train_while, Agent, EpisodeStats, TrainLog};
+use crate::learn::{EpsilonSchedule, Potential, Sarsa, SarsaParams, Shaped, UTree, UTreeParams};
+use crate::split::{AnyCriterion, Method};
+use crate::tree::{BiasedStore, SampleStore, UnbiasedStore};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -28,7 +25,7 @@ pub struct RunConfig {
     pub threshold: Option<f64>,
     /// Softmax temperature of SANDS/SMGR (default: [`Method::default_tau`]).
     pub tau: Option<f64>,
-    /// SANDS in its advantage form (see [`crate::criterion::Sands`]; not in
+    /// SANDS in its advantage form (see [`crate::split::Sands`]; not in
     /// the paper). Default: `false`, the paper's eq. 16.
     #[serde(default)]
     pub sands_advantage: bool,
@@ -53,7 +50,7 @@ pub struct RunConfig {
     #[serde(default)]
     pub stop_above_moves: Option<f64>,
     /// Potential-based reward shaping of the learner (see
-    /// [`crate::shaping`]; not serialised). Default: `None` (the task's
+    /// [`crate::learn::shaping`]; not serialised). Default: `None` (the task's
     /// reward, as in the paper).
     #[serde(skip)]
     pub potential: Option<Potential>,
@@ -110,7 +107,7 @@ impl RunConfig {
     }
     /// Set the trace decay of both learners (0 = one-step SARSA).
     pub fn lambda(mut self, lambda: f64) -> Self {
-        self.utree.lambda = lambda;
+        self.utree.extensions.lambda = lambda;
         self.sarsa.lambda = lambda;
         self
     }
@@ -118,18 +115,6 @@ impl RunConfig {
     pub fn epsilon(mut self, epsilon: EpsilonSchedule) -> Self {
         self.utree.epsilon = epsilon;
         self.sarsa.epsilon = epsilon;
-        self
-    }
-    /// Turn SMDP updates on or off for both learners (off = the paper's).
-    pub fn smdp(mut self, on: bool) -> Self {
-        self.utree.smdp = on;
-        self.sarsa.smdp = on;
-        self
-    }
-    /// Set the initial Q-values of both learners.
-    pub fn q_init(mut self, q: f64) -> Self {
-        self.utree.q_init = q;
-        self.sarsa.q_init = q;
         self
     }
 }

@@ -1,9 +1,8 @@
 //! Tree exports: Graphviz DOT and readable rules, with feature names,
 //! units and action names from the [`EnvSpec`](crate::env::EnvSpec).
 
-use crate::policy::argmax;
-use crate::store::SampleStore;
-use crate::tree::{LeafId, Node, NodeId, Tree};
+use super::{LeafId, Node, NodeId, SampleStore, Tree};
+use crate::q::argmax;
 use std::fmt::Write;
 
 fn feature_label<S: SampleStore>(tree: &Tree<S>, f: usize) -> String {
@@ -190,8 +189,7 @@ fn rules_rec<S: SampleStore>(tree: &Tree<S>, node: NodeId, path: &mut Vec<(usize
 mod tests {
     use super::*;
     use crate::env::{EnvSpec, Feature};
-    use crate::store::BiasedStore;
-    use crate::tree::ChildQ;
+    use crate::tree::{BiasedStore, ChildQ};
 
     /// Four leaves at depth 2 on one feature; leaf `i`'s greedy action is
     /// `a1` for the two leftmost, `a0` for the others.

@@ -1,14 +1,31 @@
 //! Observation -> tree lookup -> leaf: the arena tree of a U-Tree. Internal
 //! nodes test one feature against a threshold (`s_f <= t` goes left); every
 //! leaf is an abstract state with its own Q-values and sample store.
+//!
+//! | file | what |
+//! |---|---|
+//! | this module | [`Tree`]: the arena partition, lookup, Q-values, split application |
+//! | [`leaf`] | [`Leaf`], [`ChildQ`] |
+//! | [`sample`] | [`Coder`], [`SampleBlock`]: a leaf's samples |
+//! | [`store`] | [`SampleStore`], [`BiasedStore`], [`UnbiasedStore`] |
+//! | [`export`] | Graphviz DOT and rule listings |
+
+mod check;
+pub mod export;
+pub mod leaf;
+pub mod sample;
+pub mod store;
+
+pub use leaf::{ChildQ, Leaf};
+pub use sample::{Coder, SampleBlock};
+pub use store::{BiasedStore, SampleStore, StoreKind, UnbiasedStore};
 
 use crate::env::EnvSpec;
 use crate::error::{Error, Result};
-use crate::policy::max_value;
+use crate::q::max_value;
 use crate::rng::Rng;
-use crate::sample::{Coder, SampleBlock};
-use crate::store::{Admit, SampleStore};
 use serde::{Deserialize, Serialize};
+use store::Admit;
 
 /// Index of a node in the arena (the root is 0).
 pub type NodeId = u32;
@@ -36,69 +53,6 @@ pub enum Node {
         /// The leaf's index.
         leaf: LeafId,
     },
-}
-
-/// An abstract state.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Leaf<S> {
-    /// The node that holds this leaf.
-    pub node: NodeId,
-    /// Depth of that node (the root is 0).
-    pub depth: u32,
-    /// Samples of transitions that start in this leaf.
-    pub samples: SampleBlock,
-    /// Replacement policy of `samples`.
-    pub store: S,
-    /// Samples received since the leaf was last evaluated (saturating).
-    pub fresh: u32,
-}
-
-/// How the children of a split start their Q-values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-pub enum ChildQ {
-    /// Copy the parent's Q-values (**default**; best in the spec's measurements).
-    #[default]
-    CopyParent,
-    /// Start at zero.
-    Zero,
-    /// Each child's `Q(a)` is the mean `V(T)` of the parent's samples of
-    /// action `a` on its side, where it holds at least `min_side` of them
-    /// (the parent's `Q(a)` otherwise). **Not in the paper**; the spec's
-    /// measurements found it worse than copying on the grid (~13.4-13.9
-    /// against ~13.0 moves, midfielder).
-    SampleMean,
-}
-
-impl ChildQ {
-    /// Every rule, the spec's default first.
-    pub const ALL: [ChildQ; 3] = [ChildQ::CopyParent, ChildQ::SampleMean, ChildQ::Zero];
-
-    /// Short name, as [`FromStr`](std::str::FromStr) reads it: `copy`,
-    /// `zero` or `mean`.
-    pub fn name(self) -> &'static str {
-        match self {
-            ChildQ::CopyParent => "copy",
-            ChildQ::Zero => "zero",
-            ChildQ::SampleMean => "mean",
-        }
-    }
-}
-
-impl std::str::FromStr for ChildQ {
-    type Err = Error;
-    /// `copy`, `zero` or `mean` (case-insensitive).
-    fn from_str(s: &str) -> Result<Self> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "copy" | "copyparent" | "copy-parent" => Ok(ChildQ::CopyParent),
-            "zero" => Ok(ChildQ::Zero),
-            "mean" | "samplemean" | "sample-mean" => Ok(ChildQ::SampleMean),
-            _ => Err(Error::param(
-                "child_q",
-                s,
-                "use `copy` (the parent's Q, default), `zero` or `mean` (each side's sample means)",
-            )),
-        }
-    }
 }
 
 /// Size figures of a tree.
@@ -353,7 +307,7 @@ impl<S: SampleStore> Tree<S> {
         if let Some(l) = self.leaves.get(leaf as usize) {
             let p = l as *const Leaf<S> as *const u8;
             for off in (0..std::mem::size_of::<Leaf<S>>()).step_by(64) {
-                crate::prefetch::prefetch(p.wrapping_add(off));
+                crate::mem::prefetch(p.wrapping_add(off));
             }
         }
     }
@@ -403,17 +357,11 @@ impl<S: SampleStore> Tree<S> {
 
     /// `V(T)` (eq. 1) of every sample of `leaf`, into `out`: `r` when `s'`
     /// is terminal, else `r + gamma * max_a Q(leaf(s'), a)` (`gamma^k` for
-    /// a `k`-step sample). With `hold`, a sample whose `s'` is in `leaf`
-    /// itself bootstraps from `Q(leaf, a)` of its own action instead of the
-    /// max (the action is held while the abstract state stays the same:
-    /// [`crate::segment`]; **not in the paper**). Refreshes the samples'
-    /// node hints.
-    pub fn sample_values(&mut self, leaf: LeafId, gamma: f64, hold: bool, out: &mut Vec<f64>) {
+    /// a `k`-step sample). Refreshes the samples' node hints.
+    pub fn sample_values(&mut self, leaf: LeafId, gamma: f64, out: &mut Vec<f64>) {
         let links = &self.links;
         let vmax = &self.vmax;
         let coder = &self.coder;
-        let a = self.n_actions();
-        let own = &self.q[leaf as usize * a..(leaf as usize + 1) * a];
         let block = &mut self.leaves[leaf as usize].samples;
         out.clear();
         for i in 0..block.len() {
@@ -426,12 +374,7 @@ impl<S: SampleStore> Tree<S> {
                 block.set_hint(i, node);
                 let l = links[node as usize].left as usize;
                 let g = if steps == 1 { gamma } else { discount(gamma, steps) };
-                let next = if hold && l == leaf as usize {
-                    own[block.action(i)]
-                } else {
-                    vmax[l]
-                };
-                r + g * next
+                r + g * vmax[l]
             };
             out.push(v);
         }
@@ -592,50 +535,6 @@ impl<S: SampleStore> Tree<S> {
         }
         path.pop();
         false
-    }
-
-    /// Check the structural invariants: every node is reached exactly once,
-    /// leaf records point at their nodes, every sample lies in the region of
-    /// the leaf that holds it, stores respect their capacity.
-    pub fn check_invariants(&self) -> std::result::Result<(), String> {
-        let mut seen = vec![0u32; self.nodes.len()];
-        let mut stack = vec![0u32];
-        while let Some(n) = stack.pop() {
-            seen[n as usize] += 1;
-            match self.nodes[n as usize] {
-                Node::Split { left, right, .. } => {
-                    stack.push(left);
-                    stack.push(right);
-                }
-                Node::Leaf { leaf } => {
-                    if self.leaves.get(leaf as usize).map(|l| l.node) != Some(n) {
-                        return Err(format!("node {n} holds leaf {leaf}, whose record points elsewhere"));
-                    }
-                }
-            }
-        }
-        if let Some(i) = seen.iter().position(|&s| s != 1) {
-            return Err(format!("node {i} is reached {} times", seen[i]));
-        }
-        if self.links_from_nodes().map_err(|e| e.to_string())? != self.links {
-            return Err("the lookup links disagree with the nodes".into());
-        }
-        for (li, l) in self.leaves.iter().enumerate() {
-            l.store
-                .check(l.samples.actions())
-                .map_err(|e| format!("leaf {li}: {e}"))?;
-            if self.vmax[li] != max_value(self.q(li as LeafId)) {
-                return Err(format!("leaf {li}: cached max Q is stale"));
-            }
-            for i in 0..l.samples.len() {
-                if self.lookup(&l.samples.obs(&self.coder, i)) != li as LeafId {
-                    return Err(format!(
-                        "sample {i} of leaf {li} has an observation that falls in another leaf"
-                    ));
-                }
-            }
-        }
-        Ok(())
     }
 }
 

@@ -270,10 +270,10 @@ impl SampleBlock {
         let i = self.len();
         if i < self.action.capacity() {
             let d = self.dim;
-            crate::prefetch::prefetch(self.keys.as_ptr().wrapping_add(i * d));
-            crate::prefetch::prefetch(self.next_codes.as_ptr().wrapping_add(i * d));
-            crate::prefetch::prefetch(self.action.as_ptr().wrapping_add(i));
-            crate::prefetch::prefetch(self.meta.as_ptr().wrapping_add(i));
+            crate::mem::prefetch(self.keys.as_ptr().wrapping_add(i * d));
+            crate::mem::prefetch(self.next_codes.as_ptr().wrapping_add(i * d));
+            crate::mem::prefetch(self.action.as_ptr().wrapping_add(i));
+            crate::mem::prefetch(self.meta.as_ptr().wrapping_add(i));
         }
     }
 

@@ -1,5 +1,5 @@
 //! Leaf -> samples: the sample stores of section 3.3. A store is the
-//! replacement policy of a leaf's bounded [`SampleBlock`](crate::sample::SampleBlock):
+//! replacement policy of a leaf's bounded [`SampleBlock`](crate::tree::SampleBlock):
 //! it decides whether a new sample is appended or which old one it replaces.
 
 use crate::rng::Rng;
@@ -17,10 +17,31 @@ pub enum Admit {
     Replace(usize),
 }
 
+/// Which of the paper's two stores a [`SampleStore`] is (section 3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StoreKind {
+    /// One list for all actions: [`BiasedStore`].
+    Biased,
+    /// One list per action: [`UnbiasedStore`]. A leaf needs at least one
+    /// sample slot per action.
+    Unbiased,
+}
+
+impl StoreKind {
+    /// Short name for reports: "biased", "unbiased".
+    pub fn name(self) -> &'static str {
+        match self {
+            StoreKind::Biased => "biased",
+            StoreKind::Unbiased => "unbiased",
+        }
+    }
+}
+
 /// The replacement policy of a leaf's samples.
 pub trait SampleStore: Clone + Debug + Send + Sync + Serialize + DeserializeOwned {
-    /// Short name for reports ("biased", "unbiased").
-    const NAME: &'static str;
+    /// Which store this is (per-action lists or one list).
+    const KIND: StoreKind;
     /// A policy for an empty leaf of total capacity `capacity` and `n_actions` actions.
     fn new(capacity: usize, n_actions: usize) -> Self;
     /// Total capacity.
@@ -55,7 +76,7 @@ pub struct BiasedStore {
 }
 
 impl SampleStore for BiasedStore {
-    const NAME: &'static str = "biased";
+    const KIND: StoreKind = StoreKind::Biased;
 
     fn new(capacity: usize, _n_actions: usize) -> Self {
         BiasedStore { capacity }
@@ -116,7 +137,7 @@ impl UnbiasedStore {
 }
 
 impl SampleStore for UnbiasedStore {
-    const NAME: &'static str = "unbiased";
+    const KIND: StoreKind = StoreKind::Unbiased;
 
     fn new(capacity: usize, n_actions: usize) -> Self {
         let n = n_actions.max(1);
@@ -152,12 +173,12 @@ impl SampleStore for UnbiasedStore {
     fn prefetch(&self, action: usize) {
         if !self.lists.is_empty() {
             let p = self.lists.as_ptr();
-            crate::prefetch::prefetch(p.wrapping_add(action));
+            crate::mem::prefetch(p.wrapping_add(action));
             let start = self.start(action);
             // The list's first and last lines (at most two for the
             // default 48 slots per action).
-            crate::prefetch::prefetch(p.wrapping_add(start));
-            crate::prefetch::prefetch(p.wrapping_add(start + self.per_action - 1));
+            crate::mem::prefetch(p.wrapping_add(start));
+            crate::mem::prefetch(p.wrapping_add(start + self.per_action - 1));
         }
     }
     fn rebuilt(&self, actions: &[u16]) -> Self {

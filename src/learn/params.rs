@@ -1,0 +1,284 @@
+//! U-Tree hyper-parameters: the paper's knobs, and the [`Extensions`]
+//! beyond the paper (each off, or at the paper's value, by default).
+
+use super::explore::EpsilonSchedule;
+use super::td::{check_lambda, check_td};
+use crate::checked::Checked;
+use crate::error::{Error, Result};
+use crate::split::SplitParams;
+use crate::tree::ChildQ;
+use serde::{Deserialize, Serialize};
+
+/// U-Tree hyper-parameters.
+///
+/// Defaults (paper, section 5, and docs/rules/utree.md): `alpha = 0.1`,
+/// `gamma = 0.95`, epsilon 0.2 decaying by 0.99999 per episode,
+/// `capacity = 360` samples per leaf, `min_leaf_samples = 240`,
+/// `min_side = 3`, the criterion's own threshold
+/// ([`Criterion::default_threshold`](crate::split::Criterion::default_threshold)),
+/// a processing phase after every episode, no cap on thresholds, and every
+/// [`Extensions`] field at the paper's value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UTreeParams {
+    /// Learning rate, in `(0, 1]`.
+    pub alpha: f64,
+    /// Discount, in `[0, 1)`.
+    pub gamma: f64,
+    /// Exploration schedule.
+    pub epsilon: EpsilonSchedule,
+    /// Samples per leaf `k` (the unbiased store keeps `k / |A|` per action).
+    pub capacity: usize,
+    /// A leaf is evaluated only when it holds at least this many samples.
+    pub min_leaf_samples: usize,
+    /// Split when the best candidate's score is strictly above this.
+    /// `None` (**default**): the criterion's own default threshold.
+    #[serde(default)]
+    pub threshold: Option<f64>,
+    /// Splitter settings (`min_side`, threshold cap).
+    pub split: SplitParams,
+    /// Run the processing phase every this many episodes.
+    pub process_every: usize,
+    /// Extensions beyond the paper (serialised inline, beside the fields
+    /// above, so that configurations saved before the grouping still load).
+    #[serde(flatten)]
+    pub extensions: Extensions,
+}
+
+/// The extensions of U-Tree beyond the paper, each off (or at the paper's
+/// value) by default; docs/rules/utree.md says what each changes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Extensions {
+    /// The tree's first partition (**default** 0: one leaf, the paper's).
+    /// With `b > 0` the tree starts as the flat table's grid: every
+    /// continuous feature cut into `b` equal bins over its declared bounds,
+    /// every discrete feature into one cell per value (the partition of
+    /// [`Discretizer`](super::Discretizer) with `b` bins), and the criterion
+    /// refines it where the samples say a distinction matters. The grid's
+    /// splits are made before any sample, with score 0; they are counted in
+    /// [`UTree::grid_splits`](super::UTree::grid_splits).
+    #[serde(default)]
+    pub initial_bins: usize,
+    /// Steps per sample: with `k > 1` a sample holds the discounted return
+    /// of the next `k` steps and bootstraps with `gamma^k` from the
+    /// observation after them (shorter at the end of an episode). 1 (the
+    /// **default**) is the paper's one-step sample of eq. 1. The SARSA
+    /// update of the Q-values stays one-step. For tasks whose control step
+    /// is short against the size of a leaf, where most one-step transitions
+    /// stay in their leaf.
+    #[serde(default = "one_u8")]
+    pub sample_steps: u8,
+    /// Re-evaluation policy: a leaf is evaluated once it holds at least
+    /// `min_leaf_samples` and has received at least this many samples since
+    /// its last evaluation. 1 (the **default**) is the paper's rule: every
+    /// processing phase after a new sample. Larger values skip evaluations
+    /// of full leaves that gained only a few samples.
+    #[serde(default = "one")]
+    pub reevaluate_after: u32,
+    /// Q-values of new children (**default** [`ChildQ::CopyParent`], the
+    /// paper's).
+    #[serde(default)]
+    pub child_q: ChildQ,
+    /// Trace decay of SARSA(lambda) on the leaves, in `[0, 1]`; 0 (the
+    /// **default**) is the paper's one-step SARSA (see [`super::td`]).
+    #[serde(default)]
+    pub lambda: f64,
+    /// Stop splitting at this many leaves (**default** `None`: no limit,
+    /// the paper's).
+    #[serde(default)]
+    pub max_leaves: Option<usize>,
+}
+
+fn one_u8() -> u8 {
+    1
+}
+
+fn one() -> u32 {
+    1
+}
+
+impl Default for Extensions {
+    fn default() -> Self {
+        Extensions {
+            initial_bins: 0,
+            sample_steps: 1,
+            reevaluate_after: 1,
+            child_q: ChildQ::CopyParent,
+            lambda: 0.0,
+            max_leaves: None,
+        }
+    }
+}
+
+impl Default for UTreeParams {
+    fn default() -> Self {
+        UTreeParams {
+            alpha: 0.1,
+            gamma: 0.95,
+            epsilon: EpsilonSchedule::default(),
+            capacity: 360,
+            min_leaf_samples: 240,
+            threshold: None,
+            split: SplitParams::default(),
+            process_every: 1,
+            extensions: Extensions::default(),
+        }
+    }
+}
+
+impl UTreeParams {
+    /// Defaults (see the type's doc).
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Set the split threshold (instead of the criterion's default).
+    pub fn threshold(mut self, t: f64) -> Self {
+        self.threshold = Some(t);
+        self
+    }
+    /// Set the learning rate.
+    pub fn alpha(mut self, a: f64) -> Self {
+        self.alpha = a;
+        self
+    }
+    /// Set the discount.
+    pub fn gamma(mut self, g: f64) -> Self {
+        self.gamma = g;
+        self
+    }
+    /// Set the exploration schedule.
+    pub fn epsilon(mut self, e: EpsilonSchedule) -> Self {
+        self.epsilon = e;
+        self
+    }
+    /// Set the leaf capacity.
+    pub fn capacity(mut self, k: usize) -> Self {
+        self.capacity = k;
+        self
+    }
+    /// Set the minimum samples for a leaf evaluation.
+    pub fn min_leaf_samples(mut self, n: usize) -> Self {
+        self.min_leaf_samples = n;
+        self
+    }
+    /// Set `min_side`.
+    pub fn min_side(mut self, n: usize) -> Self {
+        self.split.min_side = n;
+        self
+    }
+    /// Cap the thresholds scored per feature.
+    pub fn max_thresholds(mut self, n: Option<usize>) -> Self {
+        self.split.max_thresholds = n;
+        self
+    }
+    /// Start the tree from the flat table's grid of `b` bins per continuous
+    /// feature (0: one leaf; [`Extensions::initial_bins`]).
+    pub fn initial_bins(mut self, b: usize) -> Self {
+        self.extensions.initial_bins = b;
+        self
+    }
+    /// Set how children start their Q-values ([`Extensions::child_q`]).
+    pub fn child_q(mut self, c: ChildQ) -> Self {
+        self.extensions.child_q = c;
+        self
+    }
+    /// Cap the number of leaves ([`Extensions::max_leaves`]).
+    pub fn max_leaves(mut self, n: Option<usize>) -> Self {
+        self.extensions.max_leaves = n;
+        self
+    }
+    /// Set the trace decay (0 = one-step SARSA, the paper's;
+    /// [`Extensions::lambda`]).
+    pub fn lambda(mut self, lambda: f64) -> Self {
+        self.extensions.lambda = lambda;
+        self
+    }
+    /// Set the re-evaluation policy (new samples between two evaluations of
+    /// a leaf; 1 = the paper's rule; [`Extensions::reevaluate_after`]).
+    pub fn reevaluate_after(mut self, n: u32) -> Self {
+        self.extensions.reevaluate_after = n;
+        self
+    }
+    /// Set the steps per sample (1 = the paper's one-step samples;
+    /// [`Extensions::sample_steps`]).
+    pub fn sample_steps(mut self, k: u8) -> Self {
+        self.extensions.sample_steps = k;
+        self
+    }
+    /// Validate.
+    pub fn check(self) -> Result<Checked<Self>> {
+        check_td(self.alpha, self.gamma)?;
+        self.epsilon.validate()?;
+        if !(2..=u16::MAX as usize).contains(&self.capacity) {
+            return Err(Error::param(
+                "capacity",
+                self.capacity,
+                "a leaf holds between 2 and 65535 samples (paper: 360)",
+            ));
+        }
+        if self.min_leaf_samples > self.capacity {
+            return Err(Error::param(
+                "min_leaf_samples",
+                self.min_leaf_samples,
+                format!(
+                    "cannot exceed the leaf capacity {} (a leaf would never be evaluated)",
+                    self.capacity
+                ),
+            ));
+        }
+        if let Some(t) = self.threshold.filter(|t| !t.is_finite()) {
+            return Err(Error::param(
+                "threshold",
+                t,
+                "the split threshold must be a finite number (or None for the criterion's default)",
+            ));
+        }
+        if self.split.min_side == 0 {
+            return Err(Error::param(
+                "min_side",
+                0,
+                "use at least 1 sample per side (default 3)",
+            ));
+        }
+        if self.split.max_thresholds == Some(0) {
+            return Err(Error::param("max_thresholds", 0, "use None for no cap, or at least 1"));
+        }
+        if self.process_every == 0 {
+            return Err(Error::param(
+                "process_every",
+                0,
+                "run the processing phase at least every episode count >= 1",
+            ));
+        }
+        self.extensions.check()?;
+        Ok(Checked(self))
+    }
+}
+
+impl Extensions {
+    /// Check the ranges.
+    fn check(&self) -> Result<()> {
+        check_lambda(self.lambda)?;
+        if self.max_leaves == Some(0) {
+            return Err(Error::param(
+                "max_leaves",
+                0,
+                "a tree has at least 1 leaf: use None for no limit, or at least 1 (1 = never split)",
+            ));
+        }
+        if self.sample_steps == 0 {
+            return Err(Error::param(
+                "sample_steps",
+                0,
+                "a sample spans at least 1 step (default 1: the paper's eq. 1)",
+            ));
+        }
+        if self.reevaluate_after == 0 {
+            return Err(Error::param(
+                "reevaluate_after",
+                0,
+                "a leaf needs at least 1 new sample to be re-evaluated (default 1)",
+            ));
+        }
+        Ok(())
+    }
+}

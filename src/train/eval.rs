@@ -1,0 +1,75 @@
+//! Episodes of a learned policy without learning: greedy, or frozen
+//! epsilon-greedy.
+
+use super::{reset_into, Agent, Buffers, EpisodeStats};
+use crate::env::{checked_step_with, Env};
+use crate::error::{Error, Result};
+use crate::rng::Rng;
+use rand::RngExt;
+
+/// Run one episode of the agent's greedy policy without learning. Stops at
+/// `max_steps` if the environment has not ended it by then.
+pub fn run_greedy_episode<E: Env + ?Sized, A: Agent + ?Sized>(
+    env: &mut E,
+    agent: &A,
+    env_rng: &mut Rng,
+    buf: &mut Buffers,
+    max_steps: u32,
+) -> Result<EpisodeStats> {
+    frozen_episode(env, agent, None, env_rng, buf, max_steps)
+}
+
+/// Run one episode of the agent's frozen epsilon-greedy policy: with
+/// probability `epsilon` a uniformly random action (drawn from `act_rng`),
+/// else the greedy one; nothing is learned. A small `epsilon` measures how a
+/// policy does when it cannot stay in a deterministic loop: a memoryless
+/// greedy policy on a deterministic task that revisits a state repeats
+/// itself until the episode is cut. `epsilon = 0` is [`run_greedy_episode`]
+/// (no draws are made).
+pub fn run_frozen_episode<E: Env + ?Sized, A: Agent + ?Sized>(
+    env: &mut E,
+    agent: &A,
+    epsilon: f64,
+    env_rng: &mut Rng,
+    act_rng: &mut Rng,
+    buf: &mut Buffers,
+    max_steps: u32,
+) -> Result<EpisodeStats> {
+    if !(0.0..=1.0).contains(&epsilon) {
+        return Err(Error::param("epsilon", epsilon, "must be in [0, 1]"));
+    }
+    frozen_episode(env, agent, Some((epsilon, act_rng)), env_rng, buf, max_steps)
+}
+
+fn frozen_episode<E: Env + ?Sized, A: Agent + ?Sized>(
+    env: &mut E,
+    agent: &A,
+    mut explore: Option<(f64, &mut Rng)>,
+    env_rng: &mut Rng,
+    buf: &mut Buffers,
+    max_steps: u32,
+) -> Result<EpisodeStats> {
+    reset_into(env, env_rng, buf)?;
+    let n_actions = env.spec().actions.len();
+    let mut moves = 0u32;
+    let mut ret = 0.0;
+    loop {
+        let random = match explore.as_mut() {
+            Some((eps, rng)) if *eps > 0.0 => (rng.random::<f64>() < *eps).then(|| rng.random_range(0..n_actions)),
+            _ => None,
+        };
+        let action = random.unwrap_or_else(|| agent.greedy_action(&buf.obs));
+        let step = checked_step_with(env, action, env_rng, &mut buf.next, moves as usize, &buf.check)?;
+        moves += 1;
+        ret += step.reward;
+        if step.status.is_done() || moves >= max_steps {
+            return Ok(EpisodeStats {
+                moves,
+                ret,
+                status: step.status,
+                last_reward: step.reward,
+            });
+        }
+        std::mem::swap(&mut buf.obs, &mut buf.next);
+    }
+}
