@@ -123,7 +123,7 @@ impl Env for Docking {
         let front = (self.x + r * self.heading.cos(), self.y + r * self.heading.sin());
         let docked = (front.0 - DOCK.0).hypot(front.1 - DOCK.1) < 0.12 && wrap(PI - self.heading).abs() < PI / 6.0;
         if docked {
-            Step::terminated(1.0)
+            Step::success(1.0)
         } else {
             Step::running(if bumped { -0.1 } else { -0.01 })
         }
@@ -191,7 +191,7 @@ fn main() -> utree::Result<()> {
     println!(
         "| flat SARSA, 8 bins | {:.3} | {:.1} | {} visited cells of {} | {:.1} s |",
         docked(&log_s),
-        log_s.mean_moves_last(0.1),
+        log_s.mean_length_last(0.1),
         sarsa.visited(),
         sarsa.table_cells(),
         t_s
@@ -199,7 +199,7 @@ fn main() -> utree::Result<()> {
     println!(
         "| SANDS | {:.3} | {:.1} | {} leaves | {:.1} s |",
         docked(&log_t),
-        log_t.mean_moves_last(0.1),
+        log_t.mean_length_last(0.1),
         tree.tree().n_leaves(),
         t_t
     );

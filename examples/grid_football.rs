@@ -119,7 +119,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     pb.set_message(format!("{method} vs {opponents}"));
     let mut recent = 0u64;
     let (res, trained) = run(&mut env, &cfg, |ep, st| {
-        recent += st.moves as u64;
+        recent += st.length as u64;
         if (ep + 1) % 1000 == 0 {
             pb.set_position(ep as u64 + 1);
             pb.set_message(format!("{method} vs {opponents}: {:.1} moves", recent as f64 / 1000.0));
@@ -140,8 +140,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(t) = res.tau {
         println!("  tau                  {t}");
     }
-    println!("  moves (last 10%)     {:.3}", res.moves_last);
-    println!("  goal rate (last 10%) {:.4}", res.goal_rate_last);
+    println!("  moves (last 10%)     {:.3}", res.mean_length_last);
+    println!("  goal rate (last 10%) {:.4}", res.success_rate_last);
     match &trained {
         Trained::Sarsa(s) => {
             println!(
@@ -185,8 +185,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             "threshold": res.threshold,
             "tau": res.tau,
             "sands_advantage": res.sands_advantage,
-            "moves_last": res.moves_last,
-            "goal_rate_last": res.goal_rate_last,
+            "moves_last": res.mean_length_last,
+            "goal_rate_last": res.success_rate_last,
             "leaves": leaves,
             "visited_states": matches!(trained, Trained::Sarsa(_)).then_some(res.leaves),
             "depth": res.depth,

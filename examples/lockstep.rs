@@ -75,8 +75,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         let t = Instant::now();
         let logs = train_lockstep(&mut envs, &mut agents, args.episodes, &seeds, 1000, |_, _, _, _| true)?;
         let dt = t.elapsed().as_secs_f64();
-        let steps: u64 = logs.iter().flat_map(|l| &l.moves).map(|&m| m as u64).sum();
-        let moves: Vec<f64> = logs.iter().map(|l| l.mean_moves_last(0.1)).collect();
+        let steps: u64 = logs.iter().flat_map(|l| &l.lengths).map(|&m| m as u64).sum();
+        let moves: Vec<f64> = logs.iter().map(|l| l.mean_length_last(0.1)).collect();
         // Run r is the same run whatever the batch: its figure must agree.
         for (r, &m) in moves.iter().enumerate() {
             match alone.get(r) {

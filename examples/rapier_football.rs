@@ -326,7 +326,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             let (mut goals, mut own, mut n) = (0usize, 0usize, 0usize);
             let mut recent = (0u64, 0u64);
             let (res, trained) = run(&mut env, &rc, |ep, st: &EpisodeStats| {
-                recent.0 += st.moves as u64;
+                recent.0 += st.length as u64;
                 recent.1 += (st.status == Status::Terminated && st.last_reward > 0.0) as u64;
                 if ep >= last_from {
                     n += 1;
@@ -354,7 +354,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             };
             pb.finish_with_message(format!(
                 "{:.1} steps, {:.1}% goals",
-                res.moves_last,
+                res.mean_length_last,
                 100.0 * goals as f64 / n as f64
             ));
             Ok(Outcome {
@@ -388,9 +388,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             table,
             "| {} | {:.3} | {:.3} | {:.1} | {} | {} | {size} | {:.1} s |",
             o.method.name().to_uppercase(),
-            o.res.goal_rate_last,
+            o.res.success_rate_last,
             o.own_goal_rate,
-            o.res.moves_last,
+            o.res.mean_length_last,
             ev(&o.eval, 0),
             ev(&o.eval, 1),
             o.res.wall_s
@@ -511,9 +511,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 .map(|(c, f)| (f.name.clone(), (*c).into()))
                 .collect();
             let mut m = serde_json::json!({
-                "goal_rate": o.res.goal_rate_last,
+                "goal_rate": o.res.success_rate_last,
                 "own_goal_rate": o.own_goal_rate,
-                "mean_steps": o.res.moves_last,
+                "mean_steps": o.res.mean_length_last,
                 "leaves": o.res.leaves,
                 "wall_s": o.res.wall_s,
                 "greedy": o.eval.map(|e| e[0].json()),
@@ -728,7 +728,7 @@ fn curves(outcomes: &[Outcome], path: &Path) -> Result<(), Box<dyn std::error::E
     root.fill(&WHITE)?;
     let panels = root.split_evenly((1, 3));
     let every = outcomes.first().map(|o| o.res.curve_every).unwrap_or(1) as f64;
-    let n = outcomes.iter().map(|o| o.res.moves_curve.len()).max().unwrap_or(1) as f64;
+    let n = outcomes.iter().map(|o| o.res.length_curve.len()).max().unwrap_or(1) as f64;
     let along = |ys: &[f64]| -> Vec<(f64, f64)> {
         ys.iter()
             .enumerate()
@@ -738,8 +738,8 @@ fn curves(outcomes: &[Outcome], path: &Path) -> Result<(), Box<dyn std::error::E
     let per_method = |curve: fn(&RunResult) -> &[f64]| -> Vec<_> {
         outcomes.iter().map(|o| (o.method, along(curve(&o.res)))).collect()
     };
-    let steps = per_method(|r| &r.moves_curve);
-    let goals = per_method(|r| &r.goal_curve);
+    let steps = per_method(|r| &r.length_curve);
+    let goals = per_method(|r| &r.success_curve);
     let leaves: Vec<_> = outcomes
         .iter()
         .filter(|o| o.method != Method::Sarsa)

@@ -181,14 +181,14 @@ impl Record {
             episodes: res.episodes,
             threshold: res.threshold,
             tau: res.tau,
-            moves_last: res.moves_last,
+            moves_last: res.mean_length_last,
             leaves: res.leaves,
             depth: res.depth,
-            goal_rate_last: res.goal_rate_last,
+            goal_rate_last: res.success_rate_last,
             evaluations: res.evaluations,
             steps: res.steps,
             wall_s: res.wall_s,
-            moves_curve: res.moves_curve,
+            moves_curve: res.length_curve,
             leaves_curve: res.leaves_curve,
             greedy_moves: None,
             greedy_s: None,
@@ -604,7 +604,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                             _ => res.leaves,
                         };
                         pb.inc(1);
-                        pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.moves_last));
+                        pb.set_message(format!("{method} vs {kind}: {:.2} moves", res.mean_length_last));
                         let mut rec = Record::new(method, kind, r, cfg.seed, res, cfg);
                         rec.leaves = leaves;
                         rec.greedy_moves = greedy_moves;
@@ -765,7 +765,7 @@ fn tune(
             cfg.utree.extensions.child_q = child_q;
             let (res, _) = run(&mut env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
             pb.inc(1);
-            pb.set_message(format!("{method} {t} vs {kind}: {:.2}", res.moves_last));
+            pb.set_message(format!("{method} {t} vs {kind}: {:.2}", res.mean_length_last));
             let mut rec = Record::new(method, kind, r, seed, res, &cfg);
             rec.moves_curve.clear();
             rec.leaves_curve.clear();

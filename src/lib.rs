@@ -43,16 +43,14 @@
 //!     fn step(&mut self, a: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
 //!         self.x = (self.x + if a == 1 { 1 } else { -1 }).clamp(0, 4);
 //!         obs.push(self.x as f64);
-//!         let done = self.x == 4;
-//!         Step { reward: if done { 1.0 } else { -0.01 },
-//!                status: if done { Status::Terminated } else { Status::Running } }
+//!         if self.x == 4 { Step::success(1.0) } else { Step::running(-0.01) }
 //!     }
 //! }
 //! let mut env = TimeLimit::new(Corridor { x: 0 }, 100);
 //! let params = UTreeParams::new().capacity(60).min_leaf_samples(40).threshold(0.001).check()?;
 //! let mut agent: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), params, Sands::new(0.1)?)?;
 //! let log = train(&mut env, &mut agent, 200, 7, 10, |_, _, _| {})?;
-//! assert_eq!(log.moves.len(), 200);
+//! assert_eq!(log.lengths.len(), 200);
 //! # Ok(()) }
 //! ```
 

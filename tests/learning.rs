@@ -24,7 +24,7 @@ fn same_seed_gives_bit_identical_runs() {
     assert_eq!(l1, l2);
     assert_eq!(t1, t2);
     let (l3, _) = run(8);
-    assert_ne!(l1.moves, l3.moves);
+    assert_ne!(l1.lengths, l3.lengths);
 }
 
 #[test]
@@ -34,7 +34,7 @@ fn sands_learns_the_static_task_and_splits() {
     let log = train(&mut env, &mut a, 15_000, 1, 1000, |_, _, _| {}).unwrap();
     assert!(a.tree().n_leaves() > 20, "{} leaves", a.tree().n_leaves());
     // Random play takes hundreds of moves; the optimum is 11.5.
-    assert!(log.mean_moves_last(0.1) < 30.0, "{}", log.mean_moves_last(0.1));
+    assert!(log.mean_length_last(0.1) < 30.0, "{}", log.mean_length_last(0.1));
     a.tree().check_invariants().unwrap();
 }
 
@@ -60,7 +60,7 @@ fn reevaluate_after_skips_evaluations_of_leaves_with_few_new_samples() {
         a.tree().check_invariants().unwrap();
         (
             a.process_stats().evaluations,
-            log.mean_moves_last(0.1),
+            log.mean_length_last(0.1),
             a.tree().n_leaves(),
         )
     };
@@ -116,7 +116,7 @@ fn frozen_episodes_are_greedy_at_epsilon_zero_and_explore_above() {
             .map(|_| {
                 utree::train::run_frozen_episode(env, agent, eps, &mut rng, &mut act, &mut buf, 500)
                     .unwrap()
-                    .moves
+                    .length
             })
             .collect::<Vec<_>>()
     };
@@ -124,7 +124,11 @@ fn frozen_episodes_are_greedy_at_epsilon_zero_and_explore_above() {
     let mut rng = rng_from_seed(1);
     let mut buf = utree::train::Buffers::default();
     let greedy: Vec<u32> = (0..20)
-        .map(|_| run_greedy_episode(&mut env, &a, &mut rng, &mut buf, 500).unwrap().moves)
+        .map(|_| {
+            run_greedy_episode(&mut env, &a, &mut rng, &mut buf, 500)
+                .unwrap()
+                .length
+        })
         .collect();
     assert_eq!(frozen(0.0, &mut env), greedy);
     // At rate 1 every action is random: reproducible, not the greedy
@@ -145,7 +149,7 @@ fn flat_sarsa_learns_the_static_task() {
     let mut a = Sarsa::new(env.spec(), SarsaParams::new().check().unwrap()).unwrap();
     let log = train(&mut env, &mut a, 20_000, 1, 1000, |_, _, _| {}).unwrap();
     assert_eq!(a.table_cells(), 2450);
-    assert!(log.mean_moves_last(0.1) < 20.0, "{}", log.mean_moves_last(0.1));
+    assert!(log.mean_length_last(0.1) < 20.0, "{}", log.mean_length_last(0.1));
     // The visited states are the reachable ones.
     assert_eq!(a.visited(), 1122);
 }
@@ -167,7 +171,7 @@ fn tree_survives_save_and_load() {
             .map(|_| {
                 run_greedy_episode(&mut env, agent, &mut rng, &mut buf, 200)
                     .unwrap()
-                    .moves
+                    .length
             })
             .collect::<Vec<_>>()
     };
@@ -230,6 +234,7 @@ impl Env for Faulty {
             } else {
                 Status::Running
             },
+            success: false,
         }
     }
 }
@@ -554,7 +559,7 @@ fn utree_lambda_is_deterministic_and_learns() {
         let mut a: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap();
         let log = train(&mut env, &mut a, 8000, 5, 1000, |_, _, _| {}).unwrap();
         a.tree().check_invariants().unwrap();
-        (log.mean_moves_last(0.1), a.to_json().unwrap())
+        (log.mean_length_last(0.1), a.to_json().unwrap())
     };
     let (m1, t1) = run();
     let (m2, t2) = run();
@@ -715,7 +720,7 @@ fn screening_stops_a_run_stuck_at_the_episode_cap() {
     // The same run without the rule goes to the end.
     cfg.stop_above_moves = None;
     let (full, _) = run(&mut env, &cfg, |_, _| {}).unwrap();
-    assert!(!full.stopped && full.episodes == 400 && full.moves_last > 500.0);
+    assert!(!full.stopped && full.episodes == 400 && full.mean_length_last > 500.0);
 }
 
 /// The goal-rate curve counts, per block of `curve_every` episodes (the
@@ -733,14 +738,14 @@ fn goal_curve_counts_the_goals_of_every_block() {
             goals.push(st.status == Status::Terminated && st.last_reward > 0.0)
         })
         .unwrap();
-        assert_eq!(res.goal_curve.len(), episodes.div_ceil(40));
-        for (i, (rate, block)) in res.goal_curve.iter().zip(goals.chunks(40)).enumerate() {
+        assert_eq!(res.success_curve.len(), episodes.div_ceil(40));
+        for (i, (rate, block)) in res.success_curve.iter().zip(goals.chunks(40)).enumerate() {
             let expect = block.iter().filter(|&&g| g).count() as f64 / block.len() as f64;
             assert_eq!(*rate, expect, "{episodes} episodes, block {i}");
         }
         assert!(goals.iter().any(|&g| g), "no goal in {episodes} episodes");
         if episodes == 400 {
-            assert_eq!(res.goal_curve[9], res.goal_rate_last);
+            assert_eq!(res.success_curve[9], res.success_rate_last);
         }
     }
 }
@@ -838,4 +843,19 @@ fn lockstep_example_quick_mode() {
     assert_eq!(b[1]["runs"], 3);
     assert!(b.iter().all(|r| r["ns_per_step"].as_f64().unwrap() > 0.0));
     assert!(example_error("lockstep", &["--batches", "0"]).contains("positive integers"));
+}
+
+/// Run records written before the renames (`moves_last`, `goal_rate_last`,
+/// `moves_curve`, `goal_curve`) still parse as a `RunResult`, and a result
+/// keeps its figures through JSON.
+#[test]
+fn old_run_records_parse_under_the_new_names() {
+    let old = r#"{"method": "sands", "opponents": "static", "run": 0, "seed": 5, "episodes": 100000, "threshold": 0.01, "tau": 0.1, "moves_last": 11.5653, "leaves": 2452, "depth": 7, "goal_rate_last": 0.999, "evaluations": 3, "steps": 1394610, "wall_s": 0.1, "moves_curve": [133.912, 26.141], "goal_curve": [0.5, 1.0], "leaves_curve": [1122, 1122], "greedy_moves": 10.4, "stopped": false}"#;
+    let r: utree::train::RunResult = serde_json::from_str(old).unwrap();
+    assert_eq!(r.mean_length_last, 11.5653);
+    assert_eq!(r.success_rate_last, 0.999);
+    assert_eq!(r.length_curve, vec![133.912, 26.141]);
+    assert_eq!(r.success_curve, vec![0.5, 1.0]);
+    let back: utree::train::RunResult = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
+    assert_eq!(back, r);
 }

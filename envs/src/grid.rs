@@ -528,7 +528,13 @@ impl Env for GridFootball {
         } else {
             Status::Running
         };
-        Step { reward, status }
+        Step {
+            reward,
+            status,
+            // The learner scored (its own goal and a lost ball are terminal
+            // with a negative reward).
+            success: terminal && reward > 0.0,
+        }
     }
 }
 

@@ -718,10 +718,9 @@ impl Env for PhysicsFootball {
         self.steps += 1;
         self.observe(rng, obs);
         match goal {
-            Some(r) => Step {
-                reward: r,
-                status: Status::Terminated,
-            },
+            // The learner scored (an own goal ends the episode with r < 0).
+            Some(r) if r > 0.0 => Step::success(r),
+            Some(r) => Step::terminated(r),
             None => Step {
                 reward: -0.01,
                 status: if self.steps >= self.cfg.max_steps {
@@ -729,6 +728,7 @@ impl Env for PhysicsFootball {
                 } else {
                     Status::Running
                 },
+                success: false,
             },
         }
     }
@@ -786,7 +786,7 @@ pub fn play_frozen<A: utree::train::Agent + ?Sized>(
     let (mut goals, mut own, mut steps) = (0, 0, 0);
     for _ in 0..episodes {
         let st = utree::train::run_frozen_episode(&mut env, agent, epsilon, rng, act_rng, &mut buf, u32::MAX)?;
-        steps += st.moves as usize;
+        steps += st.length as usize;
         if st.status == Status::Terminated {
             if st.last_reward > 0.0 {
                 goals += 1;

@@ -50,6 +50,10 @@ pub struct Step {
     pub reward: f64,
     /// Episode status after the transition.
     pub status: Status,
+    /// Whether the transition reached the task's goal (a terminal success,
+    /// such as a goal scored). Only what is reported reads it: success rates
+    /// and curves; learners see the reward and the status alone.
+    pub success: bool,
 }
 
 impl Step {
@@ -58,6 +62,7 @@ impl Step {
         Step {
             reward,
             status: Status::Running,
+            success: false,
         }
     }
     /// A step into a terminal state (bootstrap with 0).
@@ -65,6 +70,16 @@ impl Step {
         Step {
             reward,
             status: Status::Terminated,
+            success: false,
+        }
+    }
+    /// A step into a terminal state that reached the task's goal (bootstrap
+    /// with 0; counted as a success).
+    pub fn success(reward: f64) -> Self {
+        Step {
+            reward,
+            status: Status::Terminated,
+            success: true,
         }
     }
     /// A step cut by a time limit (bootstrap from the last observation).
@@ -72,6 +87,7 @@ impl Step {
         Step {
             reward,
             status: Status::Truncated,
+            success: false,
         }
     }
 }

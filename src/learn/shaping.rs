@@ -14,12 +14,9 @@
 //! `(1 - gamma) * |phi(s)|` for doing nothing. The optimal policies do not
 //! change, but while the values are still being learned the bonus pulls
 //! the learner into waiting wherever it exceeds the task's step cost. Keep
-//! `(1 - gamma) * max |phi|` below the step cost: on the physics football
-//! (step cost 0.01, `|phi|` up to about 4.5 at 3 per metre) gamma 0.99
-//! pays up to +0.035 per idle step and gamma 0.999 at most 0.0045; with
-//! the latter the goal rates against static opponents rise from 0.045 to
-//! 0.64 (flat SARSA) and from 0.25 to 0.55 (SANDS) (README, physics
-//! football).
+//! `(1 - gamma) * max |phi|` below the step cost (docs/rules/physics-football.md
+//! has the physics football's step cost and potentials; the measured effect
+//! is in docs/).
 
 use crate::env::{Status, Step};
 use crate::error::Result;
@@ -90,7 +87,7 @@ impl<A: Agent> Agent for Shaped<A> {
     fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
         let shaped = Step {
             reward: self.shaped_reward(obs, step, next_obs),
-            status: step.status,
+            ..step
         };
         self.agent.observe(obs, action, shaped, next_obs, rng)
     }

@@ -1,5 +1,5 @@
 //! The SARSA update both learners (the tree's leaves and the flat table's
-//! cells) make on every step: [`sarsa_update`], one-step as in the paper, or
+//! cells) make on every step: `sarsa_update`, one-step as in the paper, or
 //! SARSA(lambda) with eligibility [`Traces`] (an extension beyond the paper,
 //! `lambda = 0` by default everywhere).
 //!

@@ -12,7 +12,8 @@ use super::{CandidateStats, Criterion, Score};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
-/// The IGR criterion (UIGR is IGR on the unbiased store).
+/// The IGR criterion (paper eqs. 3-5, see the module doc; UIGR is IGR on
+/// the unbiased store).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Igr {
     /// Number of equal-width value bins, at least 2.

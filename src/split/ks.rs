@@ -11,7 +11,8 @@
 use super::{CandidateStats, Criterion, Score};
 use serde::{Deserialize, Serialize};
 
-/// The KS criterion (no parameters; UKS is KS on the unbiased store).
+/// The KS criterion (paper section 3.2, see the module doc; no parameters;
+/// UKS is KS on the unbiased store).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Ks {
     #[serde(skip)]

@@ -14,17 +14,17 @@
 //! paper's per-action term also moves with the level of the values: adding
 //! `c` to every `Qhat` adds `c sum_i rho_i^a (pi_i(a) - pi(a))`, which is not
 //! zero because the softmax is not linear. Where the values sit far from
-//! zero (long discounted tasks: about -10 at gamma 0.999 and a step cost of
-//! 0.01) that level term can outweigh the real gain, and the max over the
-//! actions picks the action where it is largest. The advantage form is
-//! invariant to a shift of all values (README, "Extensions beyond the
-//! paper", has what it changes on the grid and the physics football).
+//! zero (long discounted tasks with a step cost) that level term can
+//! outweigh the real gain, and the max over the actions picks the action
+//! where it is largest. The advantage form is invariant to a shift of all
+//! values (docs/rules/utree.md defines both forms).
 
 use super::{softmax_supported, CandidateStats, Criterion, Score};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
-/// The SANDS criterion. `tau`: softmax temperature (**default** 0.1, tuned).
+/// The SANDS criterion (paper eq. 16, see the module doc). `tau`: softmax
+/// temperature (**default** 0.1, tuned).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sands {
     /// Softmax temperature, `> 0`.

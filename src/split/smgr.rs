@@ -16,7 +16,8 @@ use super::{CandidateStats, Criterion, Score};
 use crate::error::Result;
 use serde::{Deserialize, Serialize};
 
-/// The SMGR criterion. `tau`: softmax temperature (**default** 0.03, tuned).
+/// The SMGR criterion (paper eq. 18, see the module doc). `tau`: softmax
+/// temperature (**default** 0.03, tuned).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Smgr {
     /// Softmax temperature, `> 0`.

@@ -51,7 +51,7 @@ fn frozen_episode<E: Env + ?Sized, A: Agent + ?Sized>(
 ) -> Result<EpisodeStats> {
     reset_into(env, env_rng, buf)?;
     let n_actions = env.spec().actions.len();
-    let mut moves = 0u32;
+    let mut length = 0u32;
     let mut ret = 0.0;
     loop {
         let random = match explore.as_mut() {
@@ -59,15 +59,16 @@ fn frozen_episode<E: Env + ?Sized, A: Agent + ?Sized>(
             _ => None,
         };
         let action = random.unwrap_or_else(|| agent.greedy_action(&buf.obs));
-        let step = checked_step_with(env, action, env_rng, &mut buf.next, moves as usize, &buf.check)?;
-        moves += 1;
+        let step = checked_step_with(env, action, env_rng, &mut buf.next, length as usize, &buf.check)?;
+        length += 1;
         ret += step.reward;
-        if step.status.is_done() || moves >= max_steps {
+        if step.status.is_done() || length >= max_steps {
             return Ok(EpisodeStats {
-                moves,
+                length,
                 ret,
                 status: step.status,
                 last_reward: step.reward,
+                success: step.success,
             });
         }
         std::mem::swap(&mut buf.obs, &mut buf.next);

@@ -124,7 +124,8 @@ impl RunConfig {
 pub struct RunResult {
     /// Method name.
     pub method: Method,
-    /// Environment name.
+    /// Environment name (empty in records written without it).
+    #[serde(default)]
     pub env: String,
     /// Seed.
     pub seed: u64,
@@ -137,26 +138,35 @@ pub struct RunResult {
     /// SANDS ran in its advantage form (left out of the JSON when false).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub sands_advantage: bool,
-    /// Mean moves over the last 10% of the episodes.
-    pub moves_last: f64,
+    /// Mean episode length over the last 10% of the episodes.
+    #[serde(alias = "moves_last")]
+    pub mean_length_last: f64,
+    /// Mean undiscounted return over the last 10% of the episodes (0 in
+    /// records written before this field existed).
+    #[serde(default)]
+    pub mean_return_last: f64,
     /// Leaves of the tree, or visited states of the table.
     pub leaves: usize,
     /// Flat table cells (SARSA only).
     pub table_cells: Option<u64>,
     /// Deepest leaf.
     pub depth: u32,
-    /// Fraction of episodes in the last 10% that ended with a +1 reward.
-    pub goal_rate_last: f64,
-    /// Mean moves per `curve_every` episodes.
-    pub moves_curve: Vec<f64>,
+    /// Fraction of the episodes in the last 10% that ended in a success
+    /// ([`Step::success`](crate::env::Step::success)).
+    #[serde(alias = "goal_rate_last")]
+    pub success_rate_last: f64,
+    /// Mean episode length per `curve_every` episodes.
+    #[serde(alias = "moves_curve")]
+    pub length_curve: Vec<f64>,
     /// Leaves after every `curve_every` episodes.
     pub leaves_curve: Vec<usize>,
     /// Fraction of the episodes of every block of `curve_every` (the last
-    /// may be shorter, as in `moves_curve`) that ended with a positive final
-    /// reward: the goal rate of `goal_rate_last`, per block.
+    /// may be shorter, as in `length_curve`) that ended in a success: the
+    /// rate of `success_rate_last`, per block.
+    #[serde(default, alias = "goal_curve")]
+    pub success_curve: Vec<f64>,
+    /// Episodes per curve point (0 in records written without it).
     #[serde(default)]
-    pub goal_curve: Vec<f64>,
-    /// Episodes per curve point.
     pub curve_every: usize,
     /// Leaf evaluations made.
     pub evaluations: u64,
@@ -229,7 +239,7 @@ impl Finish for UTree<AnyCriterion, UnbiasedStore> {
     }
 }
 
-/// The per-episode bookkeeping of one run: goals in the last 10%, and the
+/// The per-episode bookkeeping of one run: successes in the last 10%, and the
 /// early stops of [`RunConfig::stop_above_size`] and
 /// [`RunConfig::stop_above_moves`].
 struct Monitor {
@@ -253,12 +263,12 @@ impl Monitor {
 
     /// Record episode `e`; whether the run goes on.
     fn after(&mut self, cfg: &RunConfig, e: usize, st: &EpisodeStats, size: usize) -> bool {
-        let goal = st.status == crate::env::Status::Terminated && st.last_reward > 0.0;
+        let goal = st.success;
         if goal && e >= self.last_from {
             self.goals_last += 1;
         }
         let every = cfg.curve_every.max(1);
-        self.block += st.moves as u64;
+        self.block += st.length as u64;
         self.block_goals += goal as u32;
         let mut go_on = cfg.stop_above_size.is_none_or(|m| size <= m);
         if (e + 1) % every == 0 {
@@ -282,7 +292,7 @@ impl Monitor {
         agent: A,
         wall_s: f64,
     ) -> (RunResult, Trained) {
-        let n = log.moves.len();
+        let n = log.lengths.len();
         let mut r = RunResult {
             method: cfg.method,
             env,
@@ -291,14 +301,15 @@ impl Monitor {
             threshold: (cfg.method != Method::Sarsa).then(|| cfg.threshold()),
             tau: matches!(cfg.method, Method::Sands | Method::Smgr).then(|| cfg.tau()),
             sands_advantage: cfg.method == Method::Sands && cfg.sands_advantage,
-            moves_last: log.mean_moves_last(0.1),
+            mean_length_last: log.mean_length_last(0.1),
+            mean_return_last: log.mean_return_last(0.1),
             leaves: agent.size(),
             table_cells: None,
             depth: 0,
-            goal_rate_last: self.goals_last as f64 / (cfg.episodes - self.last_from) as f64,
-            moves_curve: log.moves_curve(cfg.curve_every),
+            success_rate_last: self.goals_last as f64 / (cfg.episodes - self.last_from) as f64,
+            length_curve: log.length_curve(cfg.curve_every),
             leaves_curve: log.sizes.clone(),
-            goal_curve: {
+            success_curve: {
                 let mut c = self.goal_curve.clone();
                 let rest = n % cfg.curve_every.max(1);
                 if rest > 0 {
@@ -308,7 +319,7 @@ impl Monitor {
             },
             curve_every: cfg.curve_every,
             evaluations: 0,
-            steps: log.moves.iter().map(|&m| m as u64).sum(),
+            steps: log.lengths.iter().map(|&m| m as u64).sum(),
             wall_s,
             stopped: n < cfg.episodes,
         };

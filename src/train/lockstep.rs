@@ -12,26 +12,26 @@ struct Lane {
     buf: Buffers,
     action: usize,
     step: Step,
-    moves: u32,
+    length: u32,
     ret: f64,
     episode: usize,
     log: TrainLog,
     active: bool,
 }
 
-/// [`train_while`] for several independent runs at once in one thread, one
+/// [`train_while`](super::train_while) for several independent runs at once in one thread, one
 /// step of each in turn (a synchronous vectorised environment, as in
 /// Gymnasium's `SyncVectorEnv`, but with one agent per environment). Run
 /// `i` trains `agents[i]` on `envs[i]` from `seeds[i]`, and its log and
-/// agent come out bit-identical to [`train_while`]'s with the same seed:
+/// agent come out bit-identical to [`train_while`](super::train_while)'s with the same seed:
 /// every run keeps its own environment, agent and random streams, and only
 /// the interleaving of runs changes.
 ///
 /// What it buys: after stepping an environment the loop hints the agent
 /// ([`Agent::prefetch`]) and steps the other runs' environments before the
 /// agent reads its next row, so that the memory loads of several runs
-/// overlap. A large table (flat SARSA on the midfielder grid: 144 MB)
-/// misses the cache on almost every step; alone, a run waits for each miss
+/// overlap. A table far larger than the caches (flat SARSA on a large
+/// grid) misses the cache on almost every step; alone, a run waits for each miss
 /// in turn.
 ///
 /// `progress(run, episode, stats, agent)` is called after every episode of
@@ -65,11 +65,8 @@ pub fn train_lockstep<E: Env, A: Agent>(
             agent_rng,
             buf: Buffers::default(),
             action: 0,
-            step: Step {
-                reward: 0.0,
-                status: Status::Running,
-            },
-            moves: 0,
+            step: Step::running(0.0),
+            length: 0,
             ret: 0.0,
             episode: 0,
             log: TrainLog::with_capacity(episodes, size_every),
@@ -89,7 +86,7 @@ pub fn train_lockstep<E: Env, A: Agent>(
                 lane.action,
                 &mut lane.env_rng,
                 &mut lane.buf.next,
-                lane.moves as usize,
+                lane.length as usize,
                 &lane.buf.check,
             )?;
             if lane.step.status != Status::Terminated {
@@ -100,7 +97,7 @@ pub fn train_lockstep<E: Env, A: Agent>(
         for (i, lane) in lanes.iter_mut().enumerate().filter(|(_, l)| l.active) {
             let (env, agent) = (&mut envs[i], &mut agents[i]);
             let step = lane.step;
-            lane.moves += 1;
+            lane.length += 1;
             lane.ret += step.reward;
             let next_action = agent.observe(&lane.buf.obs, lane.action, step, &lane.buf.next, &mut lane.agent_rng);
             if !step.status.is_done() {
@@ -110,10 +107,11 @@ pub fn train_lockstep<E: Env, A: Agent>(
             }
             agent.end_episode(&mut lane.agent_rng)?;
             let st = EpisodeStats {
-                moves: lane.moves,
+                length: lane.length,
                 ret: lane.ret,
                 status: step.status,
                 last_reward: step.reward,
+                success: step.success,
             };
             let ep = lane.episode;
             lane.log.record(ep, &st, || agent.size());
@@ -133,7 +131,7 @@ impl Lane {
     fn begin<E: Env, A: Agent>(&mut self, env: &mut E, agent: &mut A) -> Result<()> {
         reset_into(env, &mut self.env_rng, &mut self.buf)?;
         self.action = agent.begin_episode(&self.buf.obs, &mut self.agent_rng);
-        self.moves = 0;
+        self.length = 0;
         self.ret = 0.0;
         Ok(())
     }

@@ -52,14 +52,16 @@ pub trait Agent {
 /// What one episode did.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeStats {
-    /// Number of actions taken ("moves").
-    pub moves: u32,
+    /// Number of actions taken (the episode's length).
+    pub length: u32,
     /// Undiscounted return.
     pub ret: f64,
     /// How it ended.
     pub status: Status,
-    /// Reward of the last step (e.g. +1 for a goal).
+    /// Reward of the last step.
     pub last_reward: f64,
+    /// Whether the last step reached the task's goal ([`Step::success`]).
+    pub success: bool,
 }
 
 /// Reusable observation buffers for [`run_episode`], and the observation
@@ -87,20 +89,21 @@ pub fn run_episode<E: Env + ?Sized, A: Agent + ?Sized>(
 ) -> Result<EpisodeStats> {
     reset_into(env, env_rng, buf)?;
     let mut action = agent.begin_episode(&buf.obs, agent_rng);
-    let mut moves = 0u32;
+    let mut length = 0u32;
     let mut ret = 0.0;
     loop {
-        let step = checked_step_with(env, action, env_rng, &mut buf.next, moves as usize, &buf.check)?;
-        moves += 1;
+        let step = checked_step_with(env, action, env_rng, &mut buf.next, length as usize, &buf.check)?;
+        length += 1;
         ret += step.reward;
         let next_action = agent.observe(&buf.obs, action, step, &buf.next, agent_rng);
         if step.status.is_done() {
             agent.end_episode(agent_rng)?;
             return Ok(EpisodeStats {
-                moves,
+                length,
                 ret,
                 status: step.status,
                 last_reward: step.reward,
+                success: step.success,
             });
         }
         std::mem::swap(&mut buf.obs, &mut buf.next);
@@ -111,8 +114,12 @@ pub fn run_episode<E: Env + ?Sized, A: Agent + ?Sized>(
 /// The record of a training run.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrainLog {
-    /// Moves of every episode.
-    pub moves: Vec<u32>,
+    /// Length (actions taken) of every episode.
+    #[serde(alias = "moves")]
+    pub lengths: Vec<u32>,
+    /// Whether every episode ended in a success ([`Step::success`]).
+    #[serde(default)]
+    pub successes: Vec<bool>,
     /// Return of every episode.
     pub returns: Vec<f64>,
     /// Status of every episode.
@@ -129,7 +136,8 @@ impl TrainLog {
     pub(crate) fn with_capacity(episodes: usize, size_every: usize) -> Self {
         let size_every = size_every.max(1);
         TrainLog {
-            moves: Vec::with_capacity(episodes),
+            lengths: Vec::with_capacity(episodes),
+            successes: Vec::with_capacity(episodes),
             returns: Vec::with_capacity(episodes),
             status: Vec::with_capacity(episodes),
             sizes: Vec::with_capacity(episodes / size_every + 1),
@@ -139,7 +147,8 @@ impl TrainLog {
 
     /// Record episode `ep` (`size` is read every `size_every` episodes).
     pub(crate) fn record(&mut self, ep: usize, st: &EpisodeStats, size: impl FnOnce() -> usize) {
-        self.moves.push(st.moves);
+        self.lengths.push(st.length);
+        self.successes.push(st.success);
         self.returns.push(st.ret);
         self.status.push(st.status);
         if (ep + 1) % self.size_every == 0 {
@@ -147,20 +156,46 @@ impl TrainLog {
         }
     }
 
-    /// Mean moves over the last `fraction` of the episodes (0.1 = the paper's
-    /// last 10,000 of 100,000).
-    pub fn mean_moves_last(&self, fraction: f64) -> f64 {
-        let n = self.moves.len();
-        let k = ((n as f64 * fraction).round() as usize).clamp(1, n.max(1));
+    /// The number of episodes in the last `fraction` of `n` (at least 1).
+    fn last_k(n: usize, fraction: f64) -> usize {
+        ((n as f64 * fraction).round() as usize).clamp(1, n.max(1))
+    }
+
+    /// Mean episode length over the last `fraction` of the episodes (0.1 =
+    /// the paper's last 10,000 of 100,000).
+    pub fn mean_length_last(&self, fraction: f64) -> f64 {
+        let n = self.lengths.len();
+        let k = Self::last_k(n, fraction);
         if n == 0 {
             return f64::NAN;
         }
-        self.moves[n - k..].iter().map(|&m| m as f64).sum::<f64>() / k as f64
+        self.lengths[n - k..].iter().map(|&m| m as f64).sum::<f64>() / k as f64
     }
 
-    /// Mean moves per block of `block` episodes (figure 3's curve).
-    pub fn moves_curve(&self, block: usize) -> Vec<f64> {
-        self.moves
+    /// Mean undiscounted return over the last `fraction` of the episodes.
+    pub fn mean_return_last(&self, fraction: f64) -> f64 {
+        let n = self.returns.len();
+        let k = Self::last_k(n, fraction);
+        if n == 0 {
+            return f64::NAN;
+        }
+        self.returns[n - k..].iter().sum::<f64>() / k as f64
+    }
+
+    /// Fraction of the last `fraction` of the episodes that ended in a
+    /// success.
+    pub fn success_rate_last(&self, fraction: f64) -> f64 {
+        let n = self.successes.len();
+        let k = Self::last_k(n, fraction);
+        if n == 0 {
+            return f64::NAN;
+        }
+        self.successes[n - k..].iter().filter(|&&s| s).count() as f64 / k as f64
+    }
+
+    /// Mean episode length per block of `block` episodes (figure 3's curve).
+    pub fn length_curve(&self, block: usize) -> Vec<f64> {
+        self.lengths
             .chunks(block)
             .map(|c| c.iter().map(|&m| m as f64).sum::<f64>() / c.len() as f64)
             .collect()

@@ -1,5 +1,5 @@
 //! Samples: the transitions `T = (s, a, r, s', done)` a U-Tree keeps in its
-//! leaves (criteria spec, "Samples"). Each leaf holds its samples in one
+//! leaves (docs/rules/utree.md). Each leaf holds its samples in one
 //! contiguous [`SampleBlock`] (structure of arrays), so that re-valuing and
 //! splitting a leaf streams through its own memory.
 
