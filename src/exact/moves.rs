@@ -5,8 +5,8 @@ use super::{ExpectedMoves, Mdp, Rule};
 impl<S: Copy> Mdp<S> {
     /// Weight of action `a` in state `s` under `policy`.
     #[inline]
-    fn weight(policy: &Rule, s: usize, a: usize, na: usize) -> f64 {
-        match policy {
+    fn weight(rule: &Rule, s: usize, a: usize, na: usize) -> f64 {
+        match rule {
             Rule::Deterministic(act) => (act[s] as usize == a) as u8 as f64,
             Rule::EpsilonGreedy { greedy, epsilon } => {
                 epsilon / na as f64 + if greedy[s] as usize == a { 1.0 - epsilon } else { 0.0 }
@@ -17,10 +17,10 @@ impl<S: Copy> Mdp<S> {
     /// Call `f(t, p)` for every successor `t` of state `s` under `policy`,
     /// with its probability `p` (action weight times outcome probability).
     #[inline]
-    fn each_successor(&self, policy: &Rule, s: usize, mut f: impl FnMut(usize, f64)) {
+    fn each_successor(&self, rule: &Rule, s: usize, mut f: impl FnMut(usize, f64)) {
         let na = self.n_actions;
         for a in 0..na {
-            let w = Self::weight(policy, s, a, na);
+            let w = Self::weight(rule, s, a, na);
             if w == 0.0 {
                 continue;
             }
@@ -32,14 +32,14 @@ impl<S: Copy> Mdp<S> {
     }
 
     /// The states reachable from the start distribution under `policy`.
-    fn reachable_under(&self, policy: &Rule) -> Vec<bool> {
+    fn reachable_under(&self, rule: &Rule) -> Vec<bool> {
         let mut seen = vec![false; self.n_states()];
         let mut stack: Vec<u32> = self.start.iter().map(|&(s, _)| s).collect();
         for &s in &stack {
             seen[s as usize] = true;
         }
         while let Some(s) = stack.pop() {
-            self.each_successor(policy, s as usize, |n, _| {
+            self.each_successor(rule, s as usize, |n, _| {
                 if !seen[n] {
                     seen[n] = true;
                     stack.push(n as u32);
@@ -52,19 +52,19 @@ impl<S: Copy> Mdp<S> {
     /// Call `f(s, t, p)` for every transition `s -> t` of probability `p`
     /// (action weight times outcome probability) that `policy` takes from a
     /// state `s` with `from[s]`.
-    fn for_each_edge(&self, policy: &Rule, from: &[bool], mut f: impl FnMut(usize, usize, f64)) {
+    fn for_each_edge(&self, rule: &Rule, from: &[bool], mut f: impl FnMut(usize, usize, f64)) {
         for s in (0..self.n_states()).filter(|&s| from[s]) {
-            self.each_successor(policy, s, |t, p| f(s, t, p));
+            self.each_successor(rule, s, |t, p| f(s, t, p));
         }
     }
 
     /// The transitions of `policy` out of `states`, row `i` for `states[i]`.
-    fn forward<P: Prob>(&self, policy: &Rule, states: &[u32]) -> Rows<P> {
+    fn forward<P: Prob>(&self, rule: &Rule, states: &[u32]) -> Rows<P> {
         let mut off: Vec<u64> = Vec::with_capacity(states.len() + 1);
         let (mut to, mut prob) = (Vec::new(), Vec::new());
         off.push(0);
         for &s in states {
-            self.each_successor(policy, s as usize, |t, p| {
+            self.each_successor(rule, s as usize, |t, p| {
                 to.push(t as u32);
                 prob.push(P::from_f64(p));
             });
@@ -76,10 +76,10 @@ impl<S: Copy> Mdp<S> {
     /// The transitions of `policy` among the states with `keep`, reversed
     /// into compressed rows: for each state its predecessors and the
     /// transition probabilities.
-    fn reversed<P: Prob>(&self, policy: &Rule, keep: &[bool]) -> Rows<P> {
+    fn reversed<P: Prob>(&self, rule: &Rule, keep: &[bool]) -> Rows<P> {
         let n = self.n_states();
         let mut off = vec![0u64; n + 1];
-        self.for_each_edge(policy, keep, |_, t, _| {
+        self.for_each_edge(rule, keep, |_, t, _| {
             if keep[t] {
                 off[t + 1] += 1
             }
@@ -90,7 +90,7 @@ impl<S: Copy> Mdp<S> {
         let mut fill = off.clone();
         let mut pred = vec![0u32; off[n] as usize];
         let mut prob = vec![P::from_f64(0.0); off[n] as usize];
-        self.for_each_edge(policy, keep, |s, t, p| {
+        self.for_each_edge(rule, keep, |s, t, p| {
             if keep[t] {
                 pred[fill[t] as usize] = s as u32;
                 prob[fill[t] as usize] = P::from_f64(p);
@@ -105,12 +105,12 @@ impl<S: Copy> Mdp<S> {
     /// end. The other reached states are *doomed*: every episode that
     /// enters one runs to the cap. `rev` is the policy's graph over
     /// `reach`, reversed.
-    fn live_states<P: Prob>(&self, policy: &Rule, reach: &[bool], rev: &Rows<P>) -> Vec<bool> {
+    fn live_states<P: Prob>(&self, rule: &Rule, reach: &[bool], rev: &Rows<P>) -> Vec<bool> {
         let (n, na) = (self.n_states(), self.n_actions);
         let mut live = vec![false; n];
         let mut queue: Vec<u32> = Vec::new();
         for s in (0..n).filter(|&s| reach[s]) {
-            if (0..na).any(|a| self.ends[s * na + a] && Self::weight(policy, s, a, na) > 0.0) {
+            if (0..na).any(|a| self.ends[s * na + a] && Self::weight(rule, s, a, na) > 0.0) {
                 live[s] = true;
                 queue.push(s as u32);
             }
@@ -147,23 +147,23 @@ impl<S: Copy> Mdp<S> {
     /// converge (judged from their rate), the state distribution is
     /// propagated over the `cap` steps instead, which is exact for the
     /// capped episodes (see [`ExpectedMoves::capped_fraction`]).
-    pub fn expected_moves(&self, policy: &Rule, cap: usize) -> ExpectedMoves {
+    pub fn expected_moves(&self, rule: &Rule, cap: usize) -> ExpectedMoves {
         // A deterministic policy's transition probabilities are the model's
         // (`f32`), so they are kept as `f32`, exactly: a third less memory
         // to stream per sweep; an epsilon-greedy policy weighs them (`f64`).
-        match policy {
-            Rule::Deterministic(_) => self.expected_moves_in::<f32>(policy, cap),
-            Rule::EpsilonGreedy { .. } => self.expected_moves_in::<f64>(policy, cap),
+        match rule {
+            Rule::Deterministic(_) => self.expected_moves_in::<f32>(rule, cap),
+            Rule::EpsilonGreedy { .. } => self.expected_moves_in::<f64>(rule, cap),
         }
     }
 
     /// [`expected_moves`](Self::expected_moves) with the policy's transition
     /// probabilities stored as `P`.
-    fn expected_moves_in<P: Prob>(&self, policy: &Rule, cap: usize) -> ExpectedMoves {
+    fn expected_moves_in<P: Prob>(&self, rule: &Rule, cap: usize) -> ExpectedMoves {
         let n = self.n_states();
-        let reach = self.reachable_under(policy);
-        let rev = self.reversed::<P>(policy, &reach);
-        let live = self.live_states(policy, &reach, &rev);
+        let reach = self.reachable_under(rule);
+        let rev = self.reversed::<P>(rule, &reach);
+        let live = self.live_states(rule, &reach, &rev);
         let c = cap as f64;
         // Per state: [P(doomed), E[T; ends], E[tau], E[tau^2], E[tau^3],
         // E[tau^4]]; doomed states stay at [1, 0, 0, 0, 0, 0].
@@ -177,7 +177,7 @@ impl<S: Copy> Mdp<S> {
         // state's action slice out of the whole model. (An epsilon-greedy
         // policy uses every action's outcomes, which the model already
         // stores state by state.)
-        let forward = matches!(policy, Rule::Deterministic(_)).then(|| self.forward::<P>(policy, &states));
+        let forward = matches!(rule, Rule::Deterministic(_)).then(|| self.forward::<P>(rule, &states));
         let budget = (cap / 4).max(50);
         let (mut solved, mut earlier) = (None, f64::NAN);
         for sweep in 0..budget {
@@ -197,7 +197,7 @@ impl<S: Copy> Mdp<S> {
                             add(t as usize, p.get());
                         }
                     }
-                    None => self.each_successor(policy, s, add),
+                    None => self.each_successor(rule, s, add),
                 }
                 // One move, then T' (tau') more: E[(1 + T')^k] expands
                 // binomially; the episodes that end from here carry
@@ -253,7 +253,7 @@ impl<S: Copy> Mdp<S> {
             }
         }
         drop(forward);
-        self.propagate(policy, cap, &reach, &live, &rev, states)
+        self.propagate(rule, cap, &reach, &live, &rev, states)
     }
 
     /// `E[min(T, cap)] = sum_{t < cap} P(T > t)` by propagating the state
@@ -265,7 +265,7 @@ impl<S: Copy> Mdp<S> {
     /// than `1e-12` moves (`L_t (cap - t)`).
     fn propagate<P: Prob>(
         &self,
-        policy: &Rule,
+        rule: &Rule,
         cap: usize,
         reach: &[bool],
         live: &[bool],
@@ -276,7 +276,7 @@ impl<S: Copy> Mdp<S> {
         let doomed = |s: usize| reach[s] && !live[s];
         // The probability of entering a doomed state from each live state.
         let mut to_doom = vec![0.0f64; n];
-        self.for_each_edge(policy, live, |s, t, p| {
+        self.for_each_edge(rule, live, |s, t, p| {
             if doomed(t) {
                 to_doom[s] += p
             }
