@@ -1,0 +1,26 @@
+//! The experiment harness of `utree`: what the reproduction of the paper
+//! and the physics football job share, each concept in its own module.
+//!
+//! - [`stats`]: means, 95% confidence intervals (Student t), paired
+//!   differences by seed.
+//! - [`record`]: the run record, one JSON line per run.
+//! - [`schedule`]: jobs over rayon (longest first), shards, the journal of
+//!   finished runs (resume).
+//! - [`table`], [`plot`]: markdown tables and SVG plots.
+//! - [`grid`], [`tune`], [`claims`]: the grid-football reproduction, its
+//!   tuning sweep and the paper's claims checked on it
+//!   (`docs/rules/grid-football.md`).
+//! - [`config`], [`physics`]: the physics football job, its TOML
+//!   configuration and presets (`docs/rules/physics-football.md`).
+//!
+//! [`api`] lists every path of the library the lab uses.
+
+pub mod api;
+pub mod claims;
+pub mod grid;
+pub mod plot;
+pub mod record;
+pub mod schedule;
+pub mod stats;
+pub mod table;
+pub mod tune;

@@ -1,0 +1,291 @@
+//! Every plot of the lab (SVG, plotters): figure 3 of the reproduction, the
+//! tuning plot, learning curves of one run per method, and mean curves
+//! with confidence bands over seeds.
+
+use crate::api::{ChildQ, Method};
+use crate::record::{group, Record};
+use crate::tune::TuneRows;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use utree_envs::grid::Opponents;
+
+type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
+type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
+const COLORS: [&RGBColor; 7] = [&BLACK, &RED, &MAGENTA, &BLUE, &CYAN, &GREEN, &RGBColor(230, 140, 0)];
+
+/// The colour of a method: the same in every plot.
+pub fn color(m: Method) -> &'static RGBColor {
+    COLORS[Method::ALL.iter().position(|&x| x == m).unwrap_or(0) % COLORS.len()]
+}
+
+/// Figure 3: moves and leaves per 1000 episodes, midfielder (or the last
+/// opponent kind present), mean over runs, every method.
+pub fn figure3(records: &[Record], path: &Path) -> Result<()> {
+    let g = group(records);
+    let kind = [Opponents::Midfielder, Opponents::Offender, Opponents::Static]
+        .into_iter()
+        .find(|k| g.keys().any(|(kk, _)| kk == k))
+        .ok_or("no records")?;
+    let mut series: Vec<(Method, Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut every = 1000;
+    for ((k, m), v) in &g {
+        if *k != kind {
+            continue;
+        }
+        every = v[0].result.episodes / v[0].result.moves_curve.len().max(1);
+        let n = v.iter().map(|r| r.result.moves_curve.len()).min().unwrap_or(0);
+        let mc: Vec<f64> = (0..n)
+            .map(|i| v.iter().map(|r| r.result.moves_curve[i]).sum::<f64>() / v.len() as f64)
+            .collect();
+        let nl = v.iter().map(|r| r.result.leaves_curve.len()).min().unwrap_or(0);
+        let lc: Vec<f64> = (0..nl)
+            .map(|i| v.iter().map(|r| r.result.leaves_curve[i] as f64).sum::<f64>() / v.len() as f64)
+            .collect();
+        series.push((*m, mc, lc));
+    }
+    let root = SVGBackend::new(path, (1200, 480)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (left, right) = root.split_horizontally(600);
+    let n = series.iter().map(|s| s.1.len()).max().unwrap_or(1).max(1);
+    let xmax = (n * every) as f64 / 1000.0;
+    let ymax = series.iter().flat_map(|s| s.1.iter().copied()).fold(10.0, f64::max) * 1.1;
+    let ymin = series
+        .iter()
+        .flat_map(|s| s.1.iter().copied())
+        .fold(f64::INFINITY, f64::min)
+        .max(1.0)
+        * 0.9;
+    // Start at a power of ten: the log axis labels only whole decades.
+    let ymin = 10f64.powf(ymin.log10().floor());
+    let along = |ys: &[f64]| -> Vec<(f64, f64)> {
+        ys.iter()
+            .enumerate()
+            .map(|(i, &y)| ((i + 1) as f64 * every as f64 / 1000.0, y))
+            .collect()
+    };
+    let mut c = ChartBuilder::on(&left)
+        .caption(format!("moves per episode ({kind})"), ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0f64..xmax, (ymin..ymax).log_scale())?;
+    c.configure_mesh()
+        .x_desc("episodes (x1000)")
+        .y_desc("moves (mean per 1000 episodes)")
+        .y_labels(30)
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .draw()?;
+    for (m, mc, _) in &series {
+        let col = color(*m);
+        c.draw_series(LineSeries::new(along(mc), col))?
+            .label(m.name().to_uppercase())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    let tree: Vec<_> = series.iter().filter(|s| s.0 != Method::Sarsa).collect();
+    let lmax = tree.iter().flat_map(|s| s.2.iter().copied()).fold(10.0, f64::max) * 1.1;
+    let mut c = ChartBuilder::on(&right)
+        .caption(format!("leaves of the tree ({kind})"), ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..xmax, (1f64..lmax).log_scale())?;
+    c.configure_mesh()
+        .x_desc("episodes (x1000)")
+        .y_desc("leaves (log scale)")
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .draw()?;
+    for (m, _, lc) in &tree {
+        let col = color(*m);
+        c.draw_series(LineSeries::new(along(lc), col))?
+            .label(m.name().to_uppercase())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// Points `(threshold, value)` of one line of the tuning plot.
+type Curve = Vec<(f64, f64)>;
+
+/// Moves and leaves against threshold, one panel pair per opponent kind
+/// (settings at each method's default temperature).
+pub fn tuning_plot(by: &TuneRows, path: &Path) -> Result<()> {
+    let kinds: Vec<Opponents> = Opponents::ALL
+        .into_iter()
+        .filter(|k| by.keys().any(|(kk, _)| kk == k))
+        .collect();
+    let root = SVGBackend::new(path, (1200, 380 * kinds.len().max(1) as u32)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let rows = root.split_evenly((kinds.len().max(1), 2));
+    let several = by.values().flatten().any(|e| e.2 != ChildQ::CopyParent);
+    for (i, &k) in kinds.iter().enumerate() {
+        for (j, what) in ["moves", "leaves"].iter().enumerate() {
+            // One line per method and child rule (solid: copy).
+            let mut pts: Vec<(Method, ChildQ, Curve)> = Vec::new();
+            for ((_, m), v) in by.iter().filter(|((kk, _), _)| *kk == k) {
+                let tau0 = Some(m.default_tau()).filter(|_| matches!(m, Method::Sands | Method::Smgr));
+                for cq in ChildQ::ALL {
+                    let mut p: Vec<(f64, f64)> = v
+                        .iter()
+                        .filter(|e| e.1 == tau0 && e.2 == cq)
+                        .map(|e| (e.0, if j == 0 { e.3 } else { e.4.max(1.0) }))
+                        .collect();
+                    if p.is_empty() {
+                        continue;
+                    }
+                    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    pts.push((*m, cq, p));
+                }
+            }
+            let ys = pts.iter().flat_map(|p| p.2.iter().map(|x| x.1));
+            let (ylo, yhi) = ys.fold((f64::INFINITY, 1.0f64), |(l, h), y| (l.min(y), h.max(y)));
+            let mut c = ChartBuilder::on(&rows[i * 2 + j])
+                .caption(
+                    if several {
+                        format!("{what} vs threshold ({k}; dashed: sample-mean children, dotted: zero)")
+                    } else {
+                        format!("{what} vs threshold ({k})")
+                    },
+                    ("sans-serif", 18),
+                )
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(55)
+                .build_cartesian_2d((0.002f64..1.0).log_scale(), (ylo.max(1.0) * 0.9..yhi * 1.1).log_scale())?;
+            c.configure_mesh()
+                .x_desc("threshold")
+                .y_desc(*what)
+                .y_label_formatter(&|v| format!("{v:.0}"))
+                .x_label_formatter(&|v| format!("{v}"))
+                .draw()?;
+            // One legend entry per method: its first line.
+            let mut labelled = Vec::new();
+            for (m, cq, p) in &pts {
+                let col = color(*m);
+                let series = match cq {
+                    ChildQ::CopyParent => c.draw_series(LineSeries::new(p.iter().copied(), col))?,
+                    ChildQ::SampleMean => c.draw_series(DashedLineSeries::new(p.iter().copied(), 6, 4, col.into()))?,
+                    ChildQ::Zero => c.draw_series(DashedLineSeries::new(p.iter().copied(), 2, 3, col.into()))?,
+                };
+                if !labelled.contains(m) {
+                    labelled.push(*m);
+                    series
+                        .label(m.name().to_uppercase())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+                }
+                c.draw_series(p.iter().map(|&q| Circle::new(q, 3, col.filled())))?;
+            }
+            c.configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .label_font(("sans-serif", 12))
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// One line of a panel: a method's points, and optionally a band
+/// `(x, low, high)` drawn under it.
+pub struct Line {
+    /// Method (colour and legend).
+    pub method: Method,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+    /// Confidence band (empty: none).
+    pub band: Vec<(f64, f64, f64)>,
+}
+
+/// One panel of lines on linear axes from 0 to `max`.
+pub fn line_panel(area: &Area, caption: &str, x_desc: &str, y_desc: &str, max: (f64, f64), lines: &[Line]) -> Result<()> {
+    let mut c = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..max.0, 0f64..max.1)?;
+    c.configure_mesh().x_desc(x_desc).y_desc(y_desc).draw()?;
+    for l in lines {
+        let col = color(l.method);
+        if !l.band.is_empty() {
+            let mut poly: Vec<(f64, f64)> = l.band.iter().map(|&(x, lo, _)| (x, lo)).collect();
+            poly.extend(l.band.iter().rev().map(|&(x, _, hi)| (x, hi)));
+            c.draw_series(std::iter::once(Polygon::new(poly, col.mix(0.2).filled())))?;
+        }
+        c.draw_series(LineSeries::new(l.points.iter().copied(), col))?
+            .label(l.method.name().to_uppercase())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+/// A titled panel of [`line_panel`].
+pub struct Panel {
+    /// Caption.
+    pub caption: String,
+    /// X axis label.
+    pub x_desc: String,
+    /// Y axis label.
+    pub y_desc: String,
+    /// Axis ends.
+    pub max: (f64, f64),
+    /// Lines.
+    pub lines: Vec<Line>,
+}
+
+/// Panels side by side in one SVG of `width` x 420 pixels.
+pub fn panels(path: &Path, width: u32, panels: &[Panel]) -> Result<()> {
+    let root = SVGBackend::new(path, (width, 420)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    for (p, a) in panels.iter().zip(&areas) {
+        line_panel(a, &p.caption, &p.x_desc, &p.y_desc, p.max, &p.lines)?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// The mean curve of several runs' curves (cut to the shortest) with its
+/// 95% confidence band, at x = `(i + 1) * every`.
+pub fn mean_band(curves: &[&[f64]], every: f64) -> (Vec<(f64, f64)>, Vec<(f64, f64, f64)>) {
+    let n = curves.iter().map(|c| c.len()).min().unwrap_or(0);
+    let mut mean = Vec::with_capacity(n);
+    let mut band = Vec::with_capacity(n);
+    for i in 0..n {
+        let xs: Vec<f64> = curves.iter().map(|c| c[i]).collect();
+        let (m, ci) = crate::stats::mean_ci(&xs);
+        let x = (i + 1) as f64 * every;
+        mean.push((x, m));
+        if !ci.is_nan() {
+            band.push((x, m - ci, m + ci));
+        }
+    }
+    (mean, band)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn mean_band_of_two_curves() {
+        let (m, b) = super::mean_band(&[&[1.0, 2.0, 9.0], &[3.0, 4.0]], 10.0);
+        assert_eq!(m, vec![(10.0, 2.0), (20.0, 3.0)]);
+        assert_eq!(b.len(), 2);
+        assert!(b[0].1 < 2.0 && b[0].2 > 2.0);
+    }
+}
