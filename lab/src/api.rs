@@ -12,4 +12,4 @@ pub use utree::rng::{derive_seed, rng_from_seed};
 pub use utree::store::SampleStore;
 pub use utree::train::{Agent, EpisodeStats};
 pub use utree::tree::{ChildQ, LeafId, Tree};
-pub use utree::learner::ProcessStats;
+pub use utree::shaping::Potential;

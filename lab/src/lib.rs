@@ -17,7 +17,9 @@
 
 pub mod api;
 pub mod claims;
+pub mod config;
 pub mod grid;
+pub mod physics;
 pub mod plot;
 pub mod record;
 pub mod schedule;

@@ -1,0 +1,183 @@
+//! The physics football job (`docs/rules/physics-football.md`): every
+//! method of a [`PhysicsJob`] learns, in parallel; the frozen policies and
+//! a hand-written reflex controller are evaluated on the same starts; then
+//! a table, learning curves, the learned tree's files and one rendered
+//! greedy episode ([`report`]).
+
+pub mod render;
+pub mod report;
+pub mod tree;
+
+use crate::api::{derive_seed, rng_from_seed, run, Agent, EpisodeStats, Method, RunResult, Status, Trained};
+use crate::config::PhysicsJob;
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::time::Instant;
+use utree_envs::physics::{play_frozen, PhysicsConfig, PhysicsFootball, ReflexController};
+
+/// A frozen policy's figures over the evaluation episodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Eval {
+    /// Goals per episode.
+    pub goal_rate: f64,
+    /// Own goals per episode.
+    pub own_goal_rate: f64,
+    /// Control steps per episode.
+    pub mean_steps: f64,
+}
+
+impl Eval {
+    /// As a JSON object.
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "goal_rate": self.goal_rate,
+            "own_goal_rate": self.own_goal_rate,
+            "mean_steps": self.mean_steps,
+        })
+    }
+}
+
+/// Play `episodes` episodes of a frozen policy at exploration rate
+/// `epsilon`. The starts come from the seed alone, so every method and the
+/// reflex controller are evaluated on the same starts.
+pub fn evaluate(cfg: PhysicsConfig, agent: &dyn Agent, episodes: usize, epsilon: f64, seed: u64) -> Result<Eval, String> {
+    let mut rng = rng_from_seed(derive_seed(seed, "evaluation"));
+    let mut act_rng = rng_from_seed(derive_seed(seed, "evaluation-actions"));
+    let (goals, own, steps) =
+        play_frozen(cfg, agent, episodes, epsilon, &mut rng, &mut act_rng).map_err(|e| e.to_string())?;
+    let n = episodes.max(1) as f64;
+    Ok(Eval {
+        goal_rate: goals as f64 / n,
+        own_goal_rate: own as f64 / n,
+        mean_steps: steps as f64 / n,
+    })
+}
+
+/// One method's run.
+pub struct Outcome {
+    /// Method.
+    pub method: Method,
+    /// The library's figures.
+    pub res: RunResult,
+    /// The trained agent.
+    pub trained: Trained,
+    /// Own goals per episode over the last 10% of the learning episodes.
+    pub own_goal_rate: f64,
+    /// Frozen evaluations: greedy, then at `eval.eps` (none for 0 episodes).
+    pub eval: Option<[Eval; 2]>,
+}
+
+/// A finished job.
+pub struct JobResult {
+    /// The job.
+    pub job: PhysicsJob,
+    /// The environment it ran on.
+    pub cfg: PhysicsConfig,
+    /// One per method, in the job's order.
+    pub outcomes: Vec<Outcome>,
+    /// The reflex controller on the same starts (greedy, explore), when it
+    /// can play this observation.
+    pub reflex: Option<[Eval; 2]>,
+    /// Seconds of the learning and the evaluations.
+    pub wall_s: f64,
+}
+
+/// The two frozen evaluations of an agent.
+fn both_evals(job: &PhysicsJob, cfg: PhysicsConfig, agent: &dyn Agent, n: usize) -> Result<[Eval; 2], String> {
+    Ok([
+        evaluate(cfg, agent, n, 0.0, job.seed)?,
+        evaluate(cfg, agent, n, job.eval.eps, job.seed)?,
+    ])
+}
+
+/// Train one method with a progress bar.
+fn train(job: &PhysicsJob, cfg: PhysicsConfig, method: Method, pb: &ProgressBar) -> Result<Outcome, String> {
+    let mut env = PhysicsFootball::new(cfg).map_err(|e| e.to_string())?;
+    let seed = derive_seed(job.seed, method.name());
+    let mut rc = job.run_config(method, seed)?;
+    rc.potential = job.potential(&cfg)?;
+    let last_from = job.episodes - (job.episodes / 10).max(1);
+    let (mut goals, mut own, mut n) = (0usize, 0usize, 0usize);
+    let mut recent = (0u64, 0u64);
+    let goal = |st: &EpisodeStats| st.status == Status::Terminated && st.last_reward > 0.0;
+    let (res, trained) = run(&mut env, &rc, |ep, st: &EpisodeStats| {
+        recent.0 += st.moves as u64;
+        recent.1 += goal(st) as u64;
+        if ep >= last_from {
+            n += 1;
+            goals += goal(st) as usize;
+            own += (st.status == Status::Terminated && st.last_reward < 0.0) as usize;
+        }
+        if (ep + 1) % 50 == 0 {
+            pb.set_position(ep as u64 + 1);
+            pb.set_message(format!(
+                "{:.0} steps, {:.0}% goals",
+                recent.0 as f64 / 50.0,
+                recent.1 as f64 * 2.0
+            ));
+            recent = (0, 0);
+        }
+    })
+    .map_err(|e| e.to_string())?;
+    let eval = if job.eval.episodes > 0 {
+        pb.set_message("frozen evaluation");
+        Some(both_evals(job, cfg, trained.agent(), job.eval.episodes)?)
+    } else {
+        None
+    };
+    pb.finish_with_message(format!(
+        "{:.1} steps, {:.1}% goals",
+        res.moves_last,
+        100.0 * goals as f64 / n as f64
+    ));
+    Ok(Outcome {
+        method,
+        own_goal_rate: own as f64 / n.max(1) as f64,
+        res,
+        trained,
+        eval,
+    })
+}
+
+/// Run the job: every method in parallel on the rayon pool, then the
+/// reflex controller on the same evaluation starts.
+pub fn run_job(job: &PhysicsJob, quiet: bool) -> Result<JobResult, String> {
+    job.validate()?;
+    let cfg = job.physics()?;
+    let mp = MultiProgress::new();
+    if quiet {
+        mp.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let style =
+        ProgressStyle::with_template("{prefix:>6} [{bar:30}] {pos}/{len} episodes ({elapsed}, eta {eta}) {msg}")
+            .expect("a valid template")
+            .progress_chars("=> ");
+    let t0 = Instant::now();
+    let outcomes: Vec<Outcome> = job
+        .methods
+        .par_iter()
+        .map(|&method| {
+            let pb = mp.add(ProgressBar::new(job.episodes as u64));
+            pb.set_style(style.clone());
+            pb.set_prefix(method.name().to_uppercase());
+            train(job, cfg, method, &pb)
+        })
+        .collect::<Result<_, _>>()?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    // Reference: a hand-written reflex controller on the same task and the
+    // same evaluation starts.
+    let reflex = match ReflexController::new(&cfg) {
+        Ok(c) => {
+            let n = if job.eval.episodes > 0 { job.eval.episodes } else { 100 };
+            Some(both_evals(job, cfg, &c, n)?)
+        }
+        Err(_) => None,
+    };
+    Ok(JobResult {
+        job: job.clone(),
+        cfg,
+        outcomes,
+        reflex,
+        wall_s,
+    })
+}

@@ -1,0 +1,241 @@
+//! What a finished physics job writes: the comparison table, learning
+//! curves, the learned tree's files, one rendered greedy episode, the
+//! configuration it ran (`config.toml`, which replays it), and the JSON
+//! summary.
+
+use super::render::{greedy_episode, render_episode};
+use super::tree::tree_files;
+use super::{Eval, JobResult};
+use crate::api::{Env, Method, Trained};
+use crate::plot::{panels, Line, Panel};
+use std::fmt::Write as _;
+use std::path::Path;
+use utree_envs::physics::PhysicsFootball;
+
+type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
+
+impl JobResult {
+    /// The comparison table (markdown, with its caption and notes).
+    pub fn table(&self) -> String {
+        let job = &self.job;
+        let mut table = format!(
+            "physics football, {} opponents, {} observation, {} episodes per method, seed {}\n\n",
+            job.opponents,
+            obs_name(job),
+            job.episodes,
+            job.seed
+        );
+        let _ = writeln!(
+            table,
+            "| method | goal rate | own-goal rate | mean control steps | frozen: greedy goal rate | frozen: goal rate at eps {} | leaves / table cells | wall time |\n|---|---|---|---|---|---|---|---|",
+            job.eval.eps
+        );
+        let ev = |e: &Option<[Eval; 2]>, i: usize| e.map_or("-".to_string(), |e| format!("{:.3}", e[i].goal_rate));
+        for o in &self.outcomes {
+            let size = match &o.trained {
+                Trained::Sarsa(s) => format!("{} visited cells", s.visited()),
+                _ => format!("{} leaves", o.res.leaves),
+            };
+            let _ = writeln!(
+                table,
+                "| {} | {:.3} | {:.3} | {:.1} | {} | {} | {size} | {:.1} s |",
+                o.method.name().to_uppercase(),
+                o.res.goal_rate_last,
+                o.own_goal_rate,
+                o.res.moves_last,
+                ev(&o.eval, 0),
+                ev(&o.eval, 1),
+                o.res.wall_s
+            );
+        }
+        if self.reflex.is_some() {
+            let _ = writeln!(
+                table,
+                "| reflex controller (hand-written reference, no learning) | - | - | - | {} | {} | - | - |",
+                ev(&self.reflex, 0),
+                ev(&self.reflex, 1)
+            );
+        }
+        let _ = writeln!(
+            table,
+            "\n(goal rate, own-goal rate and steps over the last 10% of the learning episodes; frozen: the final policies \
+             over {} further episodes with the same starts for every method, greedy and with a random action at rate {}; \
+             {:.1} s in all)",
+            job.eval.episodes, job.eval.eps, self.wall_s
+        );
+        table
+    }
+
+    /// Learning curves: goal rate, control steps per episode and leaves, per block.
+    pub fn curves(&self, path: &Path) -> Result<()> {
+        let every = self.outcomes.first().map(|o| o.res.curve_every).unwrap_or(1) as f64;
+        let n = self.outcomes.iter().map(|o| o.res.moves_curve.len()).max().unwrap_or(1) as f64;
+        let along = |ys: &[f64]| -> Vec<(f64, f64)> {
+            ys.iter()
+                .enumerate()
+                .map(|(i, &y)| ((i + 1) as f64 * every, y))
+                .collect()
+        };
+        let line = |method: Method, ys: &[f64]| Line {
+            method,
+            points: along(ys),
+            band: Vec::new(),
+        };
+        let steps = self.outcomes.iter().map(|o| line(o.method, &o.res.moves_curve)).collect();
+        let goals = self.outcomes.iter().map(|o| line(o.method, &o.res.goal_curve)).collect();
+        let leaves: Vec<Line> = self
+            .outcomes
+            .iter()
+            .filter(|o| o.method != Method::Sarsa)
+            .map(|o| {
+                let ls: Vec<f64> = o.res.leaves_curve.iter().map(|&l| l as f64).collect();
+                line(o.method, &ls)
+            })
+            .collect();
+        let lmax = leaves.iter().flat_map(|l| l.points.iter().map(|p| p.1)).fold(10.0, f64::max) * 1.1;
+        let x = n * every;
+        let panel = |caption: &str, y_desc: &str, ymax: f64, lines: Vec<Line>| Panel {
+            caption: caption.into(),
+            x_desc: "episode".into(),
+            y_desc: y_desc.into(),
+            max: (x, ymax),
+            lines,
+        };
+        panels(
+            path,
+            1500,
+            &[
+                panel("goal rate (learning episodes)", "goals per episode (block)", 1.0, goals),
+                panel("control steps per episode", "steps (block mean)", 620.0, steps),
+                panel("leaves (trees) over episodes", "leaves", lmax, leaves),
+            ],
+        )
+    }
+
+    /// Write every output in `out` (table.md, curves.svg, config.toml, the
+    /// SANDS tree's or the first tree method's files, episode.svg); return
+    /// the lines to print after the table.
+    pub fn write(&self, out: &Path) -> Result<Vec<String>> {
+        let mut lines = Vec::new();
+        std::fs::write(out.join("table.md"), self.table())?;
+        std::fs::write(out.join("config.toml"), self.job.to_toml())?;
+        self.curves(&out.join("curves.svg"))?;
+        let spec = PhysicsFootball::new(self.cfg)?.spec().clone();
+        let tree_outcome = self
+            .outcomes
+            .iter()
+            .find(|o| o.method == Method::Sands)
+            .or_else(|| self.outcomes.iter().find(|o| !matches!(o.trained, Trained::Sarsa(_))));
+        if let Some(o) = tree_outcome {
+            let depth = self.job.eval.dot_depth;
+            let top_depth = (o.res.depth > depth).then_some(depth);
+            let files = tree_files(&o.trained, top_depth).ok_or("a tree method")?;
+            let name = o.method.name();
+            std::fs::write(out.join(format!("{name}_tree.dot")), &files.dot)?;
+            if let Some(top) = &files.top {
+                std::fs::write(out.join(format!("{name}_tree_top.dot")), top)?;
+            }
+            std::fs::write(out.join(format!("{name}_rules.txt")), &files.rules)?;
+            let mut used: Vec<(usize, &str)> = files
+                .counts
+                .iter()
+                .zip(&spec.features)
+                .filter(|(c, _)| **c > 0)
+                .map(|(c, f)| (*c, f.name.as_str()))
+                .collect();
+            used.sort_by_key(|u| std::cmp::Reverse(u.0));
+            lines.push(format!(
+                "{} splits per feature: {}",
+                name.to_uppercase(),
+                used.iter()
+                    .map(|(c, n)| format!("{n} {c}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+            let g = files.gaps;
+            lines.push(format!(
+                "{} Q-values over {} leaves: action gap (best minus second best) median {:.4}, \
+                 90th percentile {:.4}; greedy Q from {:.3} to {:.3}",
+                name.to_uppercase(),
+                o.res.leaves,
+                g.0,
+                g.1,
+                g.2,
+                g.3
+            ));
+            // One greedy episode of the learned policy, rendered.
+            let frames = greedy_episode(self.cfg, o.trained.agent(), self.job.seed)?;
+            std::fs::write(out.join("episode.svg"), render_episode(&frames, self.job.opponents))?;
+            lines.push(format!(
+                "greedy {} episode: {} control steps -> {}",
+                name.to_uppercase(),
+                frames.len() - 1,
+                out.join("episode.svg").display()
+            ));
+        }
+        lines.push(format!(
+            "wrote {} (table.md, curves.svg, config.toml, *_tree.dot, *_rules.txt, episode.svg)",
+            out.display()
+        ));
+        Ok(lines)
+    }
+
+    /// The JSON summary; `argv` is recorded as given.
+    pub fn json(&self, argv: &[String]) -> Result<serde_json::Value> {
+        let spec = PhysicsFootball::new(self.cfg)?.spec().clone();
+        let mut per = serde_json::Map::new();
+        for o in &self.outcomes {
+            let (process, counts, grid_splits) = match &o.trained {
+                Trained::Biased(t) => (Some(t.process_stats()), t.learned_split_counts(), t.grid_splits()),
+                Trained::Unbiased(t) => (Some(t.process_stats()), t.learned_split_counts(), t.grid_splits()),
+                Trained::Sarsa(_) => (None, Vec::new(), 0),
+            };
+            // The learned splits per feature (not the starting grid's).
+            let splits: serde_json::Map<String, serde_json::Value> = counts
+                .iter()
+                .zip(&spec.features)
+                .filter(|(c, _)| **c > 0)
+                .map(|(c, f)| (f.name.clone(), (*c).into()))
+                .collect();
+            let mut m = serde_json::json!({
+                "goal_rate": o.res.goal_rate_last,
+                "own_goal_rate": o.own_goal_rate,
+                "mean_steps": o.res.moves_last,
+                "leaves": o.res.leaves,
+                "wall_s": o.res.wall_s,
+                "greedy": o.eval.map(|e| e[0].json()),
+                "explore": o.eval.map(|e| e[1].json()),
+                "process": process,
+            });
+            if process.is_some() {
+                m["splits"] = splits.into();
+            }
+            if grid_splits > 0 {
+                m["grid_splits"] = grid_splits.into();
+            }
+            per.insert(o.method.name().into(), m);
+        }
+        Ok(serde_json::json!({
+            "opponents": self.job.opponents.name(),
+            "obs": obs_name(&self.job),
+            "episodes": self.job.episodes,
+            "seed": self.job.seed,
+            "methods": per,
+            "eval_episodes": self.job.eval.episodes,
+            "eval_eps": self.job.eval.eps,
+            "reflex": self.reflex.map(|e| serde_json::json!({
+                "greedy": e[0].json(), "explore": e[1].json(),
+            })),
+            "wall_s": self.wall_s,
+            "argv": argv,
+        }))
+    }
+}
+
+/// The observation groups' name, as the configuration spells it.
+fn obs_name(job: &crate::config::PhysicsJob) -> String {
+    serde_json::to_value(job.env.obs)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
