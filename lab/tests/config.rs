@@ -1,0 +1,94 @@
+//! The physics job's TOML configuration: defaults, presets, errors that
+//! name the key, and the round trip.
+
+use utree_lab::api::Method;
+use utree_lab::config::{PhysicsJob, PRESETS};
+
+fn err(text: &str) -> String {
+    PhysicsJob::from_toml(text, "test.toml").unwrap_err()
+}
+
+#[test]
+fn an_unknown_key_is_refused_by_name() {
+    let e = err("[learn]\ngama = 0.9\n");
+    assert!(e.contains("gama") && e.contains("test.toml"), "{e}");
+    let e = err("episode = 10\n");
+    assert!(e.contains("episode"), "{e}");
+    let e = err("[learn.epsilon]\nfloor = 0.1\n");
+    assert!(e.contains("floor"), "{e}");
+}
+
+#[test]
+fn a_bad_value_is_refused_by_name() {
+    for (text, key) in [
+        ("[learn]\ngamma = 1.5\n", "learn.gamma"),
+        ("[learn]\nbins = 0\n", "learn.bins"),
+        ("[learn.epsilon]\ndecay = 0\n", "learn.epsilon.decay"),
+        ("[eval]\neps = 2\n", "eval.eps"),
+        ("[env]\naccel = -1\n", "env.accel"),
+        ("[learn]\nchild_q = \"parent\"\n", "learn.child_q"),
+        ("[learn.thresholds]\nsands = -1\n", "learn.thresholds.sands"),
+        ("methods = [\"sands\", \"sands\"]\n", "methods"),
+        ("episodes = 0\n", "episodes"),
+    ] {
+        let e = err(text);
+        assert!(e.contains(key), "{text}: {e}");
+    }
+    // Type errors and unknown names come from the TOML reader, with the line.
+    let e = err("[learn]\ngamma = \"high\"\n");
+    assert!(e.contains("gamma"), "{e}");
+    let e = err("methods = [\"nope\"]\n");
+    assert!(e.contains("nope") && e.contains("methods"), "{e}");
+    let e = err("[env]\nobs = \"sideways\"\n");
+    assert!(e.contains("obs"), "{e}");
+}
+
+#[test]
+fn an_unknown_preset_lists_the_presets() {
+    let e = PhysicsJob::preset("fast").unwrap_err();
+    for (name, _) in PRESETS {
+        assert!(e.contains(name), "{e}");
+    }
+    assert!(e.contains("fast"), "{e}");
+}
+
+#[test]
+fn presets_load_and_the_spec_preset_is_the_default() {
+    for (name, _) in PRESETS {
+        PhysicsJob::preset(name).unwrap();
+    }
+    assert_eq!(PhysicsJob::preset("spec").unwrap(), PhysicsJob::default());
+    let g = PhysicsJob::preset("grid-start").unwrap();
+    assert_eq!(g.methods, vec![Method::Sands]);
+    assert_eq!((g.episodes, g.learn.initial_bins, g.learn.sample_steps), (30_000, 3, 10));
+    assert_eq!(g.learn.thresholds.get(&Method::Sands), Some(&0.001));
+    let d = PhysicsJob::preset("discount").unwrap();
+    assert_eq!((d.episodes, d.learn.bins, d.learn.initial_bins), (8000, 6, 0));
+    assert_eq!(d.learn.epsilon.decay, 0.9993);
+}
+
+#[test]
+fn a_job_round_trips_through_toml() {
+    let mut job = PhysicsJob::preset("grid-start").unwrap();
+    job.learn.max_leaves = Some(5000);
+    job.learn.min_leaf_samples = Some(100);
+    job.learn.tau.insert(Method::Smgr, 0.003);
+    let text = job.to_toml();
+    assert_eq!(PhysicsJob::from_toml(&text, "again").unwrap(), job);
+    assert_eq!(
+        PhysicsJob::from_toml(&PhysicsJob::default().to_toml(), "default").unwrap(),
+        PhysicsJob::default()
+    );
+}
+
+#[test]
+fn the_run_config_follows_the_job() {
+    let job = PhysicsJob::preset("grid-start").unwrap();
+    let rc = job.run_config(Method::Sands, 7).unwrap();
+    assert_eq!((rc.utree.gamma, rc.sarsa.gamma), (0.999, 0.999));
+    assert_eq!(rc.threshold, Some(0.001));
+    assert_eq!(rc.utree.min_leaf_samples, 240);
+    assert_eq!(rc.utree.split.max_thresholds, Some(24));
+    assert_eq!(rc.curve_every, 600);
+    assert!(job.potential(&job.physics().unwrap()).unwrap().is_some());
+}
