@@ -30,14 +30,13 @@ struct Docking {
 const DOCK: (f64, f64) = (-0.9, 0.0);
 const DT: f64 = 0.2;
 
+/// An angle in (-pi, pi].
 fn wrap(a: f64) -> f64 {
-    let mut a = a % (2.0 * PI);
-    if a <= -PI {
-        a += 2.0 * PI;
-    } else if a > PI {
-        a -= 2.0 * PI;
+    match a % (2.0 * PI) {
+        a if a <= -PI => a + 2.0 * PI,
+        a if a > PI => a - 2.0 * PI,
+        a => a,
     }
-    a
 }
 
 impl Docking {
@@ -62,22 +61,14 @@ impl Docking {
 
     /// Distance to the wall along the heading.
     fn wall_ahead(&self) -> f64 {
-        let (c, s) = (self.heading.cos(), self.heading.sin());
-        let tx = if c > 1e-9 {
-            (1.0 - self.x) / c
-        } else if c < -1e-9 {
-            (-1.0 - self.x) / c
-        } else {
-            f64::INFINITY
+        let along = |p: f64, d: f64| match d {
+            d if d > 1e-9 => (1.0 - p) / d,
+            d if d < -1e-9 => (-1.0 - p) / d,
+            _ => f64::INFINITY,
         };
-        let ty = if s > 1e-9 {
-            (1.0 - self.y) / s
-        } else if s < -1e-9 {
-            (-1.0 - self.y) / s
-        } else {
-            f64::INFINITY
-        };
-        tx.min(ty).min(2.9)
+        along(self.x, self.heading.cos())
+            .min(along(self.y, self.heading.sin()))
+            .min(2.9)
     }
 
     // Step 2: what the robot observes, in the order of the spec.
@@ -153,7 +144,7 @@ fn main() -> utree::Result<()> {
         start: 1.0,
         decay: 0.999,
         min: 0.02,
-        persistence: None,
+        ..EpsilonSchedule::default()
     };
     // Flat SARSA on a uniform grid of 8 bins per feature.
     let t0 = Instant::now();
@@ -165,8 +156,7 @@ fn main() -> utree::Result<()> {
     // thresholds. A split's children start from their own side's sample
     // means, not the parent's Q: on a continuous task a copied Q keeps a
     // child's untried actions at the parent's values, and whole regions
-    // stay at the never-docking value (docked 0.64 with copies, 0.98 with
-    // sample means; 8 seeds).
+    // stay at the never-docking value.
     let t0 = Instant::now();
     let params = UTreeParams::new()
         .threshold(0.001)
@@ -213,13 +203,8 @@ fn main() -> utree::Result<()> {
         println!("  {line}");
     }
     let counts = tree.tree().split_counts();
-    let names: Vec<String> = env
-        .spec()
-        .features
-        .iter()
-        .zip(&counts)
-        .map(|(f, c)| format!("{} {c}", f.name))
-        .collect();
+    let features = env.spec().features.iter();
+    let names: Vec<String> = features.zip(&counts).map(|(f, c)| format!("{} {c}", f.name)).collect();
     println!("\nsplits per feature: {}", names.join(", "));
     Ok(())
 }

@@ -1,4 +1,6 @@
-//! Train one method on the paper's grid football and print a summary.
+//! Train one method on the paper's grid football and print a summary. The
+//! task is described in `docs/rules/grid-football.md`; the whole
+//! reproduction is the lab's `reproduce` binary.
 //!
 //! ```text
 //! cargo run --release --example grid_football -- --opponents midfielder --method sands \
@@ -10,18 +12,18 @@ use indicatif::{ProgressBar, ProgressStyle};
 use utree::criterion::Method;
 use utree::experiment::{run, RunConfig, Trained};
 use utree::export;
-use utree::policy::{EpsilonSchedule, Persistence};
+use utree::policy::EpsilonSchedule;
 use utree_envs::grid::{GridConfig, GridFootball, Opponents};
 
 #[derive(Parser, Debug)]
 #[command(about = "U-Tree / SARSA on the paper's grid football")]
 struct Args {
     /// static, offender or midfielder
-    #[arg(long, default_value = "midfielder")]
-    opponents: String,
+    #[arg(long, default_value = "midfielder", value_parser = |s: &str| Opponents::parse(s))]
+    opponents: Opponents,
     /// sarsa, ks, uks, igr, uigr, smgr or sands
-    #[arg(long, default_value = "sands")]
-    method: String,
+    #[arg(long, default_value = "sands", value_parser = |s: &str| Method::parse(s))]
+    method: Method,
     /// Learning episodes (paper: 100000)
     #[arg(long, default_value_t = 100_000)]
     episodes: usize,
@@ -34,9 +36,7 @@ struct Args {
     /// Softmax temperature of SANDS/SMGR (default: tuned value)
     #[arg(long)]
     tau: Option<f64>,
-    /// SANDS in its advantage form: each action's policy change is scored on
-    /// its advantage over the leaf's policy on each side, so the score does
-    /// not move with the level of the values (not in the paper)
+    /// SANDS in its advantage form (not in the paper)
     #[arg(long)]
     sands_advantage: bool,
     /// Minimum samples before a leaf is evaluated (default 240)
@@ -45,23 +45,15 @@ struct Args {
     /// Trace decay of SARSA(lambda) (default 0: the paper's one-step SARSA)
     #[arg(long, default_value_t = 0.0)]
     lambda: f64,
-    /// Re-evaluate a full leaf only after this many new samples (default 1:
-    /// the spec's rule)
+    /// Re-evaluate a full leaf only after this many new samples (1: the paper's rule)
     #[arg(long, default_value_t = 1)]
     reevaluate_after: u32,
-    /// Q-values of a split's children: `copy` (the parent's, the paper's
-    /// default), `zero` or `mean` (each side's sample means of V(T) per action)
+    /// Q-values of a split's children: `copy` (the paper's), `zero` or `mean`
     #[arg(long, default_value = "copy")]
-    child_q: String,
-    /// Exploration: `start,decay,min` of the epsilon schedule (default the
-    /// paper's 0.2,0.99999,0)
-    #[arg(long, default_value = "0.2,0.99999,0")]
-    epsilon: String,
-    /// Exploration persistence (not in the paper): hold each exploratory
-    /// action for a zeta(2)-distributed number of steps, at most this many
-    /// (0 = off: the paper's one-step exploration)
-    #[arg(long, default_value_t = 0)]
-    persist: u32,
+    child_q: utree::tree::ChildQ,
+    /// Exploration `start,decay,min` (default the paper's 0.2,0.99999,0)
+    #[arg(long, default_value = "0.2,0.99999,0", value_parser = epsilon)]
+    epsilon: EpsilonSchedule,
     /// Write the learned tree as Graphviz DOT to this file
     #[arg(long)]
     dot: Option<std::path::PathBuf>,
@@ -73,6 +65,23 @@ struct Args {
     quiet: bool,
 }
 
+fn epsilon(s: &str) -> Result<EpsilonSchedule, String> {
+    let e: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("--epsilon takes start,decay,min (e.g. 0.2,0.99999,0), got `{s}`"))?;
+    let [start, decay, min] = e[..] else {
+        return Err(format!("--epsilon takes three numbers start,decay,min, got `{s}`"));
+    };
+    Ok(EpsilonSchedule {
+        start,
+        decay,
+        min,
+        ..EpsilonSchedule::default()
+    })
+}
+
 fn main() {
     if let Err(e) = real_main() {
         eprintln!("error: {e}");
@@ -82,35 +91,11 @@ fn main() {
 
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let opponents = Opponents::parse(&args.opponents)?;
-    let method = Method::parse(&args.method)?;
+    let (opponents, method) = (args.opponents, args.method);
     let mut env = GridFootball::new(GridConfig::new(opponents))?;
-    let e: Vec<f64> = args
-        .epsilon
-        .split(',')
-        .map(|x| x.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| {
-            format!(
-                "--epsilon takes start,decay,min (e.g. 0.2,0.99999,0), got `{}`",
-                args.epsilon
-            )
-        })?;
-    let [start, decay, min] = e[..] else {
-        return Err(format!("--epsilon takes three numbers start,decay,min, got `{}`", args.epsilon).into());
-    };
-    let eps = EpsilonSchedule {
-        start,
-        decay,
-        min,
-        persistence: (args.persist > 0).then_some(Persistence {
-            mu: 2.0,
-            max_steps: args.persist,
-        }),
-    };
     let mut cfg = RunConfig::new(method, args.episodes, args.seed)
         .lambda(args.lambda)
-        .epsilon(eps);
+        .epsilon(args.epsilon);
     cfg.threshold = args.threshold;
     cfg.tau = args.tau;
     cfg.sands_advantage = args.sands_advantage;
@@ -118,18 +103,15 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         cfg.utree.min_leaf_samples = n;
     }
     cfg.utree.reevaluate_after = args.reevaluate_after;
-    cfg.utree.child_q = args.child_q.parse()?;
+    cfg.utree.child_q = args.child_q;
     let pb = if args.quiet {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(args.episodes as u64)
     };
-    pb.set_style(
-        ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} episodes ({eta})")
-            .unwrap()
-            .progress_chars("=> "),
-    );
-    pb.set_message(format!("{method} vs {opponents}"));
+    pb.set_style(ProgressStyle::with_template(
+        "{spinner} {msg} [{bar:30}] {pos}/{len} episodes ({eta})",
+    )?);
     let mut recent = 0u64;
     let (res, trained) = run(&mut env, &cfg, |ep, st| {
         recent += st.moves as u64;
@@ -141,12 +123,11 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     })?;
     pb.finish_and_clear();
 
-    let paper_states = GridFootball::with_opponents(opponents).paper_state_count();
     println!(
-        "grid football, {} opponents, {} episodes, seed {}",
-        opponents, res.episodes, res.seed
+        "grid football, {opponents} opponents, {} episodes, seed {}",
+        res.episodes, res.seed
     );
-    println!("  method               {}", method);
+    println!("  method               {method}");
     if let Some(t) = res.threshold {
         println!("  threshold            {t}");
     }
@@ -155,26 +136,17 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     }
     println!("  moves (last 10%)     {:.3}", res.moves_last);
     println!("  goal rate (last 10%) {:.4}", res.goal_rate_last);
-    match &trained {
-        Trained::Sarsa(s) => {
-            println!(
-                "  table states         {} (paper count {}), {} visited",
-                s.table_cells(),
-                paper_states,
-                s.visited()
-            );
-        }
-        _ => {
-            println!("  leaves               {}", res.leaves);
-            println!("  depth                {}", res.depth);
-            println!("  leaf evaluations     {}", res.evaluations);
-        }
+    if let Trained::Sarsa(s) = &trained {
+        let paper = GridFootball::with_opponents(opponents).paper_state_count();
+        let (cells, visited) = (s.table_cells(), s.visited());
+        println!("  table states         {cells} (paper count {paper}), {visited} visited");
+    } else {
+        println!("  leaves               {}", res.leaves);
+        println!("  depth                {}", res.depth);
+        println!("  leaf evaluations     {}", res.evaluations);
     }
-    println!(
-        "  env steps            {} ({:.2} M steps/s)",
-        res.steps,
-        res.steps as f64 / res.wall_s / 1e6
-    );
+    let rate = res.steps as f64 / res.wall_s / 1e6;
+    println!("  env steps            {} ({rate:.2} M steps/s)", res.steps);
     println!("  wall time            {:.2} s", res.wall_s);
     if let Some(path) = &args.dot {
         let dot = match &trained {
@@ -186,9 +158,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         println!("  tree written to      {}", path.display());
     }
     if args.json {
-        let leaves = match &trained {
-            Trained::Sarsa(s) => s.table_cells() as usize,
-            _ => res.leaves,
+        let table = match &trained {
+            Trained::Sarsa(s) => Some(s.table_cells() as usize),
+            _ => None,
         };
         let v = serde_json::json!({
             "method": method.name(),
@@ -200,8 +172,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             "sands_advantage": res.sands_advantage,
             "moves_last": res.moves_last,
             "goal_rate_last": res.goal_rate_last,
-            "leaves": leaves,
-            "visited_states": matches!(trained, Trained::Sarsa(_)).then_some(res.leaves),
+            "leaves": table.unwrap_or(res.leaves),
+            "visited_states": table.map(|_| res.leaves),
             "depth": res.depth,
             "evaluations": res.evaluations,
             "steps": res.steps,

@@ -405,12 +405,29 @@ fn grid_football_example_quick_mode() {
     assert!(example_error("grid_football", &["--method", "nope"]).contains("use one of"));
 }
 
+/// The physics job's smoke test: a short run writes its files and JSON,
+/// and `--config <out>/config.toml` replays it with the same numbers.
 #[test]
 fn rapier_football_example_quick_mode() {
-    let out = std::env::temp_dir().join(format!("utree-rf-{}", std::process::id()));
+    let base = std::env::temp_dir().join(format!("utree-rf-{}", std::process::id()));
+    let (out, again) = (base.join("first"), base.join("again"));
+    std::fs::create_dir_all(&base).unwrap();
+    let cfg = base.join("quick.toml");
+    std::fs::write(&cfg, "episodes = 12\nseed = 2\n[eval]\nepisodes = 3\n").unwrap();
+    let numbers = |mut v: serde_json::Value| {
+        fn strip(v: &mut serde_json::Value) {
+            if let Some(o) = v.as_object_mut() {
+                o.remove("wall_s");
+                o.remove("argv");
+                o.values_mut().for_each(strip);
+            }
+        }
+        strip(&mut v);
+        v
+    };
     let v = example_json(
         "rapier_football",
-        &json_args(&["--episodes", "12", "--eval-episodes", "3", "--seed", "2"], &out),
+        &json_args(&["--config", cfg.to_str().unwrap()], &out),
     );
     for m in ["sarsa", "sands", "smgr"] {
         for k in ["goal_rate", "mean_steps", "leaves", "wall_s"] {
@@ -424,6 +441,7 @@ fn rapier_football_example_quick_mode() {
     for f in [
         "table.md",
         "curves.svg",
+        "config.toml",
         "sands_tree.dot",
         "sands_rules.txt",
         "episode.svg",
@@ -432,40 +450,14 @@ fn rapier_football_example_quick_mode() {
     }
     let svg = std::fs::read_to_string(out.join("episode.svg")).unwrap();
     assert!(svg.contains("animateTransform"));
-    let _ = std::fs::remove_dir_all(&out);
-}
-
-/// `--initial-bins`: the tree starts as the flat table's grid (3 bins on
-/// each of the 6 egocentric features: 729 leaves), and the JSON tells the
-/// grid's splits from the learned ones.
-#[test]
-fn rapier_football_example_grid_start() {
-    let out = std::env::temp_dir().join(format!("utree-rfg-{}", std::process::id()));
-    let args = [
-        "--episodes",
-        "6",
-        "--eval-episodes",
-        "1",
-        "--methods",
-        "sands",
-        "--obs",
-        "egocentric",
-        "--initial-bins",
-        "3",
-    ];
-    let v = example_json("rapier_football", &json_args(&args, &out));
-    let s = &v["methods"]["sands"];
-    assert_eq!(s["grid_splits"], 728);
-    assert!(s["leaves"].as_u64().unwrap() >= 729);
-    let learned: u64 = s["splits"]
-        .as_object()
-        .unwrap()
-        .values()
-        .map(|c| c.as_u64().unwrap())
-        .sum();
-    assert_eq!(learned, s["process"]["splits"].as_u64().unwrap());
-    assert_eq!(v["argv"][9], "3");
-    let _ = std::fs::remove_dir_all(&out);
+    let written = out.join("config.toml");
+    let replay = example_json(
+        "rapier_football",
+        &json_args(&["--config", written.to_str().unwrap()], &again),
+    );
+    assert_eq!(numbers(replay), numbers(v));
+    assert!(example_error("rapier_football", &["--methods", "sands,sands"]).contains("listed twice"));
+    let _ = std::fs::remove_dir_all(&base);
 }
 
 #[test]

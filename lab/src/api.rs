@@ -9,7 +9,7 @@ pub use utree::experiment::{run, run_lockstep, RunConfig, RunResult, Trained};
 pub use utree::export::{to_dot, to_dot_top, to_rules};
 pub use utree::policy::EpsilonSchedule;
 pub use utree::rng::{derive_seed, rng_from_seed};
+pub use utree::shaping::Potential;
 pub use utree::store::SampleStore;
 pub use utree::train::{Agent, EpisodeStats};
 pub use utree::tree::{ChildQ, LeafId, Tree};
-pub use utree::shaping::Potential;

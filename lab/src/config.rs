@@ -268,7 +268,11 @@ impl PhysicsJob {
     /// Check every range; the message names the key.
     pub fn validate(&self) -> Result<(), String> {
         let unit = |key: &str, v: f64, open_low: bool| {
-            let ok = if open_low { v > 0.0 && v <= 1.0 } else { (0.0..=1.0).contains(&v) };
+            let ok = if open_low {
+                v > 0.0 && v <= 1.0
+            } else {
+                (0.0..=1.0).contains(&v)
+            };
             if ok {
                 Ok(())
             } else {

@@ -209,7 +209,14 @@ pub struct Line {
 }
 
 /// One panel of lines on linear axes from 0 to `max`.
-pub fn line_panel(area: &Area, caption: &str, x_desc: &str, y_desc: &str, max: (f64, f64), lines: &[Line]) -> Result<()> {
+pub fn line_panel(
+    area: &Area,
+    caption: &str,
+    x_desc: &str,
+    y_desc: &str,
+    max: (f64, f64),
+    lines: &[Line],
+) -> Result<()> {
     let mut c = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 20))
         .margin(10)
@@ -261,31 +268,48 @@ pub fn panels(path: &Path, width: u32, panels: &[Panel]) -> Result<()> {
     Ok(())
 }
 
-/// The mean curve of several runs' curves (cut to the shortest) with its
-/// 95% confidence band, at x = `(i + 1) * every`.
-pub fn mean_band(curves: &[&[f64]], every: f64) -> (Vec<(f64, f64)>, Vec<(f64, f64, f64)>) {
+/// The mean curve of one method's runs (cut to the shortest) with its 95%
+/// confidence band, at x = `(i + 1) * every`: a line of [`panels`].
+pub fn mean_line(method: Method, curves: &[&[f64]], every: f64) -> Line {
     let n = curves.iter().map(|c| c.len()).min().unwrap_or(0);
-    let mut mean = Vec::with_capacity(n);
-    let mut band = Vec::with_capacity(n);
+    let mut line = Line {
+        method,
+        points: Vec::with_capacity(n),
+        band: Vec::with_capacity(n),
+    };
     for i in 0..n {
         let xs: Vec<f64> = curves.iter().map(|c| c[i]).collect();
         let (m, ci) = crate::stats::mean_ci(&xs);
         let x = (i + 1) as f64 * every;
-        mean.push((x, m));
+        line.points.push((x, m));
         if !ci.is_nan() {
-            band.push((x, m - ci, m + ci));
+            line.band.push((x, m - ci, m + ci));
         }
     }
-    (mean, band)
+    line
 }
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
-    fn mean_band_of_two_curves() {
-        let (m, b) = super::mean_band(&[&[1.0, 2.0, 9.0], &[3.0, 4.0]], 10.0);
-        assert_eq!(m, vec![(10.0, 2.0), (20.0, 3.0)]);
-        assert_eq!(b.len(), 2);
-        assert!(b[0].1 < 2.0 && b[0].2 > 2.0);
+    fn mean_lines_with_bands_are_drawn() {
+        let l = mean_line(Method::Sands, &[&[1.0, 2.0, 9.0], &[3.0, 4.0]], 10.0);
+        assert_eq!(l.points, vec![(10.0, 2.0), (20.0, 3.0)]);
+        assert_eq!(l.band.len(), 2);
+        assert!(l.band[0].1 < 2.0 && l.band[0].2 > 2.0);
+        let path = std::env::temp_dir().join(format!("utree-lab-band-{}.svg", std::process::id()));
+        let panel = Panel {
+            caption: "goal rate".into(),
+            x_desc: "episode".into(),
+            y_desc: "goals".into(),
+            max: (20.0, 10.0),
+            lines: vec![l],
+        };
+        panels(&path, 600, &[panel]).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert!(svg.contains("<polygon") && svg.contains("SANDS"));
+        let _ = std::fs::remove_file(&path);
     }
 }

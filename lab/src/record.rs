@@ -3,8 +3,8 @@
 //! kind, run index, exact greedy evaluation, batching).
 
 use crate::api::{ChildQ, Method, RunResult};
-use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use utree_envs::grid::Opponents;
 
@@ -93,7 +93,7 @@ fn fill_legacy(v: &mut serde_json::Value) {
             .get("moves_curve")
             .and_then(|c| c.as_array())
             .map_or(0, |c| c.len() as u64);
-        let every = if points > 0 { (episodes / points).max(1) } else { 1000 };
+        let every = episodes.checked_div(points).map_or(1000, |e| e.max(1));
         o.insert("curve_every".into(), every.into());
     }
 }

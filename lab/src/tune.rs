@@ -337,7 +337,9 @@ pub fn rows(recs: &[Record]) -> TuneRows {
                 / v.len() as f64;
             let lv = v.iter().map(|r| r.result.leaves as f64).sum::<f64>() / v.len() as f64;
             let t = v[0].result.threshold.unwrap_or(0.0);
-            by.entry((k, m)).or_default().push((t, v[0].result.tau, v[0].info.child_q, mv, lv));
+            by.entry((k, m))
+                .or_default()
+                .push((t, v[0].result.tau, v[0].info.child_q, mv, lv));
         }
     }
     by

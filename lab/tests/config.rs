@@ -60,7 +60,10 @@ fn presets_load_and_the_spec_preset_is_the_default() {
     assert_eq!(PhysicsJob::preset("spec").unwrap(), PhysicsJob::default());
     let g = PhysicsJob::preset("grid-start").unwrap();
     assert_eq!(g.methods, vec![Method::Sands]);
-    assert_eq!((g.episodes, g.learn.initial_bins, g.learn.sample_steps), (30_000, 3, 10));
+    assert_eq!(
+        (g.episodes, g.learn.initial_bins, g.learn.sample_steps),
+        (30_000, 3, 10)
+    );
     assert_eq!(g.learn.thresholds.get(&Method::Sands), Some(&0.001));
     let d = PhysicsJob::preset("discount").unwrap();
     assert_eq!((d.episodes, d.learn.bins, d.learn.initial_bins), (8000, 6, 0));

@@ -23,12 +23,9 @@ fn numbers(mut v: serde_json::Value) -> serde_json::Value {
 /// splits from the learned ones.
 #[test]
 fn a_tree_started_from_the_grid_tells_its_splits_apart() {
-    let mut job = PhysicsJob::default();
-    job.methods = vec![Method::Sands];
-    job.episodes = 6;
-    job.eval.episodes = 1;
-    job.env.obs = utree_envs::physics::ObsGroups::Egocentric;
-    job.learn.initial_bins = 3;
+    let text = "methods = [\"sands\"]\nepisodes = 6\n[env]\nobs = \"egocentric\"\n\
+                [learn]\ninitial_bins = 3\n[eval]\nepisodes = 1\n";
+    let job = PhysicsJob::from_toml(text, "grid start").unwrap();
     let v = run_job(&job, true).unwrap().json(&[]).unwrap();
     let s = &v["methods"]["sands"];
     assert_eq!(s["grid_splits"], 728);
@@ -57,7 +54,13 @@ fn the_written_configuration_replays_the_run() {
     assert_eq!(again, job);
     let second = run_job(&again, true).unwrap();
     assert_eq!(numbers(first.json(&[]).unwrap()), numbers(second.json(&[]).unwrap()));
-    for f in ["table.md", "curves.svg", "sands_tree.dot", "sands_rules.txt", "episode.svg"] {
+    for f in [
+        "table.md",
+        "curves.svg",
+        "sands_tree.dot",
+        "sands_rules.txt",
+        "episode.svg",
+    ] {
         assert!(out.join(f).exists(), "missing {f}");
     }
     let _ = std::fs::remove_dir_all(&out);

@@ -112,7 +112,10 @@ fn an_interrupted_sweep_resumes_from_its_journal() {
     std::fs::write(cut.join("runs.jsonl.partial"), first.to_line().unwrap()).unwrap();
     let resumed = s.run(&cut, None, true, &ProgressBar::hidden()).unwrap().0;
     assert_eq!(comparable(&resumed), comparable(&all));
-    assert!(resumed.iter().any(|r| r.result.wall_s == -1.0), "the kept run is not run again");
+    assert!(
+        resumed.iter().any(|r| r.result.wall_s == -1.0),
+        "the kept run is not run again"
+    );
     assert!(!cut.join("runs.jsonl.partial").exists());
     let _ = std::fs::remove_dir_all(&base);
 }
@@ -180,7 +183,10 @@ fn reproduce_binary_quick_mode() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("### Table 1"));
     assert!(out.join("tables.md").exists() && out.join("figure3.svg").exists());
-    let o = std::process::Command::new(exe).args(["--shard", "3/2"]).output().unwrap();
+    let o = std::process::Command::new(exe)
+        .args(["--shard", "3/2"])
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("need 0 <= i < n"));
     let _ = std::fs::remove_dir_all(&out);

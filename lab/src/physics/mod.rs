@@ -40,7 +40,13 @@ impl Eval {
 /// Play `episodes` episodes of a frozen policy at exploration rate
 /// `epsilon`. The starts come from the seed alone, so every method and the
 /// reflex controller are evaluated on the same starts.
-pub fn evaluate(cfg: PhysicsConfig, agent: &dyn Agent, episodes: usize, epsilon: f64, seed: u64) -> Result<Eval, String> {
+pub fn evaluate(
+    cfg: PhysicsConfig,
+    agent: &dyn Agent,
+    episodes: usize,
+    epsilon: f64,
+    seed: u64,
+) -> Result<Eval, String> {
     let mut rng = rng_from_seed(derive_seed(seed, "evaluation"));
     let mut act_rng = rng_from_seed(derive_seed(seed, "evaluation-actions"));
     let (goals, own, steps) =

@@ -10,11 +10,7 @@ use utree_envs::physics::{
 };
 
 /// Play one greedy episode (no exploration, no learning) and record frames.
-pub fn greedy_episode(
-    cfg: PhysicsConfig,
-    agent: &dyn Agent,
-    seed: u64,
-) -> Result<Vec<Snapshot>, String> {
+pub fn greedy_episode(cfg: PhysicsConfig, agent: &dyn Agent, seed: u64) -> Result<Vec<Snapshot>, String> {
     let mut env = PhysicsFootball::new(cfg).map_err(|e| e.to_string())?;
     let mut rng = rng_from_seed(derive_seed(seed, "render"));
     let mut obs = Vec::new();
@@ -137,4 +133,3 @@ pub fn render_episode(frames: &[Snapshot], kind: Opponents) -> String {
     s.push_str("</svg>\n");
     s
 }
-

@@ -81,8 +81,16 @@ impl JobResult {
             points: along(ys),
             band: Vec::new(),
         };
-        let steps = self.outcomes.iter().map(|o| line(o.method, &o.res.moves_curve)).collect();
-        let goals = self.outcomes.iter().map(|o| line(o.method, &o.res.goal_curve)).collect();
+        let steps = self
+            .outcomes
+            .iter()
+            .map(|o| line(o.method, &o.res.moves_curve))
+            .collect();
+        let goals = self
+            .outcomes
+            .iter()
+            .map(|o| line(o.method, &o.res.goal_curve))
+            .collect();
         let leaves: Vec<Line> = self
             .outcomes
             .iter()
@@ -92,7 +100,11 @@ impl JobResult {
                 line(o.method, &ls)
             })
             .collect();
-        let lmax = leaves.iter().flat_map(|l| l.points.iter().map(|p| p.1)).fold(10.0, f64::max) * 1.1;
+        let lmax = leaves
+            .iter()
+            .flat_map(|l| l.points.iter().map(|p| p.1))
+            .fold(10.0, f64::max)
+            * 1.1;
         let x = n * every;
         let panel = |caption: &str, y_desc: &str, ymax: f64, lines: Vec<Line>| Panel {
             caption: caption.into(),
