@@ -71,7 +71,7 @@ impl Docking {
             .min(2.9)
     }
 
-    // Step 2: what the robot observes, in the order of the spec.
+    // Step 2: what the robot observes, in the order of the declared features.
     fn observe(&self, obs: &mut Vec<f64>) {
         let (dx, dy) = (DOCK.0 - self.x, DOCK.1 - self.y);
         obs.push(dx.hypot(dy).min(2.9));
