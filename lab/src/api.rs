@@ -1,0 +1,12 @@
+//! Every path of the `utree` library that the lab uses, in one place: the
+//! lab's other modules import from here, so that a change of the library's
+//! module layout is ported in this file alone.
+
+pub use utree::env::{Env, Status};
+pub use utree::exact::Mdp;
+pub use utree::learn::{EpsilonSchedule, Potential};
+pub use utree::rng::{derive_seed, rng_from_seed};
+pub use utree::split::Method;
+pub use utree::train::{run, run_lockstep, Agent, EpisodeStats, RunConfig, RunResult, Trained};
+pub use utree::tree::export::{to_dot, to_dot_top, to_rules};
+pub use utree::tree::{ChildQ, LeafId, SampleStore, Tree};
