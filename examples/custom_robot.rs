@@ -88,7 +88,7 @@ impl Env for Docking {
 
     // Step 3: draw a start from the explicit RNG.
     fn reset(&mut self, rng: &mut Rng, obs: &mut Vec<f64>) {
-        use rand::RngExt;
+        use utree::rng::RngExt;
         self.x = rng.random_range(-0.2..0.85);
         self.y = rng.random_range(-0.85..0.85);
         self.heading = rng.random_range(-PI..PI);

@@ -76,7 +76,7 @@ pub mod prelude {
     pub use crate::checked::Checked;
     pub use crate::env::{Env, EnvSpec, Feature, FeatureKind, Status, Step, TimeLimit};
     pub use crate::learn::{EpsilonSchedule, Extensions, Sarsa, SarsaParams, UTree, UTreeParams};
-    pub use crate::rng::{rng_from_seed, Rng};
+    pub use crate::rng::{rng_from_seed, Rng, RngExt};
     pub use crate::split::{AnyCriterion, Criterion, Igr, Ks, Method, Sands, Smgr};
     pub use crate::train::{train, Agent, TrainLog};
     pub use crate::tree::{BiasedStore, ChildQ, SampleStore, StoreKind, Tree, TreeStats, UnbiasedStore};

@@ -2,7 +2,7 @@
 //! Q-values (one row per abstract state: a leaf of a tree, a cell of a table).
 
 use crate::rng::Rng;
-use rand::RngExt;
+use crate::rng::RngExt;
 
 /// Index of the largest value; ties go to the lowest index.
 #[inline]

@@ -1,12 +1,35 @@
 //! Seeding. utree never touches a global RNG: every random draw comes from an
 //! explicit [`Rng`] that the caller seeds, so the same seed gives bit-identical
 //! runs whatever the thread count.
+//!
+//! **The generator** is ChaCha with 12 rounds ([`rand::rngs::ChaCha12Rng`]),
+//! named after its algorithm: unlike rand's `StdRng`, whose algorithm may
+//! change between rand versions, a named generator keeps its stream, so a
+//! published seed replays. A 64-bit seed is expanded to ChaCha's 256-bit key
+//! by [`SeedableRng::seed_from_u64`] (rand's PCG32 expansion).
+//!
+//! **Seeds are derived, never reused**: a run's seed gives one stream for the
+//! environment and one for the agent ([`run_rngs`]), each the SplitMix64 hash
+//! of the seed folded with the bytes of the stream's name ([`derive_seed`]);
+//! experiment harnesses derive each run's seed the same way from its
+//! coordinates (method, task, run index).
+//!
+//! An [`Env`](crate::env::Env) draws with the traits re-exported here
+//! ([`RngExt`] for `random_range`, `random`, `random_bool`), so it needs no
+//! dependency of its own on `rand`:
+//!
+//! ```
+//! use utree::rng::{rng_from_seed, RngExt};
+//! let mut rng = rng_from_seed(7);
+//! let die: u32 = rng.random_range(1..=6);
+//! assert!((1..=6).contains(&die));
+//! ```
 
-use rand::SeedableRng;
+pub use rand::{Rng as RngCore, RngExt, SeedableRng};
 
-/// The random number generator used everywhere in utree (ChaCha12, portable
-/// and reproducible across platforms).
-pub type Rng = rand::rngs::StdRng;
+/// The random number generator used everywhere in utree: ChaCha12, portable
+/// across platforms and stable across rand versions.
+pub type Rng = rand::rngs::ChaCha12Rng;
 
 /// A generator seeded from a 64-bit seed.
 pub fn rng_from_seed(seed: u64) -> Rng {
@@ -38,4 +61,26 @@ pub fn run_rngs(seed: u64) -> (Rng, Rng) {
         rng_from_seed(derive_seed(seed, "env")),
         rng_from_seed(derive_seed(seed, "agent")),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stream of a seed is part of the published results: if this test
+    /// fails, the generator (or its seeding) changed and every committed
+    /// figure would stop replaying.
+    #[test]
+    fn a_seed_replays_the_same_stream() {
+        let mut rng = rng_from_seed(1);
+        let first: Vec<u64> = (0..3).map(|_| rng.next_u64()).collect();
+        assert_eq!(first, [17971643333364160609, 12751046405260142922, 7894741264938617306]);
+    }
+
+    #[test]
+    fn derived_streams_differ() {
+        assert_ne!(derive_seed(1, "env"), derive_seed(1, "agent"));
+        assert_ne!(derive_seed(1, "env"), derive_seed(2, "env"));
+        assert_eq!(derive_seed(5, "env"), derive_seed(5, "env"));
+    }
 }

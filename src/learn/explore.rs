@@ -3,7 +3,7 @@
 use crate::error::{Error, Result};
 use crate::q::greedy_random_ties;
 use crate::rng::Rng;
-use rand::RngExt;
+use crate::rng::RngExt;
 use serde::{Deserialize, Serialize};
 
 /// Decaying epsilon-greedy schedule: `epsilon_k = max(min, start * decay^k)`

@@ -170,7 +170,7 @@ impl Criterion for Igr {
 mod tests {
     use super::*;
     use crate::rng::rng_from_seed;
-    use rand::RngExt;
+    use crate::rng::RngExt;
 
     /// The bins and bin counts of the plain definition (one min/max chain,
     /// the integer clamped after the conversion, one count per value).

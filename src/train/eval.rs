@@ -5,7 +5,7 @@ use super::{reset_into, Agent, Buffers, EpisodeStats};
 use crate::env::{checked_step_with, Env};
 use crate::error::{Error, Result};
 use crate::rng::Rng;
-use rand::RngExt;
+use crate::rng::RngExt;
 
 /// Run one episode of the agent's greedy policy without learning. Stops at
 /// `max_steps` if the environment has not ended it by then.

@@ -3,7 +3,7 @@
 //! it decides whether a new sample is appended or which old one it replaces.
 
 use crate::rng::Rng;
-use rand::RngExt;
+use crate::rng::RngExt;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::fmt::Debug;
