@@ -191,7 +191,7 @@ fn settings(g: &crate::record::Groups, kinds: &[Opponents], methods: &[Method], 
     let policies: BTreeSet<u32> = records.iter().map(|r| r.info.reevaluate_after).collect();
     let _ = writeln!(
         out,
-        "- re-evaluation of full leaves: after {} new sample(s) (1 = the spec's rule)",
+        "- re-evaluation of full leaves: after {} new sample(s) (1 = the default rule: after every new sample)",
         policies.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(" / ")
     );
     let children: BTreeSet<&str> = records
@@ -201,7 +201,7 @@ fn settings(g: &crate::record::Groups, kinds: &[Opponents], methods: &[Method], 
         .collect();
     let _ = writeln!(
         out,
-        "- Q-values of a split's children: {} (copy = the spec's rule; `children mean` / `children zero` above mark the cells whose children start at their side's sample means / at zero)",
+        "- Q-values of a split's children: {} (copy = the default rule; `children mean` / `children zero` above mark the cells whose children start at their side's sample means / at zero)",
         children.into_iter().collect::<Vec<_>>().join(" / ")
     );
     out
