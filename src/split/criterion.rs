@@ -122,6 +122,22 @@ pub trait Criterion: Send {
     fn score(&mut self, c: &CandidateStats) -> Option<Score>;
 }
 
+/// The supported action with the largest `term(a)` and that term (the first
+/// such action on ties), or `None` when no action is supported on both
+/// sides: the `max_a` of eqs. 16 and 18.
+pub(crate) fn best_supported(c: &CandidateStats, mut term: impl FnMut(usize) -> f64) -> Option<(f64, usize)> {
+    let mut best: Option<(f64, usize)> = None;
+    for a in 0..c.n_actions() {
+        if c.supported[a] {
+            let t = term(a);
+            if best.is_none_or(|(v, _)| t > v) {
+                best = Some((t, a));
+            }
+        }
+    }
+    best
+}
+
 /// Softmax with temperature over the supported actions:
 /// `out[a] = exp(q[a]/tau) / sum_b exp(q[b]/tau)`, 0 for unsupported `a`.
 #[inline]

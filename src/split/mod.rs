@@ -24,7 +24,7 @@ pub mod ks;
 pub mod sands;
 pub mod smgr;
 
-pub(crate) use criterion::softmax_supported;
+pub(crate) use criterion::{best_supported, softmax_supported};
 pub use criterion::{AnyCriterion, CandidateStats, Criterion, Method, Score};
 pub use igr::Igr;
 pub use ks::Ks;

@@ -19,7 +19,7 @@
 //! where it is largest. The advantage form is invariant to a shift of all
 //! values (docs/rules/utree.md defines both forms).
 
-use super::{softmax_supported, CandidateStats, Criterion, Score};
+use super::{best_supported, softmax_supported, CandidateStats, Criterion, Score};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -187,16 +187,7 @@ impl Criterion for Sands {
     fn score(&mut self, c: &CandidateStats) -> Option<Score> {
         self.buf.fill(c, self.tau);
         let v = self.baselines(c);
-        let mut best: Option<(f64, usize)> = None;
-        for a in 0..c.n_actions() {
-            if c.supported[a] {
-                let t = self.term(c, a, v);
-                if best.is_none_or(|(v, _)| t > v) {
-                    best = Some((t, a));
-                }
-            }
-        }
-        best.map(|(v, a)| Score {
+        best_supported(c, |a| self.term(c, a, v)).map(|(v, a)| Score {
             value: v,
             action: Some(a),
             statistic: v,

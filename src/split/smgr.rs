@@ -12,7 +12,7 @@
 //! (both checked numerically in the tests).
 
 use super::sands::{check_tau, Buf};
-use super::{CandidateStats, Criterion, Score};
+use super::{best_supported, CandidateStats, Criterion, Score};
 use crate::error::Result;
 use serde::{Deserialize, Serialize};
 
@@ -96,16 +96,7 @@ impl Criterion for Smgr {
         if si <= 0.0 {
             return None;
         }
-        let mut best: Option<(f64, usize)> = None;
-        for a in 0..c.n_actions() {
-            if c.supported[a] {
-                let t = self.numerator(c, a);
-                if best.is_none_or(|(v, _)| t > v) {
-                    best = Some((t, a));
-                }
-            }
-        }
-        best.map(|(v, a)| Score {
+        best_supported(c, |a| self.numerator(c, a)).map(|(v, a)| Score {
             value: v / si,
             action: Some(a),
             statistic: v,

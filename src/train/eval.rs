@@ -4,8 +4,7 @@
 use super::{reset_into, Agent, Buffers, EpisodeStats};
 use crate::env::{checked_step_with, Env};
 use crate::error::{Error, Result};
-use crate::rng::Rng;
-use crate::rng::RngExt;
+use crate::rng::{Rng, RngExt};
 
 /// Run one episode of the agent's greedy policy without learning. Stops at
 /// `max_steps` if the environment has not ended it by then.
@@ -63,13 +62,7 @@ fn frozen_episode<E: Env + ?Sized, A: Agent + ?Sized>(
         length += 1;
         ret += step.reward;
         if step.status.is_done() || length >= max_steps {
-            return Ok(EpisodeStats {
-                length,
-                ret,
-                status: step.status,
-                last_reward: step.reward,
-                success: step.success,
-            });
+            return Ok(EpisodeStats::ended(length, ret, step));
         }
         std::mem::swap(&mut buf.obs, &mut buf.next);
     }

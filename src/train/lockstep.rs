@@ -106,13 +106,7 @@ pub fn train_lockstep<E: Env, A: Agent>(
                 continue;
             }
             agent.end_episode(&mut lane.agent_rng)?;
-            let st = EpisodeStats {
-                length: lane.length,
-                ret: lane.ret,
-                status: step.status,
-                last_reward: step.reward,
-                success: step.success,
-            };
+            let st = EpisodeStats::ended(lane.length, lane.ret, step);
             let ep = lane.episode;
             lane.log.record(ep, &st, || agent.size());
             lane.episode += 1;

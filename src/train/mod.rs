@@ -64,6 +64,20 @@ pub struct EpisodeStats {
     pub success: bool,
 }
 
+impl EpisodeStats {
+    /// The stats of an episode of `length` steps and return `ret` whose
+    /// last step was `last`.
+    pub fn ended(length: u32, ret: f64, last: Step) -> Self {
+        EpisodeStats {
+            length,
+            ret,
+            status: last.status,
+            last_reward: last.reward,
+            success: last.success,
+        }
+    }
+}
+
 /// Reusable observation buffers for [`run_episode`], and the observation
 /// check compiled from the environment's spec.
 #[derive(Debug, Default, Clone)]
@@ -98,13 +112,7 @@ pub fn run_episode<E: Env + ?Sized, A: Agent + ?Sized>(
         let next_action = agent.observe(&buf.obs, action, step, &buf.next, agent_rng);
         if step.status.is_done() {
             agent.end_episode(agent_rng)?;
-            return Ok(EpisodeStats {
-                length,
-                ret,
-                status: step.status,
-                last_reward: step.reward,
-                success: step.success,
-            });
+            return Ok(EpisodeStats::ended(length, ret, step));
         }
         std::mem::swap(&mut buf.obs, &mut buf.next);
         action = next_action;
