@@ -10,6 +10,8 @@
 //! - [`grid`], [`tune`], [`claims`]: the grid-football reproduction, its
 //!   tuning sweep and the paper's claims checked on it
 //!   (`docs/rules/grid-football.md`).
+//! - [`compare`]: any environment's benchmark against flat SARSA, paired
+//!   by seed.
 //! - [`config`], [`physics`]: the physics football job, its TOML
 //!   configuration and presets (`docs/rules/physics-football.md`).
 //!
@@ -17,6 +19,7 @@
 
 pub mod api;
 pub mod claims;
+pub mod compare;
 pub mod config;
 pub mod grid;
 pub mod physics;

@@ -1,0 +1,148 @@
+//! Benchmark tree learners against flat SARSA on one task: every method on
+//! every seed in parallel, each final policy played frozen, then one table
+//! (mean ± 95% CI over the seeds, and each tree method's difference to flat
+//! SARSA paired by seed), the runs as JSON lines and the learning curves.
+//!
+//! ```text
+//! cargo run --release --example compare -- --env physics --opponents static \
+//!     --methods sarsa,sands,smgr --seeds 1-5 --episodes 1500 [--config FILE] [--json]
+//! ```
+//!
+//! With your own environment, call `utree_lab::compare::compare` the same
+//! way (see `main` below): an environment per seed, a run configuration per
+//! method and seed.
+
+use clap::Parser;
+use std::path::PathBuf;
+use utree::split::Method;
+use utree::train::RunConfig;
+use utree_envs::grid::{GridFootball, Opponents};
+use utree_envs::physics::PhysicsFootball;
+use utree_lab::compare::{compare, Comparison, Settings};
+use utree_lab::config::PhysicsJob;
+
+#[derive(Parser, Debug)]
+#[command(about = "SANDS, SMGR and the other criteria against flat SARSA, paired by seed")]
+struct Args {
+    /// The task: `grid` (the paper's grid football) or `physics` (the rapier2d football)
+    #[arg(long, default_value = "physics")]
+    env: String,
+    /// static, offender or midfielder
+    #[arg(long, default_value = "static")]
+    opponents: String,
+    /// Comma-separated methods (sarsa, ks, uks, igr, uigr, smgr, sands)
+    #[arg(long, default_value = "sarsa,sands,smgr")]
+    methods: String,
+    /// Seeds: a range `1-5` or a list `1,2,7`
+    #[arg(long, default_value = "1-5")]
+    seeds: String,
+    /// Learning episodes per run (default: the task's own budget)
+    #[arg(long)]
+    episodes: Option<usize>,
+    /// The physics job's TOML configuration (default: the default job);
+    /// `--opponents` and `--episodes` apply over it
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Greedy episodes of each final policy, played frozen
+    #[arg(long, default_value_t = 100)]
+    eval_episodes: usize,
+    /// Output folder (runs.jsonl, curves.svg, table.md)
+    #[arg(long, default_value = "out/compare")]
+    out: PathBuf,
+    /// Print the summary as one JSON object on the last line
+    #[arg(long)]
+    json: bool,
+    /// No progress bar
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+/// `1-5` or `1,2,7`.
+fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
+    let bad = |p: &str| format!("--seeds: `{p}` is not a seed or a range like 1-5");
+    let mut seeds = Vec::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b): (u64, u64) = (a.parse().map_err(|_| bad(part))?, b.parse().map_err(|_| bad(part))?);
+                if b < a || b - a >= 10_000 {
+                    return Err(format!(
+                        "--seeds: the range `{part}` must go up, by at most 10,000 seeds"
+                    ));
+                }
+                seeds.extend(a..=b);
+            }
+            None => seeds.push(part.parse().map_err(|_| bad(part))?),
+        }
+    }
+    Ok(seeds)
+}
+
+fn real_main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let methods: Vec<Method> = args
+        .methods
+        .split(',')
+        .map(|m| Method::parse(m.trim()))
+        .collect::<Result<_, _>>()?;
+    let kind = Opponents::parse(&args.opponents)?;
+    let mut settings = Settings::new(methods, parse_seeds(&args.seeds)?);
+    settings.eval_episodes = args.eval_episodes;
+    settings.quiet = args.quiet;
+    settings.runs_file = Some(args.out.join("runs.jsonl"));
+    settings.validate()?;
+    let cmp: Comparison = match args.env.as_str() {
+        "grid" => {
+            if args.config.is_some() {
+                return Err("--config holds the physics job's settings; the grid task takes none".into());
+            }
+            let episodes = args.episodes.unwrap_or(100_000);
+            compare(
+                &settings,
+                |_| Ok(GridFootball::with_opponents(kind)),
+                |m, seed| Ok(RunConfig::new(m, episodes, seed)),
+            )?
+        }
+        "physics" => {
+            let mut job = match &args.config {
+                Some(path) => PhysicsJob::load(path)?,
+                None => PhysicsJob::default(),
+            };
+            job.opponents = kind;
+            job.episodes = args.episodes.unwrap_or(job.episodes);
+            job.validate()?;
+            let cfg = job.physics()?;
+            let potential = job.potential(&cfg)?;
+            compare(
+                &settings,
+                |_| PhysicsFootball::new(cfg).map_err(|e| e.to_string()),
+                |m, seed| {
+                    let mut rc = job.run_config(m, seed)?;
+                    rc.potential = potential.clone();
+                    Ok(rc)
+                },
+            )?
+        }
+        other => return Err(format!("--env `{other}`: use `grid` or `physics`").into()),
+    };
+    let table = cmp.table();
+    println!("{}, {} opponents\n\n{table}", args.env, kind);
+    std::fs::write(args.out.join("table.md"), &table)?;
+    cmp.plot(&args.out.join("curves.svg"))?;
+    println!(
+        "runs -> {}, curves -> {}",
+        args.out.join("runs.jsonl").display(),
+        args.out.join("curves.svg").display()
+    );
+    if args.json {
+        println!("{}", cmp.json());
+    }
+    Ok(())
+}

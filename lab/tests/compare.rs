@@ -1,0 +1,121 @@
+//! The benchmark against flat SARSA: same figures whatever the thread
+//! count, runs paired by seed, the JSON summary's shape, bad settings.
+
+use utree::split::Method;
+use utree::train::RunConfig;
+use utree_envs::grid::{GridFootball, Opponents};
+use utree_lab::compare::{compare, Comparison, Settings};
+
+fn settings() -> Settings {
+    let mut s = Settings::new(vec![Method::Sarsa, Method::Sands, Method::Smgr], vec![3, 1, 2]);
+    s.eval_episodes = 5;
+    s.eval_max_steps = 300;
+    s.quiet = true;
+    s
+}
+
+fn grid_compare(threads: usize, s: &Settings) -> Comparison {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        compare(
+            s,
+            |_| Ok(GridFootball::with_opponents(Opponents::Static)),
+            |m, seed| Ok(RunConfig::new(m, 300, seed)),
+        )
+        .unwrap()
+    })
+}
+
+fn without_times(c: &Comparison) -> Vec<String> {
+    c.runs
+        .iter()
+        .map(|r| {
+            let mut r = r.clone();
+            r.result.wall_s = 0.0;
+            serde_json::to_string(&r).unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn a_comparison_is_the_same_on_one_thread_and_two() {
+    let s = settings();
+    let one = grid_compare(1, &s);
+    let two = grid_compare(2, &s);
+    assert_eq!(without_times(&one), without_times(&two));
+    assert_eq!(one.runs.len(), 9);
+    // Method then seed order, as given.
+    let order: Vec<(Method, u64)> = one.runs.iter().map(|r| (r.result.method, r.result.seed)).collect();
+    assert_eq!(order[..3], [(Method::Sarsa, 3), (Method::Sarsa, 1), (Method::Sarsa, 2)]);
+    assert!(one.runs.iter().all(|r| r.greedy.is_some_and(|g| g.episodes == 5)));
+}
+
+#[test]
+fn paired_differences_match_seed_by_seed_and_the_json_has_its_keys() {
+    let c = grid_compare(2, &settings());
+    let sands = c.by_seed(Method::Sands, "success_rate");
+    let sarsa = c.by_seed(Method::Sarsa, "success_rate");
+    let diffs: Vec<f64> = sands
+        .iter()
+        .map(|&(s, v)| v - sarsa.iter().find(|x| x.0 == s).unwrap().1)
+        .collect();
+    let p = c.paired(Method::Sands, "success_rate").unwrap();
+    assert_eq!(p.n, 3);
+    assert!((p.mean - diffs.iter().sum::<f64>() / 3.0).abs() < 1e-12);
+    assert_eq!(p.ahead, diffs.iter().filter(|&&d| d > 0.0).count());
+    assert!(c.paired(Method::Sarsa, "success_rate").is_none());
+    let j = c.json();
+    for m in ["sarsa", "sands", "smgr"] {
+        for k in ["goal_rate", "mean_steps", "leaves"] {
+            assert!(j["methods"][m][k]["mean"].is_number(), "{m}.{k}: {}", j["methods"][m]);
+            assert!(j["methods"][m][k].get("ci95").is_some());
+        }
+        assert!(j["methods"][m]["wall_s"].is_number());
+    }
+    assert_eq!(j["paired"]["sands-sarsa"]["n"], 3);
+    assert!(j["paired"].get("sarsa-sarsa").is_none());
+    assert!(c.table().contains("| SANDS |"));
+}
+
+#[test]
+fn runs_are_written_as_they_finish_and_read_back() {
+    let dir = std::env::temp_dir().join(format!("utree-lab-compare-{}", std::process::id()));
+    let mut s = settings();
+    s.methods = vec![Method::Sarsa, Method::Sands];
+    s.seeds = vec![1, 2];
+    s.runs_file = Some(dir.join("runs.jsonl"));
+    let c = grid_compare(2, &s);
+    let text = std::fs::read_to_string(dir.join("runs.jsonl")).unwrap();
+    let back: Vec<utree_lab::compare::Run> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(back, c.runs);
+    assert!(!dir.join("runs.jsonl.partial").exists());
+    c.plot(&dir.join("curves.svg")).unwrap();
+    assert!(std::fs::read_to_string(dir.join("curves.svg"))
+        .unwrap()
+        .contains("<svg"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_settings_are_refused_before_any_run() {
+    let mut s = settings();
+    s.methods = vec![Method::Sands, Method::Sands];
+    let err = compare(
+        &s,
+        |_| -> Result<GridFootball, String> { panic!("no env may be built") },
+        |m, seed| Ok(RunConfig::new(m, 10, seed)),
+    )
+    .unwrap_err();
+    assert!(err.contains("listed twice"), "{err}");
+    s.methods = vec![Method::Sands];
+    s.seeds = vec![];
+    assert!(s.validate().unwrap_err().contains("seed"));
+    s.seeds = vec![1];
+    let err = compare(
+        &s,
+        |_| Ok(GridFootball::with_opponents(Opponents::Static)),
+        |m, _| Ok(RunConfig::new(m, 10, 99)),
+    )
+    .unwrap_err();
+    assert!(err.contains("seed 99"), "{err}");
+}
