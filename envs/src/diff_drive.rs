@@ -28,7 +28,7 @@ impl Wheels {
 
 /// A differential-drive base with speed and acceleration limits.
 ///
-/// Defaults (physics football spec): track 0.075 m, `|v| <= 0.8 m/s` per
+/// Defaults (docs/rules/physics-football.md): track 0.075 m, `|v| <= 0.8 m/s` per
 /// wheel, wheel acceleration `<= 2.0 m/s^2`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DiffDrive {

@@ -1,11 +1,27 @@
-//! The paper's grid football (section 5), exactly as
-//! `shared/spec/grid-football.md` defines it.
+//! The paper's grid football (section 5), by the rules of
+//! docs/rules/grid-football.md.
 //!
 //! Cells are `(x, y)` with `x in 1..=7`, `y in 1..=5`; the left goal is at
 //! `(0, 3)` (the learner's target, +1), the right goal at `(8, 3)` (-1).
 //! The learner plays against two passive opponents; one step resolves the
 //! learner's action against the opponents' positions at the start of the
 //! step, then moves `O1`, then `O2`.
+//!
+//! The modules, one concept each (their items are re-exported here): `cell`
+//! ([`Cell`], [`Dir`], [`Action`]), `opponents` ([`Opponents`]), `rules`
+//! ([`GridState`]: one step without randomness) and `model` ([`GridModel`],
+//! the exact model). This module is the configuration ([`GridConfig`]) and
+//! the environment ([`GridFootball`]).
+
+mod cell;
+mod model;
+mod opponents;
+mod rules;
+
+pub use cell::{Action, Cell, Dir};
+pub use model::GridModel;
+pub use opponents::Opponents;
+pub use rules::{GridState, Outcome};
 
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
@@ -24,153 +40,6 @@ pub const LEFT_GOAL: Cell = Cell { x: 0, y: 3 };
 pub const RIGHT_GOAL: Cell = Cell { x: 8, y: 3 };
 /// Reward of every non-scoring step.
 pub const STEP_REWARD: f64 = -0.01;
-
-/// A grid cell.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
-pub struct Cell {
-    /// Column, 1..=7 on the field.
-    pub x: i8,
-    /// Row, 1..=5 on the field.
-    pub y: i8,
-}
-
-impl Cell {
-    /// The cell `(x, y)`.
-    pub const fn new(x: i8, y: i8) -> Self {
-        Cell { x, y }
-    }
-    /// Whether the cell is on the field (goal cells are not).
-    #[inline]
-    pub fn on_field(self) -> bool {
-        (1..=WIDTH).contains(&self.x) && (1..=HEIGHT).contains(&self.y)
-    }
-    /// Index `0..35` of a field cell.
-    #[inline]
-    pub fn index(self) -> usize {
-        (self.y as usize - 1) * WIDTH as usize + (self.x as usize - 1)
-    }
-    /// The field cell of index `i`.
-    #[inline]
-    pub fn from_index(i: usize) -> Self {
-        Cell::new((i % WIDTH as usize) as i8 + 1, (i / WIDTH as usize) as i8 + 1)
-    }
-    #[inline]
-    fn shifted(self, d: Dir) -> Self {
-        let (dx, dy) = d.delta();
-        Cell::new(self.x + dx, self.y + dy)
-    }
-}
-
-/// A move direction.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Dir {
-    /// x - 1
-    Left,
-    /// x + 1
-    Right,
-    /// y + 1
-    Up,
-    /// y - 1
-    Down,
-}
-
-impl Dir {
-    const ALL: [Dir; 4] = [Dir::Left, Dir::Right, Dir::Up, Dir::Down];
-    #[inline]
-    fn delta(self) -> (i8, i8) {
-        match self {
-            Dir::Left => (-1, 0),
-            Dir::Right => (1, 0),
-            Dir::Up => (0, 1),
-            Dir::Down => (0, -1),
-        }
-    }
-}
-
-/// The learner's actions, in index order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Action {
-    /// 0: x - 1
-    Left,
-    /// 1: x + 1
-    Right,
-    /// 2: y + 1
-    Up,
-    /// 3: y - 1
-    Down,
-    /// 4: pick a free ball on the learner's cell
-    Pick,
-    /// 5: put down a picked ball
-    Put,
-}
-
-impl Action {
-    /// All actions in index order.
-    pub const ALL: [Action; 6] = [
-        Action::Left,
-        Action::Right,
-        Action::Up,
-        Action::Down,
-        Action::Pick,
-        Action::Put,
-    ];
-    /// Names, in index order.
-    pub const NAMES: [&'static str; 6] = ["Left", "Right", "Up", "Down", "Pick", "Put"];
-}
-
-/// How the two opponents move.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
-#[serde(rename_all = "lowercase")]
-pub enum Opponents {
-    /// Never move.
-    Static,
-    /// Each step Left or Right, uniformly (each keeps its row).
-    Offender,
-    /// Each step Left, Right, Up or Down, uniformly.
-    Midfielder,
-}
-
-impl Opponents {
-    /// All kinds.
-    pub const ALL: [Opponents; 3] = [Opponents::Static, Opponents::Offender, Opponents::Midfielder];
-    /// Number of random choices per opponent per step.
-    pub fn choices(self) -> usize {
-        match self {
-            Opponents::Static => 1,
-            Opponents::Offender => 2,
-            Opponents::Midfielder => 4,
-        }
-    }
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Opponents::Static => "static",
-            Opponents::Offender => "offender",
-            Opponents::Midfielder => "midfielder",
-        }
-    }
-    /// Parse a lower-case name.
-    pub fn parse(s: &str) -> Result<Self> {
-        Opponents::ALL
-            .into_iter()
-            .find(|o| o.name() == s.to_ascii_lowercase())
-            .ok_or_else(|| Error::param("opponents", s, "use static, offender or midfielder"))
-    }
-    /// The direction of random choice `c` (`c < choices()`), `None` = stay.
-    #[inline]
-    fn dir(self, c: usize) -> Option<Dir> {
-        match self {
-            Opponents::Static => None,
-            Opponents::Offender | Opponents::Midfielder => Some(Dir::ALL[c]),
-        }
-    }
-}
-
-impl std::fmt::Display for Opponents {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// Grid football configuration. Defaults: homes `O1 = (3, 2)`, `O2 = (3, 4)`,
 /// truncation after 1000 steps.
@@ -224,120 +93,6 @@ impl GridConfig {
             ));
         }
         Ok(())
-    }
-}
-
-/// A full grid state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub struct GridState {
-    /// The learner's cell.
-    pub learner: Cell,
-    /// The ball's cell (the learner's cell when picked).
-    pub ball: Cell,
-    /// Whether the learner carries the ball.
-    pub picked: bool,
-    /// Opponent cells `[O1, O2]`.
-    pub opp: [Cell; 2],
-}
-
-/// The outcome of one deterministic step of [`GridState::apply`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Outcome {
-    /// The next state (the pre-goal state when a goal was scored).
-    pub state: GridState,
-    /// Reward.
-    pub reward: f64,
-    /// Whether a goal ended the episode.
-    pub terminal: bool,
-}
-
-impl GridState {
-    /// Step 1 of the rules: resolve the learner's action. Returns `Some(reward)`
-    /// when the ball entered a goal.
-    #[inline]
-    pub fn apply_learner(&mut self, action: Action) -> Option<f64> {
-        let dir = match action {
-            Action::Left => Dir::Left,
-            Action::Right => Dir::Right,
-            Action::Up => Dir::Up,
-            Action::Down => Dir::Down,
-            Action::Pick => {
-                if !self.picked && self.ball == self.learner {
-                    self.picked = true;
-                }
-                return None;
-            }
-            Action::Put => {
-                self.picked = false;
-                return None;
-            }
-        };
-        let t = self.learner.shifted(dir);
-        if self.picked && t == LEFT_GOAL {
-            return Some(1.0);
-        }
-        if self.picked && t == RIGHT_GOAL {
-            return Some(-1.0);
-        }
-        if !t.on_field() || t == self.opp[0] || t == self.opp[1] {
-            // Blocked; a carried ball falls on the learner's cell.
-            self.picked = false;
-            return None;
-        }
-        self.learner = t;
-        if self.picked {
-            self.ball = t;
-        }
-        None
-    }
-
-    /// Step 2 of the rules: `O1` then `O2` try the moves of random choices
-    /// `c1`, `c2`.
-    #[inline]
-    pub fn apply_opponents(&mut self, kind: Opponents, c1: usize, c2: usize) {
-        for (i, c) in [(0usize, c1), (1, c2)] {
-            if let Some(d) = kind.dir(c) {
-                let t = self.opp[i].shifted(d);
-                if t.on_field() && t != self.learner && t != self.opp[1 - i] {
-                    self.opp[i] = t;
-                }
-            }
-        }
-    }
-
-    /// The whole step for given opponent choices (no randomness).
-    #[inline]
-    pub fn apply(mut self, action: Action, kind: Opponents, c1: usize, c2: usize) -> Outcome {
-        if let Some(r) = self.apply_learner(action) {
-            return Outcome {
-                state: self,
-                reward: r,
-                terminal: true,
-            };
-        }
-        self.apply_opponents(kind, c1, c2);
-        Outcome {
-            state: self,
-            reward: STEP_REWARD,
-            terminal: false,
-        }
-    }
-
-    /// Write the nine observation features.
-    #[inline]
-    pub fn observe(&self, obs: &mut Vec<f64>) {
-        let ball = if self.picked { self.learner } else { self.ball };
-        obs.extend_from_slice(&[
-            self.learner.x as f64,
-            self.learner.y as f64,
-            ball.x as f64,
-            ball.y as f64,
-            self.picked as u8 as f64,
-            self.opp[0].x as f64,
-            self.opp[0].y as f64,
-            self.opp[1].x as f64,
-            self.opp[1].y as f64,
-        ]);
     }
 }
 
@@ -535,80 +290,5 @@ impl Env for GridFootball {
             // with a negative reward).
             success: terminal && reward > 0.0,
         }
-    }
-}
-
-/// The grid football as an enumerable [`Model`](utree::exact::Model), for
-/// exact solutions.
-#[derive(Debug, Clone, Copy)]
-pub struct GridModel {
-    /// The configuration.
-    pub cfg: GridConfig,
-}
-
-impl GridModel {
-    /// The model of a configuration.
-    pub fn new(cfg: GridConfig) -> Result<Self> {
-        cfg.validate()?;
-        Ok(GridModel { cfg })
-    }
-}
-
-impl utree::exact::Model for GridModel {
-    type State = GridState;
-
-    fn n_actions(&self) -> usize {
-        6
-    }
-
-    fn start_distribution(&self) -> Vec<(GridState, f64)> {
-        let s = GridFootball::start_states(&self.cfg);
-        let p = 1.0 / s.len() as f64;
-        s.into_iter().map(|s| (s, p)).collect()
-    }
-
-    fn outcomes(&self, s: &GridState, action: usize, out: &mut Vec<utree::exact::Outcome<GridState>>) {
-        let mut after = *s;
-        if let Some(reward) = after.apply_learner(Action::ALL[action]) {
-            // A goal does not depend on the opponents' draw.
-            out.push(utree::exact::Outcome {
-                prob: 1.0,
-                next: after,
-                reward,
-                terminal: true,
-            });
-            return;
-        }
-        let kind = self.cfg.opponents;
-        let n = kind.choices();
-        let p = 1.0 / (n * n) as f64;
-        for c1 in 0..n {
-            for c2 in 0..n {
-                let mut next = after;
-                next.apply_opponents(kind, c1, c2);
-                out.push(utree::exact::Outcome {
-                    prob: p,
-                    next,
-                    reward: STEP_REWARD,
-                    terminal: false,
-                });
-            }
-        }
-    }
-
-    fn code(&self, s: &GridState) -> u64 {
-        let mut c = s.picked as u64;
-        for cell in [s.learner, s.ball, s.opp[0], s.opp[1]] {
-            c = c * CELLS as u64 + cell.index() as u64;
-        }
-        c
-    }
-
-    fn code_space(&self) -> Option<u64> {
-        Some(2 * (CELLS as u64).pow(4))
-    }
-
-    fn observe(&self, s: &GridState, obs: &mut Vec<f64>) {
-        s.observe(obs)
     }
 }
