@@ -1,0 +1,161 @@
+//! One quick smoke test per example, each run as a subprocess from the
+//! binaries `cargo test` builds.
+
+fn example(name: &str) -> std::path::PathBuf {
+    // target/<profile>/deps/<test> -> target/<profile>/examples/<name>
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().unwrap().parent().unwrap().join("examples").join(name)
+}
+
+/// Run an example; it must succeed. Returns its standard output.
+fn run_example<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S]) -> String {
+    let o = std::process::Command::new(example(name))
+        .args(args)
+        .output()
+        .expect("the example is built by cargo test");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// Run an example with `--json`-style output: the last line, parsed.
+fn example_json<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S]) -> serde_json::Value {
+    let stdout = run_example(name, args);
+    let last = stdout.lines().last().unwrap_or_default();
+    serde_json::from_str(last).unwrap_or_else(|e| panic!("{name}: last line is not JSON ({e}): {last}"))
+}
+
+/// `args`, then `--json --quiet --out <out>`.
+fn json_args(args: &[&str], out: &std::path::Path) -> Vec<std::ffi::OsString> {
+    let mut v: Vec<std::ffi::OsString> = args.iter().map(Into::into).collect();
+    v.extend(["--json", "--quiet", "--out"].map(Into::into));
+    v.push(out.into());
+    v
+}
+
+/// Run an example with bad arguments; it must fail. Returns its standard error.
+fn example_error(name: &str, args: &[&str]) -> String {
+    let o = std::process::Command::new(example(name)).args(args).output().unwrap();
+    assert!(!o.status.success(), "{name} {args:?} succeeded");
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn grid_football_example_quick_mode() {
+    let run = || {
+        let mut v = example_json(
+            "grid_football",
+            &[
+                "--opponents",
+                "offender",
+                "--method",
+                "sands",
+                "--episodes",
+                "300",
+                "--seed",
+                "4",
+                "--json",
+                "--quiet",
+            ],
+        );
+        for k in [
+            "moves_last",
+            "leaves",
+            "episodes",
+            "seed",
+            "method",
+            "opponents",
+            "wall_s",
+        ] {
+            assert!(v.get(k).is_some(), "missing {k} in {v}");
+        }
+        v.as_object_mut().unwrap().remove("wall_s");
+        v
+    };
+    assert_eq!(run(), run());
+    assert!(example_error("grid_football", &["--method", "nope"]).contains("use one of"));
+}
+
+/// The physics job's smoke test: a short run writes its files and JSON,
+/// and `--config <out>/config.toml` replays it with the same numbers.
+#[test]
+fn rapier_football_example_quick_mode() {
+    let base = std::env::temp_dir().join(format!("utree-rf-{}", std::process::id()));
+    let (out, again) = (base.join("first"), base.join("again"));
+    std::fs::create_dir_all(&base).unwrap();
+    let cfg = base.join("quick.toml");
+    std::fs::write(&cfg, "episodes = 12\nseed = 2\n[eval]\nepisodes = 3\n").unwrap();
+    let numbers = |mut v: serde_json::Value| {
+        fn strip(v: &mut serde_json::Value) {
+            if let Some(o) = v.as_object_mut() {
+                o.remove("wall_s");
+                o.remove("argv");
+                o.values_mut().for_each(strip);
+            }
+        }
+        strip(&mut v);
+        v
+    };
+    let v = example_json(
+        "rapier_football",
+        &json_args(&["--config", cfg.to_str().unwrap()], &out),
+    );
+    for m in ["sarsa", "sands", "smgr"] {
+        for k in ["goal_rate", "mean_steps", "leaves", "wall_s"] {
+            assert!(v["methods"][m].get(k).is_some(), "missing {m}.{k}");
+        }
+        for k in ["greedy", "explore"] {
+            assert!(v["methods"][m][k]["goal_rate"].is_number(), "missing {m}.{k}");
+        }
+    }
+    assert!(v["reflex"]["explore"]["mean_steps"].is_number());
+    for f in [
+        "table.md",
+        "curves.svg",
+        "config.toml",
+        "sands_tree.dot",
+        "sands_rules.txt",
+        "episode.svg",
+    ] {
+        assert!(out.join(f).exists(), "missing {f}");
+    }
+    let svg = std::fs::read_to_string(out.join("episode.svg")).unwrap();
+    assert!(svg.contains("animateTransform"));
+    let written = out.join("config.toml");
+    let replay = example_json(
+        "rapier_football",
+        &json_args(&["--config", written.to_str().unwrap()], &again),
+    );
+    assert_eq!(numbers(replay), numbers(v));
+    assert!(example_error("rapier_football", &["--methods", "sands,sands"]).contains("listed twice"));
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn custom_robot_example_quick_mode() {
+    let s = run_example("custom_robot", &["--episodes", "60", "--seed", "3"]);
+    assert!(
+        s.contains("| SANDS |") && s.contains("flat SARSA") && s.contains("splits per feature"),
+        "{s}"
+    );
+}
+
+#[test]
+fn lockstep_example_quick_mode() {
+    let v = example_json(
+        "lockstep",
+        &[
+            "--opponents",
+            "static",
+            "--episodes",
+            "200",
+            "--batches",
+            "1,3",
+            "--json",
+        ],
+    );
+    let b = v["batches"].as_array().unwrap();
+    assert_eq!(b.len(), 2);
+    assert_eq!(b[1]["runs"], 3);
+    assert!(b.iter().all(|r| r["ns_per_step"].as_f64().unwrap() > 0.0));
+    assert!(example_error("lockstep", &["--batches", "0"]).contains("positive integers"));
+}
