@@ -1,4 +1,4 @@
-//! One test per rule of `shared/spec/grid-football.md`.
+//! One test per rule of docs/rules/grid-football.md.
 
 use utree::env::{Env, Status};
 use utree::rng::rng_from_seed;
@@ -393,7 +393,9 @@ fn same_seed_same_trajectory() {
 fn exact_optimum_static_and_offender() {
     use utree::exact::{Mdp, Rule};
     use utree_envs::grid::GridModel;
-    // Reference figures of the spec (the midfielder is checked by the `exact` example).
+    // The exact figures under these rules: reachable states, and the expected
+    // moves of the greedy and the epsilon-soft optimum (the midfielder is
+    // checked by the `exact` example).
     for (kind, states, greedy, soft) in [
         (Opponents::Static, 1_122, 10.4242, 11.5336),
         (Opponents::Offender, 58_212, 10.5340, 11.6640),

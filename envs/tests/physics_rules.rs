@@ -1,4 +1,4 @@
-//! Rules of `shared/spec/physics-football.md`: field, goals, dribbler,
+//! Rules of docs/rules/physics-football.md: field, goals, dribbler,
 //! kick, ball falls, opponents, truncation, observation, determinism.
 
 use utree::env::{Env, Status};
