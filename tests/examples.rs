@@ -1,6 +1,10 @@
 //! One quick smoke test per example, each run as a subprocess from the
 //! binaries `cargo test` builds.
 
+mod common;
+
+use common::json::numbers;
+
 fn example(name: &str) -> std::path::PathBuf {
     // target/<profile>/deps/<test> -> target/<profile>/examples/<name>
     let exe = std::env::current_exe().unwrap();
@@ -84,17 +88,6 @@ fn rapier_football_example_quick_mode() {
     std::fs::create_dir_all(&base).unwrap();
     let cfg = base.join("quick.toml");
     std::fs::write(&cfg, "episodes = 12\nseed = 2\n[eval]\nepisodes = 3\n").unwrap();
-    let numbers = |mut v: serde_json::Value| {
-        fn strip(v: &mut serde_json::Value) {
-            if let Some(o) = v.as_object_mut() {
-                o.remove("wall_s");
-                o.remove("argv");
-                o.values_mut().for_each(strip);
-            }
-        }
-        strip(&mut v);
-        v
-    };
     let v = example_json(
         "rapier_football",
         &json_args(&["--config", cfg.to_str().unwrap()], &out),

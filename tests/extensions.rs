@@ -2,6 +2,9 @@
 //! a leaf cap, eligibility traces (lambda), multi-step samples, and the
 //! Q-values a split's children start with.
 
+mod common;
+
+use common::{constant_epsilon, Corridor};
 use utree::prelude::*;
 use utree_envs::grid::{GridFootball, Opponents};
 
@@ -74,52 +77,20 @@ fn max_leaves_caps_the_tree_and_stops_its_evaluations() {
 }
 
 /// A corridor `x = 0..=5` from 0 to a +1 goal at 5 (no step cost).
-struct Chain {
-    spec: EnvSpec,
-    x: i64,
-}
-
-impl Chain {
-    fn new() -> Self {
-        Chain {
-            spec: EnvSpec {
-                name: "chain".into(),
-                features: vec![Feature::discrete("x", 0, 5)],
-                actions: vec!["left".into(), "right".into()],
-            },
-            x: 0,
-        }
-    }
-}
-
-impl Env for Chain {
-    fn spec(&self) -> &EnvSpec {
-        &self.spec
-    }
-    fn reset(&mut self, _rng: &mut Rng, obs: &mut Vec<f64>) {
-        self.x = 0;
-        obs.push(0.0);
-    }
-    fn step(&mut self, action: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
-        self.x = (self.x + if action == 1 { 1 } else { -1 }).clamp(0, 5);
-        obs.push(self.x as f64);
-        if self.x == 5 {
-            Step::terminated(1.0)
-        } else {
-            Step::running(0.0)
-        }
-    }
+fn chain() -> Corridor {
+    Corridor::new(
+        "chain",
+        Feature::discrete("x", 0, 5),
+        &[("left", -1.0), ("right", 1.0)],
+        0.0,
+    )
 }
 
 #[test]
 fn sarsa_lambda_carries_a_goal_back_to_the_start_in_one_episode() {
     let q_start = |lambda: f64| {
-        let mut env = Chain::new();
-        let eps = EpsilonSchedule {
-            start: 0.0,
-            decay: 1.0,
-            min: 0.0,
-        };
+        let mut env = chain();
+        let eps = constant_epsilon(0.0);
         let p = SarsaParams::new()
             .gamma(0.99)
             .epsilon(eps)
@@ -174,11 +145,7 @@ fn multi_step_samples_hold_k_step_returns() {
         let p = UTreeParams::new()
             .gamma(0.5)
             .sample_steps(3)
-            .epsilon(EpsilonSchedule {
-                start: 0.0,
-                decay: 1.0,
-                min: 0.0,
-            })
+            .epsilon(constant_epsilon(0.0))
             .check()
             .unwrap();
         let mut agent = UTree::<_, UnbiasedStore>::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();

@@ -1,53 +1,16 @@
 //! The learners' SARSA update, checked step by step against its definition
 //! on a tree and on a flat table.
 
+mod common;
+
+use common::{constant_epsilon, Corridor};
 use utree::prelude::*;
 
 /// A line `x in [0, 1]`: action 0 moves +0.07, action 1 moves -0.03,
 /// action 2 stays; -0.01 per step, +1 and the end at `x >= 1`.
-struct Line {
-    spec: EnvSpec,
-    x: f64,
-}
-
-impl Line {
-    fn new() -> Self {
-        Line {
-            spec: EnvSpec {
-                name: "line".into(),
-                features: vec![Feature::continuous("x", 0.0, 1.0)],
-                actions: vec!["up".into(), "down".into(), "stay".into()],
-            },
-            x: 0.0,
-        }
-    }
-}
-
-impl Env for Line {
-    fn spec(&self) -> &EnvSpec {
-        &self.spec
-    }
-    fn reset(&mut self, _rng: &mut Rng, obs: &mut Vec<f64>) {
-        self.x = 0.0;
-        obs.push(0.0);
-    }
-    fn step(&mut self, action: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
-        self.x = (self.x + [0.07, -0.03, 0.0][action]).clamp(0.0, 1.0);
-        obs.push(self.x);
-        if self.x >= 1.0 {
-            Step::terminated(1.0)
-        } else {
-            Step::running(-0.01)
-        }
-    }
-}
-
-fn eps(e: f64) -> EpsilonSchedule {
-    EpsilonSchedule {
-        start: e,
-        decay: 1.0,
-        min: e,
-    }
+fn line() -> Corridor {
+    let moves = [("up", 0.07), ("down", -0.03), ("stay", 0.0)];
+    Corridor::new("line", Feature::continuous("x", 0.0, 1.0), &moves, -0.01)
 }
 
 /// Drive `agent` on the line for `episodes` episodes of at most 120 steps
@@ -62,7 +25,7 @@ fn check_sarsa_steps<A: Agent>(
     gamma: f64,
     q: impl Fn(&A, &[f64]) -> Vec<f64>,
 ) {
-    let mut env = Line::new();
+    let mut env = line();
     let mut rng = rng_from_seed(7);
     for _ in 0..episodes {
         let mut obs = Vec::new();
@@ -100,8 +63,12 @@ fn check_sarsa_steps<A: Agent>(
 
 #[test]
 fn sarsa_updates_a_cell_every_step() {
-    let env = Line::new();
-    let p = SarsaParams::new().bins(5).epsilon(eps(0.2)).check().unwrap();
+    let env = line();
+    let p = SarsaParams::new()
+        .bins(5)
+        .epsilon(constant_epsilon(0.2))
+        .check()
+        .unwrap();
     let mut a = Sarsa::new(env.spec(), p).unwrap();
     check_sarsa_steps(&mut a, 30, 0.1, 0.95, |a, o| a.q_values(o));
 }
@@ -112,10 +79,10 @@ fn utree_updates_a_leaf_every_step() {
         .capacity(60)
         .min_leaf_samples(30)
         .threshold(-1.0)
-        .epsilon(eps(0.2))
+        .epsilon(constant_epsilon(0.2))
         .check()
         .unwrap();
-    let mut a: UTree<Sands, UnbiasedStore> = UTree::new(Line::new().spec(), p, Sands::new(0.1).unwrap()).unwrap();
+    let mut a: UTree<Sands, UnbiasedStore> = UTree::new(line().spec(), p, Sands::new(0.1).unwrap()).unwrap();
     check_sarsa_steps(&mut a, 30, 0.1, 0.95, |a, o| a.tree().q(a.tree().lookup(o)).to_vec());
     assert!(a.stats().leaves > 2, "the tree never split: {:?}", a.stats());
     a.tree().check_invariants().unwrap();

@@ -1,22 +1,13 @@
 //! The physics job through the lab's functions: a tree started from the
 //! flat table's grid, and a run replayed from the configuration it wrote.
 
+#[path = "../../tests/common/json.rs"]
+mod json;
+
+use json::numbers;
 use utree_lab::api::Method;
 use utree_lab::config::PhysicsJob;
 use utree_lab::physics::run_job;
-
-/// The JSON summary without its timings and command line.
-fn numbers(mut v: serde_json::Value) -> serde_json::Value {
-    fn strip(v: &mut serde_json::Value) {
-        if let Some(o) = v.as_object_mut() {
-            o.remove("wall_s");
-            o.remove("argv");
-            o.values_mut().for_each(strip);
-        }
-    }
-    strip(&mut v);
-    v
-}
 
 /// `initial_bins`: the tree starts as the flat table's grid (3 bins on each
 /// of the 6 egocentric features: 729 leaves), and the JSON tells the grid's

@@ -1,4 +1,8 @@
-//! Helpers shared by the integration tests.
+//! Helpers shared by the integration tests (each test crate uses a part of
+//! them, hence `dead_code` is allowed).
+#![allow(dead_code)]
+
+pub mod json;
 
 use utree::prelude::*;
 use utree_envs::grid::GridFootball;
@@ -8,4 +12,67 @@ use utree_envs::grid::GridFootball;
 pub fn sands_agent(env: &GridFootball, threshold: f64) -> UTree<Sands, UnbiasedStore> {
     let p = UTreeParams::new().threshold(threshold).check().unwrap();
     UTree::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap()
+}
+
+/// A constant exploration rate `e` (no decay).
+pub fn constant_epsilon(e: f64) -> EpsilonSchedule {
+    EpsilonSchedule {
+        start: e,
+        decay: 1.0,
+        min: e,
+    }
+}
+
+/// A corridor along one feature `x` from its lower bound `lo` to its upper
+/// bound `hi`: an episode starts at `lo`, action `a` moves `x` by its step
+/// (clamped to `[lo, hi]`), reaching `hi` ends the episode with +1 and every
+/// other step pays `step_reward`.
+pub struct Corridor {
+    spec: EnvSpec,
+    steps: Vec<f64>,
+    lo: f64,
+    hi: f64,
+    step_reward: f64,
+    x: f64,
+}
+
+impl Corridor {
+    /// A corridor named `name` along `feature` with the actions `(name, step)`.
+    pub fn new(name: &str, feature: Feature, actions: &[(&str, f64)], step_reward: f64) -> Self {
+        let (lo, hi) = match feature.kind {
+            FeatureKind::Discrete { min, max } => (min as f64, max as f64),
+            FeatureKind::Continuous { low, high } => (low, high),
+        };
+        Corridor {
+            spec: EnvSpec {
+                name: name.into(),
+                features: vec![feature],
+                actions: actions.iter().map(|(n, _)| n.to_string()).collect(),
+            },
+            steps: actions.iter().map(|&(_, s)| s).collect(),
+            lo,
+            hi,
+            step_reward,
+            x: lo,
+        }
+    }
+}
+
+impl Env for Corridor {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    fn reset(&mut self, _rng: &mut Rng, obs: &mut Vec<f64>) {
+        self.x = self.lo;
+        obs.push(self.x);
+    }
+    fn step(&mut self, action: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
+        self.x = (self.x + self.steps[action]).clamp(self.lo, self.hi);
+        obs.push(self.x);
+        if self.x >= self.hi {
+            Step::terminated(1.0)
+        } else {
+            Step::running(self.step_reward)
+        }
+    }
 }
