@@ -152,3 +152,48 @@ fn lockstep_example_quick_mode() {
     assert!(b.iter().all(|r| r["ns_per_step"].as_f64().unwrap() > 0.0));
     assert!(example_error("lockstep", &["--batches", "0"]).contains("positive integers"));
 }
+
+#[test]
+fn compare_example_quick_mode() {
+    let out = std::env::temp_dir().join(format!("utree-compare-example-{}", std::process::id()));
+    let args = json_args(
+        &[
+            "--env",
+            "grid",
+            "--opponents",
+            "static",
+            "--seeds",
+            "1-2",
+            "--episodes",
+            "200",
+            "--eval-episodes",
+            "3",
+        ],
+        &out,
+    );
+    let j = example_json("compare", &args);
+    for m in ["sarsa", "sands", "smgr"] {
+        assert!(j["methods"][m]["goal_rate"]["mean"].is_number(), "{j}");
+        assert_eq!(j["methods"][m]["seeds"], 2);
+    }
+    assert_eq!(j["paired"]["sands-sarsa"]["n"], 2);
+    let runs = std::fs::read_to_string(out.join("runs.jsonl")).unwrap();
+    assert_eq!(runs.lines().count(), 6);
+    assert!(out.join("curves.svg").exists() && out.join("table.md").exists());
+    let err = example_error(
+        "compare",
+        &[
+            "--env",
+            "grid",
+            "--methods",
+            "sands,sands",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert!(err.contains("listed twice"), "{err}");
+    let err = example_error("compare", &["--env", "maze"]);
+    assert!(err.contains("grid"), "{err}");
+    let _ = std::fs::remove_dir_all(&out);
+}
