@@ -11,7 +11,7 @@ use utree::rng::rng_from_seed;
 use utree::split::{Igr, Ks, Sands, Smgr};
 use utree::split::{SplitParams, Splitter};
 use utree::train::train;
-use utree::tree::store::UnbiasedStore;
+use utree::tree::UnbiasedStore;
 use utree_envs::grid::{GridFootball, Opponents};
 use utree_envs::physics::PhysicsFootball;
 

@@ -11,8 +11,8 @@ use std::time::Instant;
 use utree::learn::sarsa::Sarsa;
 use utree::rng::derive_seed;
 use utree::split::Method;
-use utree::train::experiment::RunConfig;
 use utree::train::train_lockstep;
+use utree::train::RunConfig;
 use utree_envs::grid::{GridConfig, GridFootball, Opponents};
 
 #[derive(Parser, Debug)]

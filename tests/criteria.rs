@@ -2,10 +2,10 @@
 //! (SciPy 1.x, `scipy.stats.kstwobign.sf`), and the eq. 19 identity.
 
 use utree::env::{EnvSpec, Feature};
-use utree::split::ks::{kolmogorov_sf, ks_pvalue, ks_statistic};
+use utree::split::{kolmogorov_sf, ks_pvalue, ks_statistic};
 use utree::split::{CandidateStats, Criterion, Igr, Ks, Sands, Smgr};
 use utree::split::{SplitParams, Splitter};
-use utree::tree::sample::{Coder, SampleBlock};
+use utree::tree::{Coder, SampleBlock};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + b.abs())

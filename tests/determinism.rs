@@ -5,7 +5,7 @@ mod common;
 
 use common::sands_agent;
 use utree::prelude::*;
-use utree::train::experiment::{run, RunConfig};
+use utree::train::{run, RunConfig};
 use utree_envs::grid::{GridFootball, Opponents};
 
 #[test]
@@ -53,7 +53,7 @@ fn lockstep_runs_are_bit_identical_to_runs_one_at_a_time() {
     for (m, cfgs) in cases {
         for kind in kinds {
             let mut envs: Vec<GridFootball> = cfgs.iter().map(|_| GridFootball::with_opponents(kind)).collect();
-            let together = utree::train::experiment::run_lockstep(&mut envs, &cfgs).unwrap();
+            let together = utree::train::run_lockstep(&mut envs, &cfgs).unwrap();
             assert_eq!(together.len(), cfgs.len());
             if m == Method::Ks {
                 assert!(
@@ -64,7 +64,7 @@ fn lockstep_runs_are_bit_identical_to_runs_one_at_a_time() {
             for (cfg, (res, trained)) in cfgs.iter().zip(&together) {
                 let mut env = GridFootball::with_opponents(kind);
                 let (alone, alone_trained) = run(&mut env, cfg, |_, _| {}).unwrap();
-                let strip = |r: &utree::train::experiment::RunResult| {
+                let strip = |r: &utree::train::RunResult| {
                     let mut r = r.clone();
                     r.wall_s = 0.0;
                     r
@@ -92,8 +92,6 @@ fn lockstep_runs_are_bit_identical_to_runs_one_at_a_time() {
         RunConfig::new(Method::Sarsa, 10, 1),
         RunConfig::new(Method::Sands, 10, 2),
     ];
-    let e = utree::train::experiment::run_lockstep(&mut envs, &mixed)
-        .unwrap_err()
-        .to_string();
+    let e = utree::train::run_lockstep(&mut envs, &mixed).unwrap_err().to_string();
     assert!(e.contains("share the method"), "{e}");
 }

@@ -6,8 +6,8 @@ mod common;
 
 use common::sands_agent;
 use utree::prelude::*;
-use utree::train::experiment::{run, RunConfig};
 use utree::train::run_greedy_episode;
+use utree::train::{run, RunConfig};
 use utree_envs::grid::{GridFootball, Opponents};
 
 #[test]

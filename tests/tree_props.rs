@@ -4,7 +4,7 @@
 use proptest::prelude::*;
 use utree::env::{EnvSpec, Feature};
 use utree::rng::rng_from_seed;
-use utree::tree::store::{BiasedStore, SampleStore, UnbiasedStore};
+use utree::tree::{BiasedStore, SampleStore, UnbiasedStore};
 use utree::tree::{ChildQ, Node, Tree};
 
 fn spec() -> EnvSpec {

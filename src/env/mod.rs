@@ -14,9 +14,9 @@
 //! | [`check`] | [`ObsCheck`], [`checked_reset`], [`checked_step`] |
 //! | [`wrappers`] | [`TimeLimit`] |
 
-pub mod check;
-pub mod spec;
-pub mod wrappers;
+mod check;
+mod spec;
+mod wrappers;
 
 pub use check::{checked_reset, checked_reset_with, checked_step, checked_step_with, ObsCheck};
 pub use spec::{EnvSpec, Feature, FeatureKind};

@@ -18,16 +18,16 @@
 //! | [`ks`] | KS (section 3.2) |
 //! | [`igr`] | IGR (eqs. 3-5) |
 
-pub mod criterion;
-pub mod igr;
-pub mod ks;
-pub mod sands;
-pub mod smgr;
+mod criterion;
+mod igr;
+mod ks;
+mod sands;
+mod smgr;
 
 pub(crate) use criterion::{best_supported, softmax_supported};
 pub use criterion::{AnyCriterion, CandidateStats, Criterion, Method, Score};
 pub use igr::Igr;
-pub use ks::Ks;
+pub use ks::{kolmogorov_sf, ks_pvalue, ks_statistic, Ks};
 pub use sands::Sands;
 pub use smgr::Smgr;
 

@@ -8,9 +8,9 @@
 //! | [`eval`] | greedy and frozen epsilon-greedy episodes (no learning) |
 //! | [`experiment`] | [`RunConfig`], [`RunResult`], [`Trained`], [`run`], [`run_lockstep`] |
 
-pub mod eval;
-pub mod experiment;
-pub mod lockstep;
+mod eval;
+mod experiment;
+mod lockstep;
 
 pub use eval::{run_frozen_episode, run_greedy_episode};
 pub use experiment::{run, run_lockstep, RunConfig, RunResult, Trained};

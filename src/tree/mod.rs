@@ -12,20 +12,19 @@
 
 mod check;
 pub mod export;
-pub mod leaf;
-pub mod sample;
-pub mod store;
+mod leaf;
+mod sample;
+mod store;
 
 pub use leaf::{ChildQ, Leaf};
-pub use sample::{Coder, SampleBlock};
-pub use store::{BiasedStore, SampleStore, StoreKind, UnbiasedStore};
+pub use sample::{Coder, SampleBlock, MAX_CODED_RANGE};
+pub use store::{Admit, BiasedStore, SampleStore, StoreKind, UnbiasedStore};
 
 use crate::env::EnvSpec;
 use crate::error::{Error, Result};
 use crate::q::max_value;
 use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
-use store::Admit;
 
 /// Index of a node in the arena (the root is 0).
 pub type NodeId = u32;
