@@ -69,6 +69,9 @@ pub mod train;
 pub mod tree;
 
 pub use error::{Error, Result};
+/// The array crate of the exact solver's tables ([`exact::Optimum::q_star`],
+/// [`exact::Mdp::solve`]), re-exported so that its version matches.
+pub use ndarray;
 pub use rng::Rng;
 
 /// The common imports.

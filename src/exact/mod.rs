@@ -22,6 +22,8 @@ pub mod solve;
 
 pub use model::{Model, Outcome};
 
+use ndarray::Array2;
+
 /// The exact expected episode length of a policy.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExpectedMoves {
@@ -48,7 +50,7 @@ pub struct ExpectedMoves {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Optimum {
     /// `Q*` (states x actions).
-    pub q_star: Vec<f64>,
+    pub q_star: Array2<f64>,
     /// Expected moves of the greedy policy of `Q*` (ties to the lowest action).
     pub greedy_moves: f64,
     /// Expected moves of the optimal epsilon-soft policy.
@@ -89,9 +91,9 @@ pub struct Mdp<S> {
     row: Vec<u64>,
     next: Vec<u32>,
     prob: Vec<f32>,
-    /// Expected immediate reward per (state, action).
-    reward: Vec<f64>,
+    /// Expected immediate reward, states x actions.
+    reward: Array2<f64>,
     /// Whether (state, action) can end the episode (a terminal outcome of
-    /// positive probability).
-    ends: Vec<bool>,
+    /// positive probability), states x actions.
+    ends: Array2<bool>,
 }

@@ -2,6 +2,7 @@
 
 use super::{Mdp, Rule};
 use crate::error::{Error, Result};
+use ndarray::Array2;
 use std::collections::HashMap;
 
 /// One outcome of an action.
@@ -142,6 +143,9 @@ impl<S: Copy> Mdp<S> {
                 row2.push(next2.len() as u64);
             }
         }
+        let shape = (states.len(), n_actions);
+        let reward = Array2::from_shape_vec(shape, reward2).expect("one reward per state and action");
+        let ends = Array2::from_shape_vec(shape, ends2).expect("one flag per state and action");
         let states = perm.iter().map(|&i| states[i as usize]).collect();
         let start = start.into_iter().map(|(s, p)| (new_id[s as usize], p)).collect();
         Ok(Mdp {
@@ -151,8 +155,8 @@ impl<S: Copy> Mdp<S> {
             row: row2,
             next: next2,
             prob: prob2,
-            reward: reward2,
-            ends: ends2,
+            reward,
+            ends,
         })
     }
 

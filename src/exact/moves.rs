@@ -110,7 +110,8 @@ impl<S: Copy> Mdp<S> {
         let mut live = vec![false; n];
         let mut queue: Vec<u32> = Vec::new();
         for s in (0..n).filter(|&s| reach[s]) {
-            if (0..na).any(|a| self.ends[s * na + a] && Self::weight(rule, s, a, na) > 0.0) {
+            let ends = self.ends.row(s);
+            if (0..na).any(|a| ends[a] && Self::weight(rule, s, a, na) > 0.0) {
                 live[s] = true;
                 queue.push(s as u32);
             }

@@ -2,17 +2,20 @@
 //! SARSA with a fixed epsilon.
 
 use super::{Mdp, Optimum, Rule};
+use ndarray::Array2;
 
 impl<S: Copy> Mdp<S> {
+    /// `Q(s, a)` backed up from the state values `v`, `reward` being the
+    /// expected immediate reward of `(s, a)`.
     #[inline]
-    fn q_of(&self, s: usize, a: usize, gamma: f64, v: &[f64]) -> f64 {
+    fn q_of(&self, s: usize, a: usize, reward: f64, gamma: f64, v: &[f64]) -> f64 {
         let k = s * self.n_actions + a;
         let (lo, hi) = (self.row[k] as usize, self.row[k + 1] as usize);
         let mut acc = 0.0;
         for j in lo..hi {
             acc += self.prob[j] as f64 * v[self.next[j] as usize];
         }
-        self.reward[k] + gamma * acc
+        reward + gamma * acc
     }
 
     /// Value iteration (Gauss-Seidel in state-code order, which keeps each
@@ -20,7 +23,7 @@ impl<S: Copy> Mdp<S> {
     /// `(1 - epsilon) max_b Q(s', b) + epsilon * mean_b Q(s', b)`; `epsilon
     /// = 0` gives `Q*`. Stops when no value moves by more than `tol`.
     /// Returns `Q` (`states x actions`) and the sweeps made.
-    pub fn solve(&self, gamma: f64, epsilon: f64, tol: f64, max_sweeps: usize) -> (Vec<f64>, usize) {
+    pub fn solve(&self, gamma: f64, epsilon: f64, tol: f64, max_sweeps: usize) -> (Array2<f64>, usize) {
         self.solve_from(gamma, epsilon, tol, max_sweeps, None)
     }
 
@@ -33,9 +36,9 @@ impl<S: Copy> Mdp<S> {
         tol: f64,
         max_sweeps: usize,
         v0: Option<&[f64]>,
-    ) -> (Vec<f64>, usize) {
+    ) -> (Array2<f64>, usize) {
         let (n, na) = (self.n_states(), self.n_actions);
-        let mut q = vec![0.0; n * na];
+        let mut q = Array2::zeros((n, na));
         let mut v = match v0 {
             Some(v0) => v0.to_vec(),
             None => vec![0.0f64; n],
@@ -43,11 +46,14 @@ impl<S: Copy> Mdp<S> {
         let mut sweeps = 0;
         while sweeps < max_sweeps {
             let mut delta = 0.0f64;
-            for s in 0..n {
+            for (s, (qs, rs)) in q.outer_iter_mut().zip(self.reward.outer_iter()).enumerate() {
+                // Rows of standard-layout arrays: plain slices in the inner loop.
+                let qs = qs.into_slice().expect("Q is in standard layout");
+                let rs = rs.to_slice().expect("the rewards are in standard layout");
                 let (mut mx, mut sum) = (f64::NEG_INFINITY, 0.0);
-                for a in 0..na {
-                    let x = self.q_of(s, a, gamma, &v);
-                    q[s * na + a] = x;
+                for (a, (qa, &r)) in qs.iter_mut().zip(rs).enumerate() {
+                    let x = self.q_of(s, a, r, gamma, &v);
+                    *qa = x;
                     mx = mx.max(x);
                     sum += x;
                 }
@@ -88,17 +94,18 @@ impl<S: Copy> Mdp<S> {
     }
 
     /// State values `max_a q(s, a)`.
-    pub fn values(&self, q: &[f64]) -> Vec<f64> {
-        q.chunks(self.n_actions)
+    pub fn values(&self, q: &Array2<f64>) -> Vec<f64> {
+        q.rows()
+            .into_iter()
             .map(|r| r.iter().copied().fold(f64::NEG_INFINITY, f64::max))
             .collect()
     }
 
     /// The greedy policy of `q`: the lowest-index action within `tie_tol` of
     /// the best.
-    pub fn greedy(&self, q: &[f64], tie_tol: f64) -> Vec<u16> {
-        let na = self.n_actions;
-        q.chunks(na)
+    pub fn greedy(&self, q: &Array2<f64>, tie_tol: f64) -> Vec<u16> {
+        q.rows()
+            .into_iter()
             .map(|row| {
                 let mx = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                 row.iter().position(|&x| x >= mx - tie_tol).unwrap() as u16

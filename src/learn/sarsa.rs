@@ -11,6 +11,7 @@ use crate::env::{EnvSpec, Status, Step};
 use crate::error::{Error, Result};
 use crate::rng::Rng;
 use crate::train::Agent;
+use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
@@ -99,13 +100,15 @@ impl SarsaParams {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 enum Table {
     Dense {
-        q: Vec<f64>,
+        /// Q-values, cells x actions (standard layout: a cell's row is a slice).
+        q: Array2<f64>,
         /// One bit per cell (a bit set stays in cache where a `Vec<bool>` would not).
         visited: Vec<u64>,
         n_visited: usize,
     },
     Sparse {
         rows: HashMap<u64, u32>,
+        /// Q-values of the visited cells, row after row, in order of first visit.
         q: Vec<f64>,
     },
 }
@@ -129,9 +132,13 @@ impl Sarsa {
         let disc = Discretizer::new(spec, params.bins)?;
         let n_actions = spec.n_actions();
         let table = if disc.cells() <= params.dense_limit {
+            let cells = disc.cells() as usize;
+            // The block is built on the huge-page vector, which it keeps.
+            let q = Array2::from_shape_vec((cells, n_actions), crate::mem::filled_vec(cells * n_actions, 0.0))
+                .expect("the vector holds cells x actions values");
             Table::Dense {
-                q: crate::mem::filled_vec(disc.cells() as usize * n_actions, 0.0),
-                visited: vec![0; (disc.cells() as usize).div_ceil(64)],
+                q,
+                visited: vec![0; cells.div_ceil(64)],
                 n_visited: 0,
             }
         } else {
@@ -174,7 +181,7 @@ impl Sarsa {
         let cell = self.disc.index(obs);
         let a = self.n_actions;
         match &self.table {
-            Table::Dense { q, .. } => q[cell as usize * a..(cell as usize + 1) * a].to_vec(),
+            Table::Dense { q, .. } => q.row(cell as usize).to_vec(),
             Table::Sparse { rows, q } => match rows.get(&cell) {
                 Some(&r) => q[r as usize * a..(r as usize + 1) * a].to_vec(),
                 None => vec![0.0; a],
@@ -214,20 +221,13 @@ impl Table {
     #[inline]
     fn row(&self, row: usize, n_actions: usize) -> &[f64] {
         match self {
-            Table::Dense { q, .. } | Table::Sparse { q, .. } => &q[row * n_actions..(row + 1) * n_actions],
-        }
-    }
-
-    /// All Q-values, row-major.
-    #[inline]
-    fn q_mut(&mut self) -> &mut [f64] {
-        match self {
-            Table::Dense { q, .. } | Table::Sparse { q, .. } => q,
+            Table::Dense { q, .. } => q.row(row).to_slice().expect("the table is in standard layout"),
+            Table::Sparse { q, .. } => &q[row * n_actions..(row + 1) * n_actions],
         }
     }
 }
 
-/// The table's Q-values as the TD update sees them.
+/// The sparse table's Q-values as the TD update sees them.
 struct Rows<'a> {
     q: &'a mut [f64],
     n_actions: usize,
@@ -267,19 +267,17 @@ impl Agent for Sarsa {
             gamma: self.params.gamma,
             lambda: self.params.lambda,
         };
-        let mut rows = Rows {
-            q: self.table.q_mut(),
-            n_actions: self.n_actions,
-        };
-        sarsa_update(
-            &mut rows,
-            &mut self.traces,
-            td,
-            self.row as u32,
-            action,
-            step.reward,
-            next_q,
-        );
+        let (row, traces) = (self.row as u32, &mut self.traces);
+        match &mut self.table {
+            Table::Dense { q, .. } => sarsa_update(q, traces, td, row, action, step.reward, next_q),
+            Table::Sparse { q, .. } => {
+                let mut rows = Rows {
+                    q,
+                    n_actions: self.n_actions,
+                };
+                sarsa_update(&mut rows, traces, td, row, action, step.reward, next_q)
+            }
+        }
         self.row = next_row;
         next_action
     }
@@ -309,7 +307,8 @@ impl Agent for Sarsa {
         let cell = self.disc.index(next_obs) as usize;
         let a = self.n_actions;
         if let Table::Dense { q, visited, .. } = &self.table {
-            if let Some(row) = q.get(cell * a..(cell + 1) * a) {
+            if cell < q.nrows() {
+                let row = q.row(cell);
                 crate::mem::prefetch(row.as_ptr());
                 crate::mem::prefetch(row.as_ptr().wrapping_add(a - 1));
             }

@@ -10,6 +10,7 @@
 //! 1996) and pairs whose weight falls below [`Traces::CUTOFF`] are dropped,
 //! so a step costs `O(log(CUTOFF) / log(gamma * lambda))` updates.
 
+use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 
 /// The Q-values a TD update reads and writes, indexed by state (a leaf id
@@ -19,6 +20,18 @@ pub(crate) trait QValues {
     fn q(&self, state: u32, action: usize) -> f64;
     /// Set `Q(state, action)`.
     fn set_q(&mut self, state: u32, action: usize, value: f64);
+}
+
+/// A dense table, states x actions.
+impl QValues for Array2<f64> {
+    #[inline]
+    fn q(&self, state: u32, action: usize) -> f64 {
+        self[[state as usize, action]]
+    }
+    #[inline]
+    fn set_q(&mut self, state: u32, action: usize, value: f64) {
+        self[[state as usize, action]] = value;
+    }
 }
 
 /// The step sizes of a SARSA update.

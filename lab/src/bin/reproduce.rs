@@ -79,7 +79,7 @@ struct Args {
     #[arg(long, default_value_t = 2)]
     tune_runs: usize,
     /// Tuning grid overrides, e.g. `uigr=0.05/0.1/0.2,sands=0.01:0.1/0.003:0.1`
-    /// (threshold[:tau] settings separated by `/`; default: the built-in grid)
+    /// (`threshold[:tau]` settings separated by `/`; default: the built-in grid)
     #[arg(long, default_value = "")]
     grid: String,
     /// When tuning, stop a run whose tree grows past this many leaves and
