@@ -8,7 +8,7 @@
 
 use clap::Parser;
 use std::time::Instant;
-use utree::learn::sarsa::Sarsa;
+use utree::learn::Sarsa;
 use utree::rng::derive_seed;
 use utree::split::Method;
 use utree::train::train_lockstep;

@@ -10,9 +10,9 @@
 //!
 //! | file | what |
 //! |---|---|
-//! | [`spec`] | [`EnvSpec`], [`Feature`], [`FeatureKind`] |
-//! | [`check`] | [`ObsCheck`], [`checked_reset`], [`checked_step`] |
-//! | [`wrappers`] | [`TimeLimit`] |
+//! | `spec.rs` | [`EnvSpec`], [`Feature`], [`FeatureKind`] |
+//! | `check.rs` | [`ObsCheck`], [`checked_reset`], [`checked_step`] |
+//! | `wrappers.rs` | [`TimeLimit`] |
 
 mod check;
 mod spec;

@@ -12,13 +12,13 @@
 //!
 //! | file | what |
 //! |---|---|
-//! | [`model`] | [`Model`], [`Outcome`], [`Mdp::build`] |
-//! | [`solve`] | value iteration: `Q*`, the optimal epsilon-soft values, [`Mdp::optimum`] |
-//! | [`moves`] | exact expected episode lengths of a [`Rule`] |
+//! | `model.rs` | [`Model`], [`Outcome`], [`Mdp::build`] |
+//! | `solve.rs` | value iteration: `Q*`, the optimal epsilon-soft values, [`Mdp::optimum`] |
+//! | `moves.rs` | exact expected episode lengths of a [`Rule`] |
 
-pub mod model;
-pub mod moves;
-pub mod solve;
+mod model;
+mod moves;
+mod solve;
 
 pub use model::{Model, Outcome};
 

@@ -1,30 +1,30 @@
 //! Learners: the U-Tree ([`UTree`]) and the flat table baseline
-//! ([`Sarsa`]), both updated by the one SARSA(lambda) step of [`td`] and
-//! exploring with [`explore`].
+//! ([`Sarsa`]), both updated by the one SARSA(lambda) step of `td.rs` ([`Traces`]) and
+//! exploring with [`EpsilonSchedule`].
 //!
 //! | file | what |
 //! |---|---|
-//! | [`params`] | [`UTreeParams`]: the paper's knobs, and [`Extensions`] |
-//! | [`utree`] | [`UTree`]: the online step (sampling phase), the [`Agent`](crate::train::Agent) impl |
-//! | [`process`] | the processing phase: re-value, evaluate a leaf, split |
-//! | [`grid`] | the starting grid (`initial_bins`) |
-//! | [`save`] | JSON save / load |
-//! | [`td`] | the SARSA(lambda) update and its traces |
-//! | [`sarsa`] | [`Sarsa`]: tabular SARSA over a [`Discretizer`] |
-//! | [`discretize`] | [`Discretizer`]: observation -> table cell |
-//! | [`explore`] | [`EpsilonSchedule`], [`epsilon_greedy`] |
-//! | [`shaping`] | [`Potential`], [`Shaped`]: potential-based reward shaping |
+//! | `params.rs` | [`UTreeParams`]: the paper's knobs, and [`Extensions`] |
+//! | `utree.rs` | [`UTree`]: the online step (sampling phase), the [`Agent`](crate::train::Agent) impl |
+//! | `process.rs` | the processing phase: re-value, evaluate a leaf, split |
+//! | `grid.rs` | the starting grid (`initial_bins`) |
+//! | `save.rs` | JSON save / load |
+//! | `td.rs` | the SARSA(lambda) update and its traces |
+//! | `sarsa.rs` | [`Sarsa`]: tabular SARSA over a [`Discretizer`] |
+//! | `discretize.rs` | [`Discretizer`]: observation -> table cell |
+//! | `explore.rs` | [`EpsilonSchedule`], [`epsilon_greedy`] |
+//! | `shaping.rs` | [`Potential`], [`Shaped`]: potential-based reward shaping |
 
-pub mod discretize;
-pub mod explore;
-pub mod grid;
-pub mod params;
-pub mod process;
-pub mod sarsa;
-pub mod save;
-pub mod shaping;
-pub mod td;
-pub mod utree;
+mod discretize;
+mod explore;
+mod grid;
+mod params;
+mod process;
+mod sarsa;
+mod save;
+mod shaping;
+mod td;
+mod utree;
 
 pub use discretize::Discretizer;
 pub use explore::{epsilon_greedy, EpsilonSchedule};
@@ -32,6 +32,6 @@ pub use grid::MAX_GRID_LEAVES;
 pub use params::{Extensions, UTreeParams};
 pub use process::ProcessStats;
 pub use sarsa::{Sarsa, SarsaParams};
-pub use shaping::{Potential, Shaped};
+pub use shaping::{ObsFn, Potential, Shaped};
 pub use td::Traces;
 pub use utree::UTree;

@@ -79,7 +79,7 @@ pub struct Extensions {
     #[serde(default)]
     pub child_q: ChildQ,
     /// Trace decay of SARSA(lambda) on the leaves, in `[0, 1]`; 0 (the
-    /// **default**) is the paper's one-step SARSA (see [`super::td`]).
+    /// **default**) is the paper's one-step SARSA (see [`Traces`](super::Traces)).
     #[serde(default)]
     pub lambda: f64,
     /// Stop splitting at this many leaves (**default** `None`: no limit,

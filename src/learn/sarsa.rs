@@ -33,7 +33,7 @@ pub struct SarsaParams {
     /// Largest table, in cells, that is stored densely.
     pub dense_limit: u64,
     /// Trace decay of SARSA(lambda), in `[0, 1]`; 0 (the default) is the
-    /// paper's one-step SARSA. **Not in the paper**: see [`super::td`].
+    /// paper's one-step SARSA. **Not in the paper**: see [`Traces`](super::Traces).
     #[serde(default)]
     pub lambda: f64,
 }

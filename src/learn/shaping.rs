@@ -1,22 +1,4 @@
-//! Potential-based reward shaping (Ng, Harada & Russell, 1999): an
-//! extension beyond the paper, for tasks whose only reward is rare.
-//!
-//! The learner sees `r + gamma * phi(s') - phi(s)` instead of `r` (with
-//! `phi(s') = 0` when `s'` is terminal). For any potential `phi` this keeps
-//! the optimal policies of the task, while a potential that grows toward
-//! the goal gives every step a gradient to learn from. Shaping lives in the
-//! learner ([`Shaped`] wraps an [`Agent`]): the environment, the episode
-//! statistics and every reported figure stay those of the real task.
-//!
-//! **Mind the discount.** A step that leaves the potential unchanged (the
-//! robot stands still) is shaped to `r + (gamma - 1) * phi(s)`: with a
-//! potential below zero (minus a distance) that is a bonus of
-//! `(1 - gamma) * |phi(s)|` for doing nothing. The optimal policies do not
-//! change, but while the values are still being learned the bonus pulls
-//! the learner into waiting wherever it exceeds the task's step cost. Keep
-//! `(1 - gamma) * max |phi|` below the step cost (docs/rules/physics-football.md
-//! has the physics football's step cost and potentials; the measured effect
-//! is in docs/).
+//! Potential-based reward shaping: [`Shaped`] wraps a learner.
 
 use crate::env::{Status, Step};
 use crate::error::Result;
@@ -56,6 +38,26 @@ impl PartialEq for Potential {
     }
 }
 
+/// Potential-based reward shaping (Ng, Harada & Russell, 1999): an
+/// extension beyond the paper, for tasks whose only reward is rare.
+///
+/// The learner sees `r + gamma * phi(s') - phi(s)` instead of `r` (with
+/// `phi(s') = 0` when `s'` is terminal). For any potential `phi` this keeps
+/// the optimal policies of the task, while a potential that grows toward
+/// the goal gives every step a gradient to learn from. Shaping lives in the
+/// learner ([`Shaped`] wraps an [`Agent`]): the environment, the episode
+/// statistics and every reported figure stay those of the real task.
+///
+/// **Mind the discount.** A step that leaves the potential unchanged (the
+/// robot stands still) is shaped to `r + (gamma - 1) * phi(s)`: with a
+/// potential below zero (minus a distance) that is a bonus of
+/// `(1 - gamma) * |phi(s)|` for doing nothing. The optimal policies do not
+/// change, but while the values are still being learned the bonus pulls
+/// the learner into waiting wherever it exceeds the task's step cost. Keep
+/// `(1 - gamma) * max |phi|` below the step cost (docs/rules/physics-football.md
+/// has the physics football's step cost and potentials; the measured effect
+/// is in docs/).
+///
 /// An agent that learns from shaped rewards; everything else is delegated.
 /// `gamma` must be the inner learner's discount.
 #[derive(Debug, Clone)]

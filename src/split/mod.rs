@@ -12,11 +12,11 @@
 //! | file | what |
 //! |---|---|
 //! | this module | [`Splitter`], [`SplitParams`], [`Candidate`] |
-//! | [`criterion`] | [`Criterion`], [`CandidateStats`], [`Score`], [`Method`], [`AnyCriterion`] |
-//! | [`sands`] | SANDS (eq. 16) |
-//! | [`smgr`] | SMGR (eq. 18) |
-//! | [`ks`] | KS (section 3.2) |
-//! | [`igr`] | IGR (eqs. 3-5) |
+//! | `criterion.rs` | [`Criterion`], [`CandidateStats`], [`Score`], [`Method`], [`AnyCriterion`] |
+//! | `sands.rs` | SANDS (eq. 16) |
+//! | `smgr.rs` | SMGR (eq. 18) |
+//! | `ks.rs` | KS (section 3.2) |
+//! | `igr.rs` | IGR (eqs. 3-5) |
 
 mod criterion;
 mod igr;

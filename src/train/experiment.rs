@@ -50,7 +50,7 @@ pub struct RunConfig {
     #[serde(default)]
     pub stop_above_moves: Option<f64>,
     /// Potential-based reward shaping of the learner (see
-    /// [`crate::learn::shaping`]; not serialised). Default: `None` (the task's
+    /// [`Shaped`](crate::learn::Shaped); not serialised). Default: `None` (the task's
     /// reward, as in the paper).
     #[serde(skip)]
     pub potential: Option<Potential>,

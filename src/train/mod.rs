@@ -4,9 +4,9 @@
 //! | file | what |
 //! |---|---|
 //! | this module | [`Agent`], [`run_episode`], [`train`], [`TrainLog`] |
-//! | [`lockstep`] | [`train_lockstep`]: several runs stepped in turn in one thread |
-//! | [`eval`] | greedy and frozen epsilon-greedy episodes (no learning) |
-//! | [`experiment`] | [`RunConfig`], [`RunResult`], [`Trained`], [`run`], [`run_lockstep`] |
+//! | `lockstep.rs` | [`train_lockstep`]: several runs stepped in turn in one thread |
+//! | `eval.rs` | greedy and frozen epsilon-greedy episodes (no learning) |
+//! | `experiment.rs` | [`RunConfig`], [`RunResult`], [`Trained`], [`run`], [`run_lockstep`] |
 
 mod eval;
 mod experiment;

@@ -5,9 +5,9 @@
 //! | file | what |
 //! |---|---|
 //! | this module | [`Tree`]: the arena partition, lookup, Q-values, split application |
-//! | [`leaf`] | [`Leaf`], [`ChildQ`] |
-//! | [`sample`] | [`Coder`], [`SampleBlock`]: a leaf's samples |
-//! | [`store`] | [`SampleStore`], [`BiasedStore`], [`UnbiasedStore`] |
+//! | `leaf.rs` | [`Leaf`], [`ChildQ`] |
+//! | `sample.rs` | [`Coder`], [`SampleBlock`]: a leaf's samples |
+//! | `store.rs` | [`SampleStore`], [`BiasedStore`], [`UnbiasedStore`] |
 //! | [`export`] | Graphviz DOT and rule listings |
 
 mod check;
