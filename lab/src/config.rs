@@ -225,7 +225,7 @@ impl Default for EvalSettings {
 
 /// The named presets: `lab/presets/<name>.toml`.
 pub const PRESETS: [(&str, &str); 3] = [
-    ("spec", include_str!("../presets/spec.toml")),
+    ("plain", include_str!("../presets/plain.toml")),
     ("grid-start", include_str!("../presets/grid-start.toml")),
     ("discount", include_str!("../presets/discount.toml")),
 ];

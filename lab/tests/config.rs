@@ -57,7 +57,7 @@ fn presets_load_and_the_spec_preset_is_the_default() {
     for (name, _) in PRESETS {
         PhysicsJob::preset(name).unwrap();
     }
-    assert_eq!(PhysicsJob::preset("spec").unwrap(), PhysicsJob::default());
+    assert_eq!(PhysicsJob::preset("plain").unwrap(), PhysicsJob::default());
     let g = PhysicsJob::preset("grid-start").unwrap();
     assert_eq!(g.methods, vec![Method::Sands]);
     assert_eq!(
