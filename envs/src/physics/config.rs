@@ -36,7 +36,7 @@ impl ObsGroups {
 }
 
 /// Physics football configuration. Defaults are those of
-/// docs/rules/physics-football.md: physics step 1/60 s, 6 physics steps per
+/// docs/rules/physics-football.md: physics step 1/30 s, 3 physics steps per
 /// 0.1 s control step, truncation after 600 control steps, ball damping
 /// 0.8 1/s, kick 1.5 m/s, opponent homes `(-0.214, -0.26)` and
 /// `(-0.214, 0.26)` (m, world frame), both observation groups, no noise.
@@ -91,8 +91,8 @@ impl PhysicsConfig {
         PhysicsConfig {
             opponents,
             obs: ObsGroups::Both,
-            physics_dt: 1.0 / 60.0,
-            substeps: 6,
+            physics_dt: 1.0 / 30.0,
+            substeps: 3,
             max_steps: 600,
             ball_damping: 0.8,
             kick_speed: 1.5,
@@ -132,14 +132,14 @@ impl PhysicsConfig {
             return Err(Error::param(
                 "physics_dt",
                 self.physics_dt,
-                "use a step in (0, 0.1] s (default 1/60)",
+                "use a step in (0, 0.1] s (default 1/30)",
             ));
         }
         if self.substeps == 0 {
             return Err(Error::param(
                 "substeps",
                 0,
-                "a control step needs at least one physics step (default 6)",
+                "a control step needs at least one physics step (default 3)",
             ));
         }
         if self.max_steps == 0 {

@@ -29,7 +29,19 @@ struct Sets {
     impulse_joints: ImpulseJointSet,
     multibody_joints: MultibodyJointSet,
     ccd: CCDSolver,
+    /// Always empty; kept so that a step does not build (and allocate) one.
+    soft_bodies: SoftBodySet,
 }
+
+/// rapier's solver substeps per physics step (its default is 4). The scene
+/// is four bodies that touch little; its contacts (the ball's bounces, the
+/// robots' pushes) keep the task's rules with one, and the solver's fixed
+/// cost per substep is most of a physics step. See docs/physics/speed.md.
+const SOLVER_ITERATIONS: usize = 1;
+
+/// rapier's stabilization (unbiased) iterations per solver substep (its
+/// default is 1); none here, for the same reason.
+const STABILIZATION_ITERATIONS: usize = 0;
 
 /// Body and collider handles.
 #[derive(Debug, Clone, Copy)]
@@ -87,8 +99,9 @@ fn build(cfg: &PhysicsConfig) -> (Sets, Handles) {
         match lock {
             Lock::Free => {}
             Lock::Rotation => b = b.lock_rotations(),
-            // Static opponents never move, not even when pushed.
-            Lock::All => b = b.lock_rotations().lock_translations(),
+            // Static opponents never move, not even when pushed: fixed
+            // bodies, which the solver leaves out of its island.
+            Lock::All => b = RigidBodyBuilder::fixed().translation(v2(x, y)),
         }
         let h = bodies.insert(b);
         let c = colliders.insert_with_parent(
@@ -133,6 +146,7 @@ fn build(cfg: &PhysicsConfig) -> (Sets, Handles) {
             impulse_joints: ImpulseJointSet::new(),
             multibody_joints: MultibodyJointSet::new(),
             ccd: CCDSolver::new(),
+            soft_bodies: SoftBodySet::new(),
         },
         Handles {
             robots: [learner, o1, o2],
@@ -160,6 +174,8 @@ impl World {
         let (sets, h) = build(cfg);
         let params = IntegrationParameters {
             dt: cfg.physics_dt as f32,
+            num_solver_iterations: SOLVER_ITERATIONS,
+            num_internal_stabilization_iterations: STABILIZATION_ITERATIONS,
             ..IntegrationParameters::default()
         };
         World {
@@ -191,7 +207,7 @@ impl World {
             &mut w.colliders,
             &mut w.impulse_joints,
             &mut w.multibody_joints,
-            &mut SoftBodySet::new(),
+            &mut w.soft_bodies,
             &mut w.ccd,
             &(),
             &(),
@@ -293,18 +309,68 @@ impl World {
     }
 
     /// Set robot `i`'s velocity from its wheel speeds (m/s) for the next
-    /// physics step; robots locked in place stay put.
+    /// physics step; fixed (static) robots stay put. A body is borrowed
+    /// mutably only when its velocity changes: rapier marks every body
+    /// borrowed mutably as modified by the user, which invalidates its
+    /// solver caches for the next step.
     pub(super) fn drive(&mut self, i: usize, drive: &DiffDrive, wheels: Wheels) {
-        let b = &mut self.sets.bodies[self.h.robots[i]];
-        if b.locked_axes().contains(LockedAxes::TRANSLATION_LOCKED) {
+        let h = self.h.robots[i];
+        let b = &self.sets.bodies[h];
+        if !b.is_dynamic() {
             return;
         }
         let th = b.rotation().angle() as f64;
         let (vx, vy, w) = drive.world_velocity(th, wheels);
+        let (lin, ang) = (v2(vx, vy), w as f32);
+        let spins = !b.is_rotation_locked();
+        if b.linvel() == lin && (!spins || b.angvel() == ang) {
+            return;
+        }
         // The body never slides sideways; contacts are left to the physics.
-        b.set_linvel(v2(vx, vy), true);
-        if !b.is_rotation_locked() {
-            b.set_angvel(w as f32, true);
+        let b = &mut self.sets.bodies[h];
+        b.set_linvel(lin, true);
+        if spins {
+            b.set_angvel(ang, true);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::field::{GOAL_DEPTH, HALF_LENGTH, HALF_WIDTH};
+
+    /// A ball fired at `speed` m/s from `from` along `dir` (at any opponent
+    /// kind's world) stays inside the walls and the pockets at every physics
+    /// step for 2 s: it never tunnels through a wall.
+    fn stays_in(speed: f64, from: (f64, f64), dir: (f64, f64)) {
+        for kind in Opponents::ALL {
+            let cfg = PhysicsConfig::new(kind);
+            let mut w = World::new(&cfg);
+            w.place((-0.5, -0.5, 0.0), from);
+            let n = dir.0.hypot(dir.1);
+            let b = &mut w.sets.bodies[w.h.ball];
+            b.set_linvel(v2(speed * dir.0 / n, speed * dir.1 / n), true);
+            for i in 0..(2.0 / cfg.physics_dt) as usize {
+                w.step();
+                let (x, y) = w.ball_position();
+                assert!(
+                    x.abs() < HALF_LENGTH + GOAL_DEPTH && y.abs() < HALF_WIDTH,
+                    "{kind}: a {speed} m/s ball from {from:?} along {dir:?} left the field at step {i}: ({x}, {y})"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_fast_ball_does_not_tunnel_through_the_walls() {
+        // Faster than a kick from full speed (0.8 + 1.5 m/s).
+        for speed in [2.3, 4.0, 8.0] {
+            stays_in(speed, (0.0, 0.3), (0.0, 1.0)); // side wall
+            stays_in(speed, (0.3, 0.4), (1.0, 0.0)); // end wall beside the goal
+            stays_in(speed, (0.3, 0.0), (1.0, 0.0)); // into the right pocket's back wall
+            stays_in(speed, (0.3, 0.05), (1.0, 0.9)); // into a pocket's side wall
+            stays_in(speed, (0.0, 0.0), (-1.0, -1.0)); // a corner
         }
     }
 }
