@@ -58,8 +58,9 @@ pub struct EnvSettings {
     pub odometry: Odometry,
     /// Wheel acceleration limit, m/s^2.
     pub accel: f64,
-    /// Potential-based shaping of the learners (absent: the task's reward
-    /// alone). Reported figures are always the task's.
+    /// Potential-based shaping of the learners; `{ ball = 0.0, goal = 0.0 }`
+    /// (or absent, when the defaults hold none) is the task's reward alone.
+    /// Reported figures are always the task's.
     pub shaping: Option<Shaping>,
 }
 
@@ -159,7 +160,7 @@ impl Default for PhysicsJob {
         PhysicsJob {
             opponents: Opponents::Static,
             methods: vec![Method::Sarsa, Method::Sands, Method::Smgr],
-            episodes: 1500,
+            episodes: 20_000,
             seed: 1,
             env: EnvSettings::default(),
             learn: LearnSettings::default(),
@@ -171,10 +172,10 @@ impl Default for PhysicsJob {
 impl Default for EnvSettings {
     fn default() -> Self {
         EnvSettings {
-            obs: ObsGroups::Both,
-            odometry: Odometry::Off,
+            obs: ObsGroups::Egocentric,
+            odometry: Odometry::Wheels,
             accel: 2.0,
-            shaping: None,
+            shaping: Some(Shaping { ball: 3.0, goal: 3.0 }),
         }
     }
 }
@@ -183,10 +184,10 @@ impl Default for LearnSettings {
     fn default() -> Self {
         LearnSettings {
             alpha: 0.1,
-            gamma: 0.95,
+            gamma: 0.999,
             lambda: 0.0,
             bins: 3,
-            thresholds: BTreeMap::new(),
+            thresholds: BTreeMap::from([(Method::Sands, 0.001)]),
             tau: BTreeMap::new(),
             capacity: 360,
             min_leaf_samples: None,
@@ -194,9 +195,9 @@ impl Default for LearnSettings {
             max_thresholds: 24,
             max_leaves: None,
             reevaluate_after: 1,
-            sample_steps: 1,
+            sample_steps: 10,
             child_q: "copy".into(),
-            initial_bins: 0,
+            initial_bins: 3,
             sands_advantage: false,
             epsilon: Epsilon::default(),
         }
@@ -207,8 +208,8 @@ impl Default for Epsilon {
     fn default() -> Self {
         Epsilon {
             start: 1.0,
-            decay: 0.998,
-            min: 0.02,
+            decay: 0.99975,
+            min: 0.005,
         }
     }
 }
@@ -224,7 +225,8 @@ impl Default for EvalSettings {
 }
 
 /// The named presets: `lab/presets/<name>.toml`.
-pub const PRESETS: [(&str, &str); 3] = [
+pub const PRESETS: [(&str, &str); 4] = [
+    ("learn", include_str!("../presets/learn.toml")),
     ("plain", include_str!("../presets/plain.toml")),
     ("grid-start", include_str!("../presets/grid-start.toml")),
     ("discount", include_str!("../presets/discount.toml")),
@@ -370,6 +372,7 @@ impl PhysicsJob {
     pub fn potential(&self, cfg: &PhysicsConfig) -> Result<Option<Potential>, String> {
         self.env
             .shaping
+            .filter(|s| s.ball != 0.0 || s.goal != 0.0)
             .map(|s| approach_potential(&physics_spec(cfg), s.ball, s.goal).map_err(|e| e.to_string()))
             .transpose()
     }

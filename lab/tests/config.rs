@@ -53,11 +53,21 @@ fn an_unknown_preset_lists_the_presets() {
 }
 
 #[test]
-fn presets_load_and_the_spec_preset_is_the_default() {
+fn presets_load_and_spell_out_every_setting() {
     for (name, _) in PRESETS {
         PhysicsJob::preset(name).unwrap();
     }
-    assert_eq!(PhysicsJob::preset("plain").unwrap(), PhysicsJob::default());
+    assert_eq!(PhysicsJob::preset("learn").unwrap(), PhysicsJob::default());
+    // The base configuration: both groups, the task's reward, one leaf.
+    let p = PhysicsJob::preset("plain").unwrap();
+    assert_eq!(
+        (p.episodes, p.learn.gamma, p.learn.initial_bins, p.learn.sample_steps),
+        (1500, 0.95, 0, 1)
+    );
+    assert!(p.learn.thresholds.is_empty());
+    assert!(p.potential(&p.physics().unwrap()).unwrap().is_none());
+    let d = PhysicsJob::default();
+    assert!(d.potential(&d.physics().unwrap()).unwrap().is_some());
     let g = PhysicsJob::preset("grid-start").unwrap();
     assert_eq!(g.methods, vec![Method::Sands]);
     assert_eq!(

@@ -14,7 +14,7 @@ use utree_lab::physics::run_job;
 /// splits from the learned ones.
 #[test]
 fn a_tree_started_from_the_grid_tells_its_splits_apart() {
-    let text = "methods = [\"sands\"]\nepisodes = 6\n[env]\nobs = \"egocentric\"\n\
+    let text = "methods = [\"sands\"]\nepisodes = 6\n[env]\nobs = \"egocentric\"\nodometry = \"off\"\n\
                 [learn]\ninitial_bins = 3\n[eval]\nepisodes = 1\n";
     let job = PhysicsJob::from_toml(text, "grid start").unwrap();
     let v = run_job(&job, true).unwrap().json(&[]).unwrap();
@@ -49,6 +49,7 @@ fn the_written_configuration_replays_the_run() {
         "table.md",
         "curves.svg",
         "sands_tree.dot",
+        "sands_tree.svg",
         "sands_rules.txt",
         "episode.svg",
     ] {
