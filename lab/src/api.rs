@@ -5,8 +5,9 @@
 pub use utree::env::{Env, Status};
 pub use utree::exact::Mdp;
 pub use utree::learn::{EpsilonSchedule, Potential};
+pub use utree::q::argmax;
 pub use utree::rng::{derive_seed, rng_from_seed};
 pub use utree::split::Method;
 pub use utree::train::{run, run_lockstep, Agent, EpisodeStats, RunConfig, RunResult, Trained};
 pub use utree::tree::export::{to_dot, to_dot_top, to_rules};
-pub use utree::tree::{ChildQ, LeafId, SampleStore, Tree};
+pub use utree::tree::{ChildQ, LeafId, Node, NodeId, SampleStore, Tree};

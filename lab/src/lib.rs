@@ -6,7 +6,8 @@
 //! - [`record`]: the run record, one JSON line per run.
 //! - [`schedule`]: jobs over rayon (longest first), shards, the journal of
 //!   finished runs (resume).
-//! - [`table`], [`plot`]: markdown tables and SVG plots.
+//! - [`table`], [`plot`]: markdown tables and SVG plots; [`tree_svg`]: the
+//!   top levels of a learned tree as an SVG picture.
 //! - [`grid`], [`tune`], [`claims`]: the grid-football reproduction, its
 //!   tuning sweep and the paper's claims checked on it
 //!   (`docs/rules/grid-football.md`).
@@ -28,4 +29,5 @@ pub mod record;
 pub mod schedule;
 pub mod stats;
 pub mod table;
+pub mod tree_svg;
 pub mod tune;

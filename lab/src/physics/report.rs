@@ -130,7 +130,8 @@ impl JobResult {
     }
 
     /// Write every output in `out` (table.md, curves.svg, config.toml, the
-    /// SANDS tree's or the first tree method's files, episode.svg); return
+    /// SANDS tree's or the first tree method's files: DOT, the SVG picture of
+    /// its top `eval.dot_depth` levels and rules; episode.svg); return
     /// the lines to print after the table.
     pub fn write(&self, out: &Path) -> Result<Vec<String>> {
         let mut lines = Vec::new();
@@ -144,14 +145,14 @@ impl JobResult {
             .find(|o| o.method == Method::Sands)
             .or_else(|| self.outcomes.iter().find(|o| !matches!(o.trained, Trained::Sarsa(_))));
         if let Some(o) = tree_outcome {
-            let depth = self.job.eval.dot_depth;
-            let top_depth = (o.res.depth > depth).then_some(depth);
-            let files = tree_files(&o.trained, top_depth).ok_or("a tree method")?;
             let name = o.method.name();
+            let title = format!("{} tree", name.to_uppercase());
+            let files = tree_files(&o.trained, self.job.eval.dot_depth, &title).ok_or("a tree method")??;
             std::fs::write(out.join(format!("{name}_tree.dot")), &files.dot)?;
             if let Some(top) = &files.top {
                 std::fs::write(out.join(format!("{name}_tree_top.dot")), top)?;
             }
+            std::fs::write(out.join(format!("{name}_tree.svg")), &files.svg)?;
             std::fs::write(out.join(format!("{name}_rules.txt")), &files.rules)?;
             let mut used: Vec<(usize, &str)> = files
                 .counts
@@ -191,7 +192,7 @@ impl JobResult {
             ));
         }
         lines.push(format!(
-            "wrote {} (table.md, curves.svg, config.toml, *_tree.dot, *_rules.txt, episode.svg)",
+            "wrote {} (table.md, curves.svg, config.toml, *_tree.dot, *_tree.svg, *_rules.txt, episode.svg)",
             out.display()
         ));
         Ok(lines)

@@ -1,7 +1,9 @@
 //! The files of a learned tree: Graphviz DOT (whole, and its top levels),
-//! rules, learned splits per feature, and a summary of its Q-values.
+//! an SVG picture of its top levels, rules, learned splits per feature, and
+//! a summary of its Q-values.
 
 use crate::api::{to_dot, to_dot_top, to_rules, LeafId, SampleStore, Trained, Tree};
+use crate::tree_svg::tree_svg;
 
 /// What the job writes and prints about a learned tree.
 pub struct TreeFiles {
@@ -9,6 +11,9 @@ pub struct TreeFiles {
     pub dot: String,
     /// The top levels only, when the tree is deeper than asked.
     pub top: Option<String>,
+    /// The top levels as an SVG picture (the whole tree when it is no
+    /// deeper), see [`tree_svg`].
+    pub svg: String,
     /// One rule per leaf.
     pub rules: String,
     /// Learned splits per feature (without a starting grid's).
@@ -17,24 +22,26 @@ pub struct TreeFiles {
     pub gaps: (f64, f64, f64, f64),
 }
 
-/// The files of a trained tree (`None` for flat SARSA); `top_depth`: also
-/// the top levels to that depth.
-pub fn tree_files(trained: &Trained, top_depth: Option<u32>) -> Option<TreeFiles> {
+/// The files of a trained tree (`None` for flat SARSA); `depth`: the
+/// levels the picture draws, and the top levels' DOT when the tree is
+/// deeper; `title` heads the picture.
+pub fn tree_files(trained: &Trained, depth: u32, title: &str) -> Option<Result<TreeFiles, String>> {
     match trained {
-        Trained::Biased(t) => Some(files(t.tree(), t.learned_split_counts(), top_depth)),
-        Trained::Unbiased(t) => Some(files(t.tree(), t.learned_split_counts(), top_depth)),
+        Trained::Biased(t) => Some(files(t.tree(), t.learned_split_counts(), depth, title)),
+        Trained::Unbiased(t) => Some(files(t.tree(), t.learned_split_counts(), depth, title)),
         Trained::Sarsa(_) => None,
     }
 }
 
-fn files<S: SampleStore>(tree: &Tree<S>, counts: Vec<usize>, top_depth: Option<u32>) -> TreeFiles {
-    TreeFiles {
+fn files<S: SampleStore>(tree: &Tree<S>, counts: Vec<usize>, depth: u32, title: &str) -> Result<TreeFiles, String> {
+    Ok(TreeFiles {
         dot: to_dot(tree),
-        top: top_depth.map(|d| to_dot_top(tree, d)),
+        top: (tree.stats().max_depth > depth).then(|| to_dot_top(tree, depth)),
+        svg: tree_svg(tree, depth, title)?,
         rules: to_rules(tree),
         counts,
         gaps: q_summary(tree),
-    }
+    })
 }
 
 /// The learned Q-values of a tree: median and 90th percentile over the
