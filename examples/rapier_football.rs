@@ -5,8 +5,8 @@
 //! `docs/rules/physics-football.md`.
 //!
 //! ```text
-//! cargo run --release --example rapier_football -- [--preset plain|grid-start|discount] \
-//!     [--config FILE] [--opponents static] [--methods sarsa,sands,smgr] [--episodes 1500] \
+//! cargo run --release --example rapier_football -- [--preset learn|plain|grid-start|discount] \
+//!     [--config FILE] [--opponents static] [--methods sarsa,sands,smgr] [--episodes 20000] \
 //!     [--seed 1] [--out out/rapier_football] [--json] [--quiet]
 //! ```
 //!
@@ -25,10 +25,11 @@ use utree_lab::physics::run_job;
 #[derive(Parser, Debug)]
 #[command(about = "SANDS and SMGR against flat SARSA on the rapier2d physics football")]
 struct Args {
-    /// A TOML job configuration (default: the `plain` preset)
+    /// A TOML job configuration (default: the `learn` preset)
     #[arg(long, conflicts_with = "preset")]
     config: Option<PathBuf>,
-    /// A named preset: plain, grid-start or discount
+    /// A named preset: learn (the default), plain (the base task, no learner aids),
+    /// grid-start or discount
     #[arg(long)]
     preset: Option<String>,
     /// static, offender or midfielder (over the configuration's)
