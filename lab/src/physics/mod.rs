@@ -11,7 +11,6 @@ pub mod tree;
 use crate::api::{derive_seed, rng_from_seed, run, Agent, EpisodeStats, Method, RunResult, Status, Trained};
 use crate::config::PhysicsJob;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use std::time::Instant;
 use utree_envs::physics::{play_frozen, PhysicsConfig, PhysicsFootball, ReflexController};
 
@@ -158,16 +157,23 @@ pub fn run_job(job: &PhysicsJob, quiet: bool) -> Result<JobResult, String> {
             .expect("a valid template")
             .progress_chars("=> ");
     let t0 = Instant::now();
-    let outcomes: Vec<Outcome> = job
-        .methods
-        .par_iter()
-        .map(|&method| {
-            let pb = mp.add(ProgressBar::new(job.episodes as u64));
-            pb.set_style(style.clone());
-            pb.set_prefix(method.name().to_uppercase());
-            train(job, cfg, method, &pb)
-        })
-        .collect::<Result<_, _>>()?;
+    // Longest first, so that the last method to start does not run alone
+    // while the other cores idle: SMGR's trees grow largest, flat SARSA is
+    // the cheapest. Each run has its own seeded streams: the order changes
+    // no figure.
+    let cost = |m: &Method| match m {
+        Method::Sarsa => 1.0,
+        Method::Smgr => 3.0,
+        _ => 2.0,
+    };
+    let outcomes: Vec<Outcome> = crate::schedule::longest_first(&job.methods, cost, |&method| {
+        let pb = mp.add(ProgressBar::new(job.episodes as u64));
+        pb.set_style(style.clone());
+        pb.set_prefix(method.name().to_uppercase());
+        train(job, cfg, method, &pb)
+    })
+    .into_iter()
+    .collect::<Result<_, _>>()?;
     let wall_s = t0.elapsed().as_secs_f64();
     // Reference: a hand-written reflex controller on the same task and the
     // same evaluation starts.
