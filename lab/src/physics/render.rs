@@ -126,7 +126,7 @@ pub fn render_episode(frames: &[Snapshot], kind: Opponents) -> String {
     );
     let _ = writeln!(
         s,
-        r##"<text x="10" y="{:.0}" fill="white" font-family="sans-serif" font-size="16">greedy episode vs {kind} opponents: {} steps of 0.1 s; learner blue, ball orange (trails), target goal yellow</text>"##,
+        r##"<text x="10" y="{:.0}" fill="white" font-family="sans-serif" font-size="12">greedy episode vs {kind} opponents: {} steps of 0.1 s; learner blue, ball orange (trails), target goal yellow</text>"##,
         h + 22.0,
         frames.len() - 1
     );
