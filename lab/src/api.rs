@@ -9,5 +9,5 @@ pub use utree::q::argmax;
 pub use utree::rng::{derive_seed, rng_from_seed};
 pub use utree::split::Method;
 pub use utree::train::{run, run_lockstep, Agent, EpisodeStats, RunConfig, RunResult, Trained};
-pub use utree::tree::export::{to_dot, to_dot_top, to_rules};
+pub use utree::tree::export::{to_dot, to_dot_top, to_rules, SubtreeActions};
 pub use utree::tree::{ChildQ, LeafId, Node, NodeId, SampleStore, Tree};

@@ -27,7 +27,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::path::PathBuf;
-use utree::train::{run, run_frozen_episode, Buffers};
+use utree::train::{evaluate, run};
 
 /// What to compare and how to report it.
 #[derive(Debug, Clone)]
@@ -233,20 +233,12 @@ fn frozen_greedy<E: Env>(
 ) -> Result<Greedy, String> {
     let mut env_rng = rng_from_seed(derive_seed(seed, "compare-evaluation"));
     let mut act_rng = rng_from_seed(derive_seed(seed, "compare-evaluation-actions"));
-    let mut buf = Buffers::default();
-    let (mut success, mut length, mut ret) = (0usize, 0u64, 0.0);
-    for _ in 0..episodes {
-        let st = run_frozen_episode(env, agent, 0.0, &mut env_rng, &mut act_rng, &mut buf, max_steps)
-            .map_err(|e| e.to_string())?;
-        success += st.success as usize;
-        length += u64::from(st.length);
-        ret += st.ret;
-    }
+    let e = evaluate(env, agent, episodes, 0.0, &mut env_rng, &mut act_rng, max_steps).map_err(|e| e.to_string())?;
     let n = episodes.max(1) as f64;
     Ok(Greedy {
-        success_rate: success as f64 / n,
-        mean_length: length as f64 / n,
-        mean_return: ret / n,
+        success_rate: e.successes as f64 / n,
+        mean_length: e.steps as f64 / n,
+        mean_return: e.ret / n,
         episodes,
     })
 }

@@ -15,7 +15,7 @@
 //! the bottom of the drawing, and the text widths are estimated from the
 //! character count.
 
-use crate::api::{argmax, Node, NodeId, SampleStore, Tree};
+use crate::api::{argmax, Node, NodeId, SampleStore, SubtreeActions, Tree};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -105,40 +105,12 @@ pub fn fmt_sig(v: f64) -> String {
     }
 }
 
-/// `name [unit]`, or the name alone for a feature without a unit.
-fn feature_label<S: SampleStore>(tree: &Tree<S>, f: usize) -> String {
-    let feat = &tree.spec().features[f];
-    if feat.unit.is_empty() {
-        feat.name.clone()
-    } else {
-        format!("{} [{}]", feat.name, feat.unit)
-    }
-}
-
 /// The leaf count of the subtree at `node` and its most common greedy
 /// actions (at most two, with their share).
 fn cut_lines<S: SampleStore>(tree: &Tree<S>, node: NodeId) -> Vec<String> {
-    let mut counts = vec![0usize; tree.n_actions()];
-    let mut n = 0usize;
-    let mut stack = vec![node];
-    while let Some(j) = stack.pop() {
-        match tree.nodes()[j as usize] {
-            Node::Split { left, right, .. } => stack.extend([right, left]),
-            Node::Leaf { leaf } => {
-                counts[argmax(tree.q(leaf))] += 1;
-                n += 1;
-            }
-        }
-    }
-    let mut order: Vec<usize> = (0..counts.len()).filter(|&a| counts[a] > 0).collect();
-    order.sort_by_key(|&a| std::cmp::Reverse(counts[a]));
-    let mut lines = vec![format!("{n} leaves:")];
-    lines.extend(
-        order
-            .iter()
-            .take(2)
-            .map(|&a| format!("{} {:.0}%", tree.spec().actions[a], 100.0 * counts[a] as f64 / n as f64)),
-    );
+    let sub = SubtreeActions::of(tree, node);
+    let mut lines = vec![format!("{} leaves:", sub.leaves)];
+    lines.extend(sub.top(&tree.spec().actions, 2));
     lines
 }
 
@@ -155,7 +127,7 @@ fn collect<S: SampleStore>(tree: &Tree<S>, node: NodeId, depth: u32, max_depth: 
             ..
         } if depth < max_depth => {
             let lines = vec![
-                feature_label(tree, feature as usize),
+                tree.spec().features[feature as usize].label(),
                 format!("<= {}", fmt_sig(threshold)),
             ];
             out.push(Boxed::new(Kind::Split, lines, depth));

@@ -62,6 +62,16 @@ impl Feature {
         self
     }
 
+    /// `name [unit]`, or the name alone for a feature without a unit: how
+    /// exports (rules, DOT, pictures) name the feature.
+    pub fn label(&self) -> String {
+        if self.unit.is_empty() {
+            self.name.clone()
+        } else {
+            format!("{} [{}]", self.name, self.unit)
+        }
+    }
+
     /// Number of distinct values of a discrete feature, `None` for continuous.
     pub fn cardinality(&self) -> Option<u64> {
         match self.kind {

@@ -40,6 +40,48 @@ pub fn run_frozen_episode<E: Env + ?Sized, A: Agent + ?Sized>(
     frozen_episode(env, agent, Some((epsilon, act_rng)), env_rng, buf, max_steps)
 }
 
+/// The totals of [`evaluate`]: `episodes` frozen episodes of one policy.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Evaluation {
+    /// Episodes played.
+    pub episodes: usize,
+    /// Episodes whose last step reached the task's goal ([`Step::success`](crate::env::Step::success)).
+    pub successes: usize,
+    /// Episodes that ended in a terminal state (successful or not).
+    pub terminated: usize,
+    /// Steps over all episodes.
+    pub steps: u64,
+    /// Undiscounted return over all episodes.
+    pub ret: f64,
+}
+
+/// Play `episodes` episodes of the agent's frozen epsilon-greedy policy
+/// ([`run_frozen_episode`], each cut at `max_steps`) and add them up. The
+/// starts come from `env_rng`, the exploratory actions from `act_rng`.
+pub fn evaluate<E: Env + ?Sized, A: Agent + ?Sized>(
+    env: &mut E,
+    agent: &A,
+    episodes: usize,
+    epsilon: f64,
+    env_rng: &mut Rng,
+    act_rng: &mut Rng,
+    max_steps: u32,
+) -> Result<Evaluation> {
+    let mut buf = Buffers::default();
+    let mut e = Evaluation {
+        episodes,
+        ..Evaluation::default()
+    };
+    for _ in 0..episodes {
+        let st = run_frozen_episode(env, agent, epsilon, env_rng, act_rng, &mut buf, max_steps)?;
+        e.successes += st.success as usize;
+        e.terminated += (st.status == crate::env::Status::Terminated) as usize;
+        e.steps += u64::from(st.length);
+        e.ret += st.ret;
+    }
+    Ok(e)
+}
+
 fn frozen_episode<E: Env + ?Sized, A: Agent + ?Sized>(
     env: &mut E,
     agent: &A,

@@ -12,7 +12,7 @@ mod eval;
 mod experiment;
 mod lockstep;
 
-pub use eval::{run_frozen_episode, run_greedy_episode};
+pub use eval::{evaluate, run_frozen_episode, run_greedy_episode, Evaluation};
 pub use experiment::{run, run_lockstep, RunConfig, RunResult, Trained};
 pub use lockstep::train_lockstep;
 

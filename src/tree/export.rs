@@ -6,11 +6,53 @@ use crate::q::argmax;
 use std::fmt::Write;
 
 fn feature_label<S: SampleStore>(tree: &Tree<S>, f: usize) -> String {
-    let feat = &tree.spec().features[f];
-    if feat.unit.is_empty() {
-        feat.name.clone()
-    } else {
-        format!("{} [{}]", feat.name, feat.unit)
+    tree.spec().features[f].label()
+}
+
+/// The leaves of a subtree and how many of them take each greedy action:
+/// what an export shows for a subtree it does not draw.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SubtreeActions {
+    /// Leaves below the node.
+    pub leaves: usize,
+    /// Leaves whose greedy action is `a`, for every action `a`.
+    pub counts: Vec<usize>,
+}
+
+impl SubtreeActions {
+    /// Count the leaves below `node` by greedy action.
+    pub fn of<S: SampleStore>(tree: &Tree<S>, node: NodeId) -> Self {
+        let mut counts = vec![0usize; tree.n_actions()];
+        let mut leaves = 0usize;
+        let mut stack = vec![node];
+        while let Some(j) = stack.pop() {
+            match tree.nodes()[j as usize] {
+                Node::Split { left, right, .. } => stack.extend([right, left]),
+                Node::Leaf { leaf } => {
+                    counts[argmax(tree.q(leaf))] += 1;
+                    leaves += 1;
+                }
+            }
+        }
+        SubtreeActions { leaves, counts }
+    }
+
+    /// The `k` most common greedy actions as `name share%`, most common
+    /// first (on ties the lower action index first).
+    pub fn top(&self, actions: &[String], k: usize) -> Vec<String> {
+        let mut order: Vec<usize> = (0..self.counts.len()).filter(|&a| self.counts[a] > 0).collect();
+        order.sort_by_key(|&a| std::cmp::Reverse(self.counts[a]));
+        order
+            .iter()
+            .take(k)
+            .map(|&a| {
+                format!(
+                    "{} {:.0}%",
+                    actions[a],
+                    100.0 * self.counts[a] as f64 / self.leaves as f64
+                )
+            })
+            .collect()
     }
 }
 
@@ -86,7 +128,6 @@ pub fn to_dot<S: SampleStore>(tree: &Tree<S>) -> String {
 pub fn to_dot_top<S: SampleStore>(tree: &Tree<S>, max_depth: u32) -> String {
     let mut out = String::from("digraph utree {\n  node [fontname=\"Helvetica\", fontsize=10];\n");
     let mut stack: Vec<(NodeId, u32)> = vec![(0, 0)];
-    let mut counts = vec![0usize; tree.n_actions()];
     while let Some((i, depth)) = stack.pop() {
         match tree.nodes()[i as usize] {
             Node::Split {
@@ -101,26 +142,8 @@ pub fn to_dot_top<S: SampleStore>(tree: &Tree<S>, max_depth: u32) -> String {
                 stack.push((left, depth + 1));
             }
             Node::Split { .. } => {
-                counts.iter_mut().for_each(|c| *c = 0);
-                let mut n = 0usize;
-                let mut sub = vec![i];
-                while let Some(j) = sub.pop() {
-                    match tree.nodes()[j as usize] {
-                        Node::Split { left, right, .. } => sub.extend([right, left]),
-                        Node::Leaf { leaf } => {
-                            counts[argmax(tree.q(leaf))] += 1;
-                            n += 1;
-                        }
-                    }
-                }
-                let mut order: Vec<usize> = (0..counts.len()).filter(|&a| counts[a] > 0).collect();
-                order.sort_by_key(|&a| std::cmp::Reverse(counts[a]));
-                let top = order
-                    .iter()
-                    .take(2)
-                    .map(|&a| format!("{} {:.0}%", tree.spec().actions[a], 100.0 * counts[a] as f64 / n as f64))
-                    .collect::<Vec<_>>()
-                    .join(", ");
+                let sub = SubtreeActions::of(tree, i);
+                let (n, top) = (sub.leaves, sub.top(&tree.spec().actions, 2).join(", "));
                 let _ = writeln!(
                     out,
                     "  n{i} [shape=box, style=\"filled,dashed\", fillcolor=\"#eeeeee\", label=\"subtree: {n} leaves\\n{top}\"];"

@@ -284,18 +284,7 @@ pub fn play_frozen<A: utree::train::Agent + ?Sized>(
     act_rng: &mut Rng,
 ) -> Result<(usize, usize, usize)> {
     let mut env = PhysicsFootball::new(cfg)?;
-    let mut buf = utree::train::Buffers::default();
-    let (mut goals, mut own, mut steps) = (0, 0, 0);
-    for _ in 0..episodes {
-        let st = utree::train::run_frozen_episode(&mut env, agent, epsilon, rng, act_rng, &mut buf, u32::MAX)?;
-        steps += st.length as usize;
-        if st.status == Status::Terminated {
-            if st.last_reward > 0.0 {
-                goals += 1;
-            } else {
-                own += 1;
-            }
-        }
-    }
-    Ok((goals, own, steps))
+    let e = utree::train::evaluate(&mut env, agent, episodes, epsilon, rng, act_rng, u32::MAX)?;
+    // A terminal step is a goal: the learner's (success) or an own goal.
+    Ok((e.successes, e.terminated - e.successes, e.steps as usize))
 }
