@@ -41,6 +41,10 @@ pub enum Error {
     /// A saved artifact could not be read.
     #[error("cannot load: {0}")]
     Load(String),
+    /// A saved policy or learner was made for other features or actions
+    /// than the environment it is loaded against.
+    #[error("the file does not fit this environment: {0}")]
+    SpecMismatch(String),
 }
 
 /// `Result` with the crate's [`enum@Error`].

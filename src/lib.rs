@@ -62,6 +62,7 @@ pub mod error;
 pub mod exact;
 pub mod learn;
 mod mem;
+pub mod policy;
 pub mod q;
 pub mod rng;
 pub mod split;
@@ -79,9 +80,10 @@ pub mod prelude {
     pub use crate::checked::Checked;
     pub use crate::env::{Env, EnvSpec, Feature, FeatureKind, Status, Step, TimeLimit};
     pub use crate::learn::{EpsilonSchedule, Extensions, Sarsa, SarsaParams, UTree, UTreeParams};
+    pub use crate::policy::{Frozen, FrozenTable, FrozenTree, Policy};
     pub use crate::rng::{rng_from_seed, Rng, RngExt};
     pub use crate::split::{AnyCriterion, Criterion, Igr, Ks, Method, Sands, Smgr};
     pub use crate::train::{train, Agent, TrainLog};
-    pub use crate::tree::{BiasedStore, ChildQ, SampleStore, StoreKind, Tree, TreeStats, UnbiasedStore};
+    pub use crate::tree::{BiasedStore, ChildQ, SampleStore, StoreKind, Tree, TreeStats, TreeView, UnbiasedStore};
     pub use crate::{Error, Result};
 }

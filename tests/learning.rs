@@ -62,7 +62,7 @@ fn frozen_episodes_are_greedy_at_epsilon_zero_and_explore_above() {
         let mut buf = utree::train::Buffers::default();
         (0..20)
             .map(|_| {
-                utree::train::run_frozen_episode(env, agent, eps, &mut rng, &mut act, &mut buf, 500)
+                utree::train::run_frozen_episode(env, &agent.freeze(), eps, &mut rng, &mut act, &mut buf, 500)
                     .unwrap()
                     .length
             })
@@ -73,7 +73,7 @@ fn frozen_episodes_are_greedy_at_epsilon_zero_and_explore_above() {
     let mut buf = utree::train::Buffers::default();
     let greedy: Vec<u32> = (0..20)
         .map(|_| {
-            run_greedy_episode(&mut env, &a, &mut rng, &mut buf, 500)
+            run_greedy_episode(&mut env, &a.freeze(), &mut rng, &mut buf, 500)
                 .unwrap()
                 .length
         })
@@ -87,7 +87,7 @@ fn frozen_episodes_are_greedy_at_epsilon_zero_and_explore_above() {
     assert_eq!(random, frozen_of(&untrained, 1.0, &mut env));
     assert_ne!(frozen(0.2, &mut env), greedy);
     let (mut r1, mut r2) = (rng_from_seed(1), rng_from_seed(2));
-    let e = utree::train::run_frozen_episode(&mut env, &a, 1.5, &mut r1, &mut r2, &mut buf, 10).unwrap_err();
+    let e = utree::train::run_frozen_episode(&mut env, &a.freeze(), 1.5, &mut r1, &mut r2, &mut buf, 10).unwrap_err();
     assert!(e.to_string().contains("epsilon"), "{e}");
 }
 

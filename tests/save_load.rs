@@ -23,7 +23,7 @@ fn tree_survives_save_and_load() {
         let mut env = GridFootball::with_opponents(Opponents::Offender);
         (0..20)
             .map(|_| {
-                run_greedy_episode(&mut env, agent, &mut rng, &mut buf, 200)
+                run_greedy_episode(&mut env, &agent.freeze(), &mut rng, &mut buf, 200)
                     .unwrap()
                     .length
             })
@@ -41,15 +41,15 @@ fn tree_survives_save_and_load() {
     }
     assert!(compared > 0, "the loaded tree keeps its samples");
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    v["format"] = serde_json::json!(99);
+    v["header"]["format"] = serde_json::json!(99);
     let bad = v.to_string();
     let e = UTree::<Sands, UnbiasedStore>::from_json(&bad).unwrap_err();
-    assert!(e.to_string().contains("format 99"), "{e}");
+    assert!(e.to_string().contains("layout version 99"), "{e}");
     assert!(UTree::<Sands, UnbiasedStore>::from_json("{}").is_err());
     // A split whose children are not side by side is a corrupt save (the
     // lookup links need `right = left + 1`), not a silent mis-lookup.
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    let root = &mut v["model"]["tree"]["nodes"][0]["Split"];
+    let root = &mut v["body"]["tree"]["nodes"][0]["Split"];
     root["right"] = root["left"].clone();
     let e = UTree::<Sands, UnbiasedStore>::from_json(&v.to_string()).unwrap_err();
     assert!(e.to_string().contains("not adjacent"), "{e}");

@@ -5,6 +5,7 @@
 pub use utree::env::{Env, Status};
 pub use utree::exact::Mdp;
 pub use utree::learn::{EpsilonSchedule, Potential};
+pub use utree::policy::{Frozen, FrozenTree, Policy};
 pub use utree::q::argmax;
 pub use utree::rng::{derive_seed, rng_from_seed};
 pub use utree::split::Method;

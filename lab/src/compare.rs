@@ -189,7 +189,7 @@ where
                 0 => None,
                 n => Some(frozen_greedy(
                     &mut env,
-                    trained.agent(),
+                    trained.freeze().policy(),
                     n,
                     settings.eval_max_steps,
                     *seed,
@@ -226,14 +226,14 @@ where
 /// drawn from `seed` alone (the same for every method).
 fn frozen_greedy<E: Env>(
     env: &mut E,
-    agent: &dyn utree::train::Agent,
+    policy: &dyn crate::api::Policy,
     episodes: usize,
     max_steps: u32,
     seed: u64,
 ) -> Result<Greedy, String> {
     let mut env_rng = rng_from_seed(derive_seed(seed, "compare-evaluation"));
     let mut act_rng = rng_from_seed(derive_seed(seed, "compare-evaluation-actions"));
-    let e = evaluate(env, agent, episodes, 0.0, &mut env_rng, &mut act_rng, max_steps).map_err(|e| e.to_string())?;
+    let e = evaluate(env, policy, episodes, 0.0, &mut env_rng, &mut act_rng, max_steps).map_err(|e| e.to_string())?;
     let n = episodes.max(1) as f64;
     Ok(Greedy {
         success_rate: e.successes as f64 / n,

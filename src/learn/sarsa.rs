@@ -116,7 +116,8 @@ enum Table {
 /// Tabular SARSA (the paper's flat baseline).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Sarsa {
-    params: Checked<SarsaParams>,
+    pub(super) spec: EnvSpec,
+    pub(super) params: Checked<SarsaParams>,
     disc: Discretizer,
     n_actions: usize,
     table: Table,
@@ -148,6 +149,7 @@ impl Sarsa {
             }
         };
         Ok(Sarsa {
+            spec: spec.clone(),
             eps: params.epsilon.start,
             params,
             disc,
@@ -187,6 +189,58 @@ impl Sarsa {
                 None => vec![0.0; a],
             },
         }
+    }
+
+    /// The visited cells, increasing, and their Q-values row after row.
+    pub(super) fn visited_rows(&self) -> (Vec<u64>, Vec<f64>) {
+        let a = self.n_actions;
+        match &self.table {
+            Table::Dense { q, visited, .. } => {
+                let cells: Vec<u64> = (0..q.nrows() as u64)
+                    .filter(|&c| visited[(c / 64) as usize] & (1 << (c % 64)) != 0)
+                    .collect();
+                let rows = cells.iter().flat_map(|&c| q.row(c as usize).to_vec()).collect();
+                (cells, rows)
+            }
+            Table::Sparse { rows, q } => {
+                let mut cells: Vec<(u64, u32)> = rows.iter().map(|(&c, &r)| (c, r)).collect();
+                cells.sort_unstable();
+                let values = cells
+                    .iter()
+                    .flat_map(|&(_, r)| q[r as usize * a..(r as usize + 1) * a].iter().copied())
+                    .collect();
+                (cells.into_iter().map(|(c, _)| c).collect(), values)
+            }
+        }
+    }
+
+    /// Whether the table's arrays have the sizes its spec and bins give
+    /// (checked after loading).
+    pub(super) fn table_fits(&self) -> bool {
+        let cells = self.disc.cells();
+        let a = self.n_actions;
+        a == self.spec.n_actions()
+            && match &self.table {
+                Table::Dense { q, visited, n_visited } => {
+                    q.nrows() as u64 == cells
+                        && q.ncols() == a
+                        && visited.len() as u64 == cells.div_ceil(64)
+                        && *n_visited == visited.iter().map(|w| w.count_ones() as usize).sum::<usize>()
+                }
+                Table::Sparse { rows, q } => {
+                    q.len() == rows.len() * a && rows.iter().all(|(&c, &r)| c < cells && (r as usize) < rows.len())
+                }
+            }
+    }
+
+    /// The environment spec the table was built for.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SarsaParams {
+        &self.params
     }
 
     /// Row index of a cell, creating it when needed.

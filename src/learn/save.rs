@@ -1,51 +1,150 @@
-//! Saving and loading a U-Tree as JSON.
+//! Freezing and saving the learners: a frozen policy
+//! ([`FrozenTree`], [`FrozenTable`]) to act without the learner, and a
+//! checkpoint (the whole learner, samples included) to resume training.
+//! Both are self-describing files ([`crate::policy::Header`]); a checkpoint
+//! resumes bit-identically to training that was never interrupted.
 
-use super::UTree;
+use super::{Sarsa, UTree};
+use crate::env::EnvSpec;
 use crate::error::{Error, Result};
+use crate::policy::{spec_difference, FileKind, FrozenTable, FrozenTree, Header};
 use crate::split::Criterion;
-use crate::tree::SampleStore;
+use crate::tree::{SampleStore, StoreKind};
 use serde::{Deserialize, Serialize};
 
+fn params_value<P: Serialize>(p: &P) -> serde_json::Value {
+    serde_json::to_value(p).unwrap_or(serde_json::Value::Null)
+}
+
+fn store_name(k: StoreKind) -> &'static str {
+    match k {
+        StoreKind::Biased => "biased",
+        StoreKind::Unbiased => "unbiased",
+    }
+}
+
+fn check_spec(h: &Header, spec: &EnvSpec) -> Result<()> {
+    spec_difference(&h.spec, spec).map_or(Ok(()), |d| Err(Error::SpecMismatch(d)))
+}
+
 impl<C: Criterion, S: SampleStore> UTree<C, S> {
-    /// Save as JSON (with a format version).
+    /// The greedy policy of the tree as it is now: splits, Q-values, greedy
+    /// actions and visit counts, no samples.
+    pub fn freeze(&self) -> FrozenTree {
+        FrozenTree::from_tree(&self.tree, self.criterion.name(), params_value(&*self.params))
+    }
+
+    fn header(&self) -> Header {
+        let mut h = Header::new(
+            FileKind::TreeCheckpoint,
+            self.criterion.name(),
+            params_value(&*self.params),
+            self.tree.spec(),
+        );
+        h.store = Some(store_name(S::KIND).to_string());
+        h
+    }
+
+    /// Save the whole learner (tree, samples, criterion, exploration state)
+    /// as a checkpoint.
     pub fn to_json(&self) -> Result<String>
     where
         C: Serialize,
     {
-        serde_json::to_string(&Saved {
-            format: FORMAT,
-            model: self,
-        })
-        .map_err(|e| Error::Load(e.to_string()))
+        crate::policy::file_write(&self.header(), self)
     }
 
-    /// Load from [`UTree::to_json`]'s output.
+    /// Load a checkpoint written by [`UTree::to_json`]. Fails when the file
+    /// holds another kind, another criterion or another sample store than
+    /// `UTree<C, S>`, or a tree that breaks its invariants.
     pub fn from_json(s: &str) -> Result<Self>
     where
         C: for<'de> Deserialize<'de>,
     {
-        let v: Saved<Self> = serde_json::from_str(s).map_err(|e| Error::Load(format!("not a saved U-Tree: {e}")))?;
-        if v.format != FORMAT {
+        let h = crate::policy::peek(s)?;
+        let want = store_name(S::KIND);
+        if h.kind == FileKind::TreeCheckpoint && h.store.as_deref() != Some(want) {
             return Err(Error::Load(format!(
-                "saved with format {} but this utree reads format {FORMAT}; re-save it with a matching utree version",
-                v.format
+                "the checkpoint's tree keeps the {} store, not the {want} one asked for",
+                h.store.as_deref().unwrap_or("unnamed")
             )));
         }
-        let mut m = v.model;
+        let (h, m): (Header, Self) = crate::policy::file_read(s, FileKind::TreeCheckpoint)?;
+        if m.criterion.name() != h.method {
+            return Err(Error::Load(format!(
+                "the checkpoint names criterion `{}` but its body holds `{}`",
+                h.method,
+                m.criterion.name()
+            )));
+        }
+        let mut m = m;
         m.params = m.params.into_inner().check()?;
         m.tree
             .check_invariants()
             .map_err(|e| Error::Load(format!("corrupt tree: {e}")))?;
+        if m.queued.len() != m.tree.n_leaves() || m.dirty.iter().any(|&l| l as usize >= m.tree.n_leaves()) {
+            return Err(Error::Load(
+                "corrupt checkpoint: the queue of leaves to evaluate does not fit the tree".into(),
+            ));
+        }
+        Ok(m)
+    }
+
+    /// Load a checkpoint ([`UTree::from_json`]) made for `spec`; the error
+    /// names the first feature or action that differs.
+    pub fn load_for(s: &str, spec: &EnvSpec) -> Result<Self>
+    where
+        C: for<'de> Deserialize<'de>,
+    {
+        let m = Self::from_json(s)?;
+        check_spec(&m.header(), spec)?;
         Ok(m)
     }
 }
 
-/// Version of the saved layout (3: compact sample blocks; 4: fresh-sample
-/// counts per leaf; 5: no per-leaf code histograms, the splitter counts).
-const FORMAT: u32 = 5;
+impl Sarsa {
+    /// The greedy policy of the table as it is now: the visited cells'
+    /// Q-values.
+    pub fn freeze(&self) -> FrozenTable {
+        let (cells, q) = self.visited_rows();
+        FrozenTable::new(
+            self.spec.clone(),
+            params_value(&*self.params),
+            self.params.bins,
+            cells,
+            q,
+        )
+        .expect("a learner's own table is valid")
+    }
 
-#[derive(Serialize, Deserialize)]
-struct Saved<T> {
-    format: u32,
-    model: T,
+    /// Save the whole learner as a checkpoint.
+    pub fn to_json(&self) -> Result<String> {
+        let h = Header::new(
+            FileKind::TableCheckpoint,
+            "sarsa",
+            params_value(&*self.params),
+            &self.spec,
+        );
+        crate::policy::file_write(&h, self)
+    }
+
+    /// Load a checkpoint written by [`Sarsa::to_json`].
+    pub fn from_json(s: &str) -> Result<Self> {
+        let (_, m): (Header, Self) = crate::policy::file_read(s, FileKind::TableCheckpoint)?;
+        let mut m = m;
+        m.params = m.params.into_inner().check()?;
+        let fresh = Sarsa::new(&m.spec, m.params.clone())?;
+        if fresh.table_cells() != m.table_cells() || !m.table_fits() {
+            return Err(Error::Load(
+                "corrupt checkpoint: the table does not fit its spec and bins".into(),
+            ));
+        }
+        Ok(m)
+    }
+
+    /// Load a checkpoint made for `spec`.
+    pub fn load_for(s: &str, spec: &EnvSpec) -> Result<Self> {
+        let m = Self::from_json(s)?;
+        spec_difference(&m.spec, spec).map_or(Ok(m), |d| Err(Error::SpecMismatch(d)))
+    }
 }

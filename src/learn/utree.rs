@@ -180,6 +180,7 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
 
     fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
         let leaf = self.cur_leaf;
+        self.tree.count_visit(leaf);
         // The sample goes to `leaf`, whose record was hinted when `action`
         // was chosen; hint its store now, so that the misses overlap the
         // lookup of the next leaf.

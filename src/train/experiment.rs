@@ -7,6 +7,7 @@ use super::{train_lockstep, train_while, Agent, EpisodeStats, TrainLog};
 use crate::env::{Env, EnvSpec};
 use crate::error::{Error, Result};
 use crate::learn::{EpsilonSchedule, Potential, Sarsa, SarsaParams, Shaped, UTree, UTreeParams};
+use crate::policy::Frozen;
 use crate::split::{AnyCriterion, Method};
 use crate::tree::{BiasedStore, SampleStore, UnbiasedStore};
 use serde::{Deserialize, Serialize};
@@ -199,6 +200,24 @@ impl Trained {
             Trained::Sarsa(a) => a,
             Trained::Biased(a) => a,
             Trained::Unbiased(a) => a,
+        }
+    }
+
+    /// The greedy policy as it is now, frozen (no samples, no learner).
+    pub fn freeze(&self) -> Frozen {
+        match self {
+            Trained::Sarsa(a) => Frozen::Table(a.freeze()),
+            Trained::Biased(a) => Frozen::Tree(a.freeze()),
+            Trained::Unbiased(a) => Frozen::Tree(a.freeze()),
+        }
+    }
+
+    /// Save the learner as a checkpoint ([`UTree::to_json`], [`Sarsa::to_json`]).
+    pub fn to_json(&self) -> Result<String> {
+        match self {
+            Trained::Sarsa(a) => a.to_json(),
+            Trained::Biased(a) => a.to_json(),
+            Trained::Unbiased(a) => a.to_json(),
         }
     }
 }

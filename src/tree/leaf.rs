@@ -18,6 +18,11 @@ pub struct Leaf<S> {
     pub store: S,
     /// Samples received since the leaf was last evaluated (saturating).
     pub fresh: u32,
+    /// Steps taken from this leaf ([`Tree::count_visit`](super::Tree::count_visit)).
+    /// A split shares its leaf's count between the children in proportion
+    /// to the samples on each side.
+    #[serde(default)]
+    pub visits: u64,
 }
 
 /// How the children of a split start their Q-values.

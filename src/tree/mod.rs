@@ -8,6 +8,7 @@
 //! | `leaf.rs` | [`Leaf`], [`ChildQ`] |
 //! | `sample.rs` | [`Coder`], [`SampleBlock`]: a leaf's samples |
 //! | `store.rs` | [`SampleStore`], [`BiasedStore`], [`UnbiasedStore`] |
+//! | `view.rs` | [`TreeView`]: what exports read, for a learning or a frozen tree |
 //! | [`export`] | Graphviz DOT and rule listings |
 
 mod check;
@@ -15,10 +16,12 @@ pub mod export;
 mod leaf;
 mod sample;
 mod store;
+mod view;
 
 pub use leaf::{ChildQ, Leaf};
 pub use sample::{Coder, SampleBlock, MAX_CODED_RANGE};
 pub use store::{Admit, BiasedStore, SampleStore, StoreKind, UnbiasedStore};
+pub use view::TreeView;
 
 use crate::env::EnvSpec;
 use crate::error::{Error, Result};
@@ -73,16 +76,16 @@ pub struct TreeStats {
 /// so that the descent of a large tree stays in cache. A split's children
 /// are always allocated side by side: `right = left + 1`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Link {
-    threshold: f64,
+pub(crate) struct Link {
+    pub(crate) threshold: f64,
     /// Feature index, or [`Link::LEAF`].
-    feature: u32,
+    pub(crate) feature: u32,
     /// Left child of a split; the leaf's id for a leaf.
-    left: NodeId,
+    pub(crate) left: NodeId,
 }
 
 impl Link {
-    const LEAF: u32 = u32::MAX;
+    pub(crate) const LEAF: u32 = u32::MAX;
     const fn leaf(leaf: LeafId) -> Self {
         Link {
             threshold: 0.0,
@@ -140,31 +143,38 @@ impl<S> TryFrom<TreeData<S>> for Tree<S> {
 }
 
 impl<S> Tree<S> {
-    /// The lookup links of the nodes: fails when a split's children are not
-    /// side by side or point past the arena.
+    /// The lookup links of the nodes ([`links_of`]).
     fn links_from_nodes(&self) -> Result<Vec<Link>> {
-        let n = self.nodes.len() as NodeId;
-        self.nodes
-            .iter()
-            .map(|node| match *node {
-                Node::Leaf { leaf } => Ok(Link::leaf(leaf)),
-                Node::Split {
-                    feature,
-                    threshold,
-                    left,
-                    right,
-                    ..
-                } if right == left + 1 && right < n && (feature as usize) < self.spec.n_features() => Ok(Link {
-                    threshold,
-                    feature,
-                    left,
-                }),
-                Node::Split { left, right, .. } => Err(Error::Load(format!(
-                    "corrupt tree: a split's children {left}, {right} are not adjacent nodes of the {n}"
-                ))),
-            })
-            .collect()
+        links_of(&self.nodes, self.spec.n_features())
     }
+}
+
+/// The lookup links of `nodes`: fails when a split's children are not side
+/// by side, point past the arena, or test a feature past `n_features`.
+pub(crate) fn links_of(nodes: &[Node], n_features: usize) -> Result<Vec<Link>> {
+    let n = nodes.len() as u64;
+    nodes
+        .iter()
+        .map(|node| match *node {
+            Node::Leaf { leaf } => Ok(Link::leaf(leaf)),
+            Node::Split {
+                feature,
+                threshold,
+                left,
+                right,
+                ..
+            } if u64::from(right) == u64::from(left) + 1 && u64::from(right) < n && (feature as usize) < n_features => {
+                Ok(Link {
+                    threshold,
+                    feature,
+                    left,
+                })
+            }
+            Node::Split { left, right, .. } => Err(Error::Load(format!(
+                "corrupt tree: a split's children {left}, {right} are not adjacent nodes of the {n}"
+            ))),
+        })
+        .collect()
 }
 
 impl<S: SampleStore> Tree<S> {
@@ -182,6 +192,7 @@ impl<S: SampleStore> Tree<S> {
                 samples: SampleBlock::new(&Coder::new(spec), capacity),
                 store: S::new(capacity, n_actions),
                 fresh: 0,
+                visits: 0,
             }],
             q: vec![0.0; n_actions],
             vmax: vec![0.0],
@@ -435,12 +446,18 @@ impl<S: SampleStore> Tree<S> {
         self.links.push(Link::leaf(leaf));
         self.links.push(Link::leaf(right_leaf));
         let depth = pdepth + 1;
+        let visits = self.leaves[leaf as usize].visits;
+        let (nl, nr) = (lb.len() as u128, rb.len() as u128);
+        let left_visits = (visits as u128 * nl)
+            .checked_div(nl + nr)
+            .map_or(visits / 2, |v| v as u64);
         self.leaves[leaf as usize] = Leaf {
             node: left_node,
             depth,
             samples: lb,
             store: ls,
             fresh: 0,
+            visits: left_visits,
         };
         self.leaves.push(Leaf {
             node: right_node,
@@ -448,6 +465,7 @@ impl<S: SampleStore> Tree<S> {
             samples: rb,
             store: rs,
             fresh: 0,
+            visits: visits - left_visits,
         });
         match child_q {
             // The learner overwrites the sample-mean rows after the split.
@@ -463,6 +481,13 @@ impl<S: SampleStore> Tree<S> {
             }
         }
         Ok((leaf, right_leaf))
+    }
+
+    /// Count one step taken from `leaf` (what [`Leaf::visits`] reports).
+    #[inline]
+    pub fn count_visit(&mut self, leaf: LeafId) {
+        let l = &mut self.leaves[leaf as usize];
+        l.visits = l.visits.saturating_add(1);
     }
 
     /// Mark a leaf as evaluated (no fresh samples).
@@ -548,7 +573,7 @@ fn discount(gamma: f64, steps: u8) -> f64 {
 /// The leaf-holding node reached from `from` over the lookup links, reading
 /// feature `f` as `value(f)` (only the features tested on the way are read).
 #[inline]
-fn descend_links(links: &[Link], mut from: NodeId, value: impl Fn(usize) -> f64) -> NodeId {
+pub(crate) fn descend_links(links: &[Link], mut from: NodeId, value: impl Fn(usize) -> f64) -> NodeId {
     loop {
         let l = links[from as usize];
         if l.feature == Link::LEAF {

@@ -275,16 +275,16 @@ impl Env for PhysicsFootball {
 /// the goals, the own goals and the control steps taken. The starts come
 /// from `rng` alone, so policies played from equal `rng`s meet the same
 /// starts.
-pub fn play_frozen<A: utree::train::Agent + ?Sized>(
+pub fn play_frozen<P: utree::policy::Policy + ?Sized>(
     cfg: PhysicsConfig,
-    agent: &A,
+    policy: &P,
     episodes: usize,
     epsilon: f64,
     rng: &mut Rng,
     act_rng: &mut Rng,
 ) -> Result<(usize, usize, usize)> {
     let mut env = PhysicsFootball::new(cfg)?;
-    let e = utree::train::evaluate(&mut env, agent, episodes, epsilon, rng, act_rng, u32::MAX)?;
+    let e = utree::train::evaluate(&mut env, policy, episodes, epsilon, rng, act_rng, u32::MAX)?;
     // A terminal step is a goal: the learner's (success) or an own goal.
     Ok((e.successes, e.terminated - e.successes, e.steps as usize))
 }

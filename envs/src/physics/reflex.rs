@@ -9,7 +9,8 @@ use super::field::{BALL_RADIUS, DRIBBLER, ROBOT_HALF};
 use super::observation::physics_spec;
 use super::play_frozen;
 use crate::diff_drive::{DiffDrive, Wheels};
-use utree::env::Step;
+use utree::env::EnvSpec;
+use utree::policy::Policy;
 use utree::{Error, Result, Rng};
 
 /// A hand-written reflex controller for the physics football: a reference
@@ -32,6 +33,7 @@ use utree::{Error, Result, Rng};
 /// ([`play`](Self::play)'s `epsilon`) to break such loops.
 #[derive(Debug, Clone)]
 pub struct ReflexController {
+    spec: EnvSpec,
     held: Option<usize>,
     ball: (usize, usize),
     goal: (usize, usize),
@@ -72,6 +74,7 @@ impl ReflexController {
             tolerance: 0.3,
             brake: 0.5,
             kick_distance: f64::INFINITY,
+            spec,
         })
     }
 
@@ -90,8 +93,8 @@ impl ReflexController {
         play_frozen(cfg, self, episodes, epsilon, rng, act_rng)
     }
 
-    /// The action for an observation.
-    pub fn act(&self, o: &[f64]) -> usize {
+    /// The action for an observation (of the configuration's spec).
+    pub fn action(&self, o: &[f64]) -> usize {
         // A held ball sits in the dribbler zone, about 0.06 m ahead.
         let reach = ROBOT_HALF + DRIBBLER.1 + BALL_RADIUS;
         let held = match self.held {
@@ -147,25 +150,17 @@ impl ReflexController {
     }
 }
 
-/// The controller as an [`Agent`](utree::train::Agent) that acts and never
-/// learns, so the training and evaluation loops can run it.
-impl utree::train::Agent for ReflexController {
-    fn begin_episode(&mut self, obs: &[f64], _rng: &mut Rng) -> usize {
-        self.act(obs)
+/// The controller as a [`Policy`]: it acts and never learns.
+impl Policy for ReflexController {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
     }
-    fn observe(&mut self, _obs: &[f64], _action: usize, _step: Step, next_obs: &[f64], _rng: &mut Rng) -> usize {
-        self.act(next_obs)
+    fn act(&self, obs: &[f64]) -> Result<usize> {
+        self.spec.check_observation(obs)?;
+        Ok(self.action(obs))
     }
-    fn end_episode(&mut self, _rng: &mut Rng) -> Result<()> {
-        Ok(())
-    }
-    fn greedy_action(&self, obs: &[f64]) -> usize {
-        self.act(obs)
-    }
-    fn size(&self) -> usize {
-        0
-    }
-    fn epsilon(&self) -> f64 {
-        0.0
+    fn action_values(&self, obs: &[f64]) -> Result<Option<&[f64]>> {
+        self.spec.check_observation(obs)?;
+        Ok(None)
     }
 }

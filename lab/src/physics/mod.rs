@@ -8,7 +8,7 @@ pub mod render;
 pub mod report;
 pub mod tree;
 
-use crate::api::{derive_seed, rng_from_seed, run, Agent, EpisodeStats, Method, RunResult, Status, Trained};
+use crate::api::{derive_seed, rng_from_seed, run, EpisodeStats, Method, Policy, RunResult, Status, Trained};
 use crate::config::PhysicsJob;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::time::Instant;
@@ -41,7 +41,7 @@ impl Eval {
 /// reflex controller are evaluated on the same starts.
 pub fn evaluate(
     cfg: PhysicsConfig,
-    agent: &dyn Agent,
+    policy: &dyn Policy,
     episodes: usize,
     epsilon: f64,
     seed: u64,
@@ -49,7 +49,7 @@ pub fn evaluate(
     let mut rng = rng_from_seed(derive_seed(seed, "evaluation"));
     let mut act_rng = rng_from_seed(derive_seed(seed, "evaluation-actions"));
     let (goals, own, steps) =
-        play_frozen(cfg, agent, episodes, epsilon, &mut rng, &mut act_rng).map_err(|e| e.to_string())?;
+        play_frozen(cfg, policy, episodes, epsilon, &mut rng, &mut act_rng).map_err(|e| e.to_string())?;
     let n = episodes.max(1) as f64;
     Ok(Eval {
         goal_rate: goals as f64 / n,
@@ -88,10 +88,10 @@ pub struct JobResult {
 }
 
 /// The two frozen evaluations of an agent.
-fn both_evals(job: &PhysicsJob, cfg: PhysicsConfig, agent: &dyn Agent, n: usize) -> Result<[Eval; 2], String> {
+fn both_evals(job: &PhysicsJob, cfg: PhysicsConfig, policy: &dyn Policy, n: usize) -> Result<[Eval; 2], String> {
     Ok([
-        evaluate(cfg, agent, n, 0.0, job.seed)?,
-        evaluate(cfg, agent, n, job.eval.eps, job.seed)?,
+        evaluate(cfg, policy, n, 0.0, job.seed)?,
+        evaluate(cfg, policy, n, job.eval.eps, job.seed)?,
     ])
 }
 
@@ -125,7 +125,7 @@ fn train(job: &PhysicsJob, cfg: PhysicsConfig, method: Method, pb: &ProgressBar)
     .map_err(|e| e.to_string())?;
     let eval = if job.eval.episodes > 0 {
         pb.set_message("frozen evaluation");
-        Some(both_evals(job, cfg, trained.agent(), job.eval.episodes)?)
+        Some(both_evals(job, cfg, trained.freeze().policy(), job.eval.episodes)?)
     } else {
         None
     };

@@ -1,0 +1,170 @@
+//! [`FrozenTable`]: flat SARSA's policy without its learner: the Q-values
+//! of the visited cells of its table.
+
+use super::file::{self, FileKind, Header};
+use super::Policy;
+use crate::env::EnvSpec;
+use crate::error::{Error, Result};
+use crate::learn::Discretizer;
+use crate::q::argmax;
+use serde::{Deserialize, Serialize};
+
+/// A frozen table policy: the greedy action of the observation's cell
+/// ([`Sarsa::freeze`](crate::learn::Sarsa::freeze)); a cell the table never
+/// visited has Q-values 0, as in the learner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Body", into = "Body")]
+pub struct FrozenTable {
+    spec: EnvSpec,
+    params: serde_json::Value,
+    bins: usize,
+    /// Visited cells, increasing.
+    cells: Vec<u64>,
+    /// Their Q-values, row after row.
+    q: Vec<f64>,
+    disc: Discretizer,
+    zeros: Vec<f64>,
+}
+
+#[derive(Clone, Serialize, Deserialize)]
+struct Body {
+    #[serde(default)]
+    spec: Option<EnvSpec>,
+    #[serde(default)]
+    params: serde_json::Value,
+    bins: usize,
+    cells: Vec<u64>,
+    q: Vec<f64>,
+}
+
+impl From<FrozenTable> for Body {
+    fn from(t: FrozenTable) -> Body {
+        Body {
+            spec: Some(t.spec),
+            params: t.params,
+            bins: t.bins,
+            cells: t.cells,
+            q: t.q,
+        }
+    }
+}
+
+impl TryFrom<Body> for FrozenTable {
+    type Error = Error;
+    fn try_from(b: Body) -> Result<Self> {
+        let spec = b
+            .spec
+            .ok_or_else(|| Error::Load("a frozen table without its environment spec".into()))?;
+        FrozenTable::new(spec, b.params, b.bins, b.cells, b.q)
+    }
+}
+
+impl FrozenTable {
+    /// A frozen table over `spec` cut into `bins` bins per continuous
+    /// feature, with the Q-values `q` (row after row) of the `cells`.
+    /// Checks that the cells increase and lie in the table, that there is
+    /// one row of finite values per cell.
+    pub fn new(spec: EnvSpec, params: serde_json::Value, bins: usize, cells: Vec<u64>, q: Vec<f64>) -> Result<Self> {
+        spec.validate()?;
+        if bins == 0 {
+            return Err(Error::Load("a frozen table with 0 bins per feature".into()));
+        }
+        let disc = Discretizer::new(&spec, bins)?;
+        let bad = |m: String| Error::Load(format!("corrupt frozen table: {m}"));
+        let a = spec.n_actions();
+        if Some(q.len()) != cells.len().checked_mul(a) {
+            return Err(bad(format!(
+                "{} cells of {a} actions need {} Q-values, the file has {}",
+                cells.len(),
+                cells.len().saturating_mul(a),
+                q.len()
+            )));
+        }
+        if let Some(w) = cells.windows(2).position(|w| w[0] >= w[1]) {
+            return Err(bad(format!(
+                "cells {} and {} are not increasing",
+                cells[w],
+                cells[w + 1]
+            )));
+        }
+        if let Some(&c) = cells.last().filter(|&&c| c >= disc.cells()) {
+            return Err(bad(format!("cell {c} is past the table's {} cells", disc.cells())));
+        }
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(bad(format!("Q-value {i} is {}", q[i])));
+        }
+        Ok(FrozenTable {
+            zeros: vec![0.0; a],
+            spec,
+            params,
+            bins,
+            cells,
+            q,
+            disc,
+        })
+    }
+
+    /// The features and actions the table acts on.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    /// Visited cells in the table.
+    pub fn n_cells(&self) -> usize {
+        self.cells.len()
+    }
+    /// Bins per continuous feature.
+    pub fn bins(&self) -> usize {
+        self.bins
+    }
+    /// The learner's parameters, as saved.
+    pub fn params(&self) -> &serde_json::Value {
+        &self.params
+    }
+
+    fn row(&self, obs: &[f64]) -> &[f64] {
+        let a = self.spec.n_actions();
+        match self.cells.binary_search(&self.disc.index(obs)) {
+            Ok(r) => &self.q[r * a..(r + 1) * a],
+            Err(_) => &self.zeros,
+        }
+    }
+
+    /// The header this table saves with.
+    pub fn header(&self) -> Header {
+        Header::new(FileKind::FrozenTable, "sarsa", self.params.clone(), &self.spec)
+    }
+
+    /// Save as a self-describing JSON file.
+    pub fn to_json(&self) -> Result<String> {
+        let mut b = Body::from(self.clone());
+        b.spec = None;
+        b.params = serde_json::Value::Null;
+        file::write(&self.header(), &b)
+    }
+
+    /// Load a file written by [`to_json`](Self::to_json), checking all of it.
+    pub fn from_json(s: &str) -> Result<Self> {
+        let (h, b): (Header, Body) = file::read(s, FileKind::FrozenTable)?;
+        FrozenTable::new(h.spec, h.params, b.bins, b.cells, b.q)
+    }
+
+    /// Load a file and check that it was made for `spec`.
+    pub fn load_for(s: &str, spec: &EnvSpec) -> Result<Self> {
+        let t = FrozenTable::from_json(s)?;
+        file::spec_difference(&t.spec, spec).map_or(Ok(t), |d| Err(Error::SpecMismatch(d)))
+    }
+}
+
+impl Policy for FrozenTable {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    fn act(&self, obs: &[f64]) -> Result<usize> {
+        self.spec.check_observation(obs)?;
+        Ok(argmax(self.row(obs)))
+    }
+    fn action_values(&self, obs: &[f64]) -> Result<Option<&[f64]>> {
+        self.spec.check_observation(obs)?;
+        Ok(Some(self.row(obs)))
+    }
+}

@@ -1,0 +1,276 @@
+//! [`FrozenTree`]: a U-Tree's policy without its learner: the splits, each
+//! leaf's Q-values, greedy action and visit count, and no samples.
+
+use super::file::{self, FileKind, Header};
+use super::Policy;
+use crate::env::EnvSpec;
+use crate::error::{Error, Result};
+use crate::q::argmax;
+use crate::tree::{descend_links, links_of, LeafId, Link, Node, NodeId, SampleStore, Tree, TreeView};
+use serde::{Deserialize, Serialize};
+
+/// A frozen tree policy: acts greedily on the Q-values its tree had when
+/// it was frozen ([`UTree::freeze`](crate::learn::UTree::freeze)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Body", into = "Body")]
+pub struct FrozenTree {
+    spec: EnvSpec,
+    method: String,
+    params: serde_json::Value,
+    nodes: Vec<Node>,
+    /// Q-values, leaves x actions, row-major.
+    q: Vec<f64>,
+    greedy: Vec<u16>,
+    visits: Vec<u64>,
+    links: Vec<Link>,
+}
+
+/// What a frozen tree saves besides its header (and, in [`Frozen`](super::Frozen),
+/// with its header inline).
+#[derive(Clone, Serialize, Deserialize)]
+struct Body {
+    #[serde(default)]
+    spec: Option<EnvSpec>,
+    #[serde(default)]
+    method: String,
+    #[serde(default)]
+    params: serde_json::Value,
+    nodes: Vec<Node>,
+    q: Vec<f64>,
+    greedy: Vec<u16>,
+    visits: Vec<u64>,
+}
+
+impl From<FrozenTree> for Body {
+    fn from(t: FrozenTree) -> Body {
+        Body {
+            spec: Some(t.spec),
+            method: t.method,
+            params: t.params,
+            nodes: t.nodes,
+            q: t.q,
+            greedy: t.greedy,
+            visits: t.visits,
+        }
+    }
+}
+
+impl TryFrom<Body> for FrozenTree {
+    type Error = Error;
+    fn try_from(b: Body) -> Result<Self> {
+        let spec = b
+            .spec
+            .ok_or_else(|| Error::Load("a frozen tree without its environment spec".into()))?;
+        FrozenTree::build(spec, b.method, b.params, b.nodes, b.q, b.greedy, b.visits)
+    }
+}
+
+impl FrozenTree {
+    /// Freeze a learning tree. `method` and `params` describe the learner
+    /// (they go into the saved header).
+    pub fn from_tree<S: SampleStore>(tree: &Tree<S>, method: &str, params: serde_json::Value) -> Self {
+        let n = tree.n_leaves() as LeafId;
+        let q: Vec<f64> = (0..n).flat_map(|l| tree.q(l).iter().copied()).collect();
+        let greedy = (0..n).map(|l| argmax(tree.q(l)) as u16).collect();
+        let visits = tree.leaves().iter().map(|l| l.visits).collect();
+        let nodes = tree.nodes().to_vec();
+        let links = links_of(&nodes, tree.spec().n_features()).expect("a learning tree's links are valid");
+        FrozenTree {
+            spec: tree.spec().clone(),
+            method: method.to_string(),
+            params,
+            nodes,
+            q,
+            greedy,
+            visits,
+            links,
+        }
+    }
+
+    /// Check every part of a frozen tree before building it: the structure
+    /// (every node reached exactly once from the root, leaf ids `0..n`),
+    /// the array lengths, finite thresholds and Q-values, and greedy actions
+    /// that are the Q-values' argmax.
+    fn build(
+        spec: EnvSpec,
+        method: String,
+        params: serde_json::Value,
+        nodes: Vec<Node>,
+        q: Vec<f64>,
+        greedy: Vec<u16>,
+        visits: Vec<u64>,
+    ) -> Result<Self> {
+        spec.validate()?;
+        let bad = |m: String| Error::Load(format!("corrupt frozen tree: {m}"));
+        if nodes.is_empty() {
+            return Err(bad("no nodes".into()));
+        }
+        let mut seen = vec![false; nodes.len()];
+        let mut leaf_seen = vec![false; nodes.len()];
+        let mut n_leaves = 0usize;
+        let mut stack: Vec<NodeId> = vec![0];
+        while let Some(i) = stack.pop() {
+            let slot = seen
+                .get_mut(i as usize)
+                .ok_or_else(|| bad(format!("a child index {i} past the {} nodes", nodes.len())))?;
+            if std::mem::replace(slot, true) {
+                return Err(bad(format!("node {i} is reached twice")));
+            }
+            match nodes[i as usize] {
+                Node::Split {
+                    feature,
+                    threshold,
+                    left,
+                    right,
+                    ..
+                } => {
+                    if feature as usize >= spec.n_features() || !threshold.is_finite() {
+                        return Err(bad(format!("node {i} tests feature {feature} <= {threshold}")));
+                    }
+                    stack.push(right);
+                    stack.push(left);
+                }
+                Node::Leaf { leaf } => {
+                    let s = leaf_seen
+                        .get_mut(leaf as usize)
+                        .ok_or_else(|| bad(format!("leaf id {leaf} past the {} nodes", nodes.len())))?;
+                    if std::mem::replace(s, true) {
+                        return Err(bad(format!("leaf {leaf} appears twice")));
+                    }
+                    n_leaves += 1;
+                }
+            }
+        }
+        if let Some(i) = seen.iter().position(|s| !s) {
+            return Err(bad(format!("node {i} is not reached from the root")));
+        }
+        if leaf_seen[..n_leaves].iter().any(|s| !s) {
+            return Err(bad(format!("leaf ids are not 0..{n_leaves}")));
+        }
+        let a = spec.n_actions();
+        if q.len() != n_leaves * a || greedy.len() != n_leaves || visits.len() != n_leaves {
+            return Err(bad(format!(
+                "{n_leaves} leaves of {a} actions need {} Q-values, {n_leaves} greedy actions and visit counts; \
+                 the file has {}, {} and {}",
+                n_leaves * a,
+                q.len(),
+                greedy.len(),
+                visits.len()
+            )));
+        }
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(bad(format!("Q-value {i} is {}", q[i])));
+        }
+        for (l, &g) in greedy.iter().enumerate() {
+            if g as usize != argmax(&q[l * a..(l + 1) * a]) {
+                return Err(bad(format!("leaf {l}'s greedy action {g} is not its best Q-value")));
+            }
+        }
+        let links = links_of(&nodes, spec.n_features())?;
+        Ok(FrozenTree {
+            spec,
+            method,
+            params,
+            nodes,
+            q,
+            greedy,
+            visits,
+            links,
+        })
+    }
+
+    /// The features and actions the tree acts on.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    /// Number of leaves.
+    pub fn n_leaves(&self) -> usize {
+        self.greedy.len()
+    }
+    /// The method that learned the tree (a criterion's name).
+    pub fn method(&self) -> &str {
+        &self.method
+    }
+    /// The learner's parameters, as saved.
+    pub fn params(&self) -> &serde_json::Value {
+        &self.params
+    }
+
+    /// The leaf of an observation, after checking it against the spec.
+    pub fn leaf(&self, obs: &[f64]) -> Result<LeafId> {
+        self.spec.check_observation(obs)?;
+        Ok(self.leaf_unchecked(obs))
+    }
+
+    #[inline]
+    fn leaf_unchecked(&self, obs: &[f64]) -> LeafId {
+        let node = descend_links(&self.links, 0, |f| obs[f]);
+        self.links[node as usize].left
+    }
+
+    /// The greedy action of a leaf.
+    pub fn greedy(&self, leaf: LeafId) -> usize {
+        self.greedy[leaf as usize] as usize
+    }
+
+    /// The header this tree saves with.
+    pub fn header(&self) -> Header {
+        Header::new(FileKind::FrozenTree, &self.method, self.params.clone(), &self.spec)
+    }
+
+    /// Save as a self-describing JSON file ([`super::Header`] + body).
+    pub fn to_json(&self) -> Result<String> {
+        let mut b = Body::from(self.clone());
+        // The spec, method and parameters are in the header.
+        b.spec = None;
+        b.method = String::new();
+        b.params = serde_json::Value::Null;
+        file::write(&self.header(), &b)
+    }
+
+    /// Load a file written by [`to_json`](Self::to_json), checking all of it.
+    pub fn from_json(s: &str) -> Result<Self> {
+        let (h, b): (Header, Body) = file::read(s, FileKind::FrozenTree)?;
+        FrozenTree::build(h.spec, h.method, h.params, b.nodes, b.q, b.greedy, b.visits)
+    }
+
+    /// Load a file and check that it was made for `spec` (features, kinds,
+    /// bounds, units and actions); the error names the first difference.
+    pub fn load_for(s: &str, spec: &EnvSpec) -> Result<Self> {
+        let t = FrozenTree::from_json(s)?;
+        super::file::spec_difference(&t.spec, spec).map_or(Ok(t), |d| Err(Error::SpecMismatch(d)))
+    }
+}
+
+impl Policy for FrozenTree {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    fn act(&self, obs: &[f64]) -> Result<usize> {
+        Ok(self.greedy(self.leaf(obs)?))
+    }
+    fn action_values(&self, obs: &[f64]) -> Result<Option<&[f64]>> {
+        let l = self.leaf(obs)? as usize;
+        let a = self.spec.n_actions();
+        Ok(Some(&self.q[l * a..(l + 1) * a]))
+    }
+}
+
+impl TreeView for FrozenTree {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+    fn q(&self, leaf: LeafId) -> &[f64] {
+        let a = self.spec.n_actions();
+        &self.q[leaf as usize * a..(leaf as usize + 1) * a]
+    }
+    fn n_leaves(&self) -> usize {
+        self.greedy.len()
+    }
+    fn visits(&self, leaf: LeafId) -> u64 {
+        self.visits[leaf as usize]
+    }
+}
