@@ -148,3 +148,42 @@ impl Sarsa {
         spec_difference(&m.spec, spec).map_or(Ok(m), |d| Err(Error::SpecMismatch(d)))
     }
 }
+
+/// The tree of a checkpoint, whatever its criterion (the other fields of
+/// the learner are skipped).
+#[derive(Deserialize)]
+struct TreeOnly<S> {
+    tree: crate::tree::Tree<S>,
+}
+
+fn frozen_from_checkpoint<S: SampleStore + for<'de> Deserialize<'de>>(s: &str) -> Result<FrozenTree> {
+    let (h, b): (Header, TreeOnly<S>) = crate::policy::file_read(s, FileKind::TreeCheckpoint)?;
+    b.tree
+        .check_invariants()
+        .map_err(|e| Error::Load(format!("corrupt tree: {e}")))?;
+    Ok(FrozenTree::from_tree(&b.tree, &h.method, h.params))
+}
+
+impl crate::policy::Frozen {
+    /// The frozen policy of any utree file: a frozen tree or table as it
+    /// is, a checkpoint's learner frozen (the greedy policy it had when it
+    /// was saved). What a tool that reads every kind calls.
+    pub fn from_any_json(s: &str) -> Result<Self> {
+        use crate::policy::Frozen;
+        let h = crate::policy::peek(s)?;
+        Ok(match h.kind {
+            FileKind::FrozenTree => Frozen::Tree(FrozenTree::from_json(s)?),
+            FileKind::FrozenTable => Frozen::Table(FrozenTable::from_json(s)?),
+            FileKind::TableCheckpoint => Frozen::Table(Sarsa::from_json(s)?.freeze()),
+            FileKind::TreeCheckpoint => Frozen::Tree(match h.store.as_deref() {
+                Some("biased") => frozen_from_checkpoint::<crate::tree::BiasedStore>(s)?,
+                Some("unbiased") => frozen_from_checkpoint::<crate::tree::UnbiasedStore>(s)?,
+                other => {
+                    return Err(Error::Load(format!(
+                        "a U-Tree checkpoint with an unknown sample store {other:?}; expected `biased` or `unbiased`"
+                    )))
+                }
+            }),
+        })
+    }
+}

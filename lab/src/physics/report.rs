@@ -139,6 +139,13 @@ impl JobResult {
         std::fs::write(out.join("config.toml"), self.job.to_toml())?;
         self.curves(&out.join("curves.svg"))?;
         let spec = PhysicsFootball::new(self.cfg)?.spec().clone();
+        // Every method's final greedy policy, frozen, for deployment.
+        for o in &self.outcomes {
+            std::fs::write(
+                out.join(format!("{}_policy.json", o.method.name())),
+                o.trained.freeze().to_json()?,
+            )?;
+        }
         let tree_outcome = self
             .outcomes
             .iter()
@@ -192,7 +199,7 @@ impl JobResult {
             ));
         }
         lines.push(format!(
-            "wrote {} (table.md, curves.svg, config.toml, *_tree.dot, *_tree.svg, *_rules.txt, episode.svg)",
+            "wrote {} (table.md, curves.svg, config.toml, *_policy.json, *_tree.dot, *_tree.svg, *_rules.txt, episode.svg)",
             out.display()
         ));
         Ok(lines)

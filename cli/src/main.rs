@@ -1,0 +1,240 @@
+//! `utree`: look inside a saved policy or checkpoint and ship it.
+//!
+//! ```text
+//! utree inspect FILE                 what the file is: kind, method, spec, size, splits per feature
+//! utree rules FILE [--top N|--all]   the most visited leaves as readable rules
+//! utree dot FILE [--depth D]         Graphviz DOT of the tree (its top D levels)
+//! utree export --lang rust|c FILE    the tree as one standalone Rust or C function
+//! utree slice FILE --x F --y G       the greedy action over a 2-D slice, as SVG
+//! ```
+//!
+//! Every file kind is read: frozen trees and tables, and checkpoints (their
+//! learner's greedy policy). A file that is not what it claims ends the
+//! command with a one-line error and exit code 1.
+
+mod slice;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use utree::policy::{peek, to_c, to_rust, Frozen, FrozenTree};
+use utree::tree::export::{to_dot, to_dot_top, to_rules_top};
+use utree::tree::TreeView;
+
+#[derive(Parser)]
+#[command(
+    name = "utree",
+    version,
+    about = "Inspect, draw and export utree policies and checkpoints"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Lang {
+    Rust,
+    C,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// What the file is: kind, method, spec, leaves, depth, splits per feature.
+    Inspect {
+        /// A saved policy or checkpoint (JSON).
+        file: PathBuf,
+    },
+    /// The leaves as rules (one interval per feature), the most visited first.
+    Rules {
+        /// A saved tree policy or checkpoint.
+        file: PathBuf,
+        /// How many rules to print.
+        #[arg(long, default_value_t = 20, conflicts_with = "all")]
+        top: usize,
+        /// Print every leaf.
+        #[arg(long)]
+        all: bool,
+    },
+    /// Graphviz DOT of the tree.
+    Dot {
+        /// A saved tree policy or checkpoint.
+        file: PathBuf,
+        /// Draw the top levels only, down to this depth (the root is 0).
+        #[arg(long)]
+        depth: Option<u32>,
+    },
+    /// The tree as one standalone function (no dependencies).
+    Export {
+        /// Target language.
+        #[arg(long, value_enum)]
+        lang: Lang,
+        /// A saved tree policy or checkpoint.
+        file: PathBuf,
+        /// Name of the generated function.
+        #[arg(long, default_value = "act")]
+        name: String,
+        /// Write here instead of to standard output.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+    },
+    /// The greedy action over a 2-D slice of two features (the others fixed), as SVG.
+    Slice {
+        /// A saved policy or checkpoint.
+        file: PathBuf,
+        /// Feature on the horizontal axis.
+        #[arg(long)]
+        x: String,
+        /// Feature on the vertical axis.
+        #[arg(long)]
+        y: String,
+        /// Fix another feature: `name=value` (repeatable); unnamed features sit at the middle of their range.
+        #[arg(long = "at", value_name = "NAME=VALUE")]
+        at: Vec<String>,
+        /// Cells per axis.
+        #[arg(long, default_value_t = 160, value_parser = clap::value_parser!(u32).range(2..=2000))]
+        resolution: u32,
+        /// Output SVG.
+        #[arg(long, short, default_value = "slice.svg")]
+        out: PathBuf,
+    },
+}
+
+fn read(path: &PathBuf) -> Result<String, String> {
+    std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
+
+fn load(path: &PathBuf) -> Result<Frozen, String> {
+    Frozen::from_any_json(&read(path)?).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn load_tree(path: &PathBuf) -> Result<FrozenTree, String> {
+    match load(path)? {
+        Frozen::Tree(t) => Ok(t),
+        Frozen::Table(_) => Err(format!(
+            "{}: a flat table policy has no tree; `inspect` and `slice` read it",
+            path.display()
+        )),
+    }
+}
+
+fn inspect(path: &PathBuf) -> Result<String, String> {
+    let text = read(path)?;
+    let h = peek(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let frozen = Frozen::from_any_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = format!(
+        "{}: {} ({} bytes), method `{}`{}, written by utree {} (layout version {})\n",
+        path.display(),
+        h.kind.describe(),
+        text.len(),
+        h.method,
+        h.store.map(|s| format!(", {s} sample store")).unwrap_or_default(),
+        h.utree,
+        h.format
+    );
+    let spec = &h.spec;
+    out += &format!(
+        "environment `{}`: {} features, {} actions\n",
+        spec.name,
+        spec.n_features(),
+        spec.n_actions()
+    );
+    let splits = match &frozen {
+        Frozen::Tree(t) => {
+            let visits: u64 = (0..t.n_leaves() as u32).map(|l| t.visits(l)).sum();
+            out += &format!(
+                "tree: {} leaves, {} nodes, depth {}, {} visits counted\n",
+                t.n_leaves(),
+                t.nodes().len(),
+                t.max_depth(),
+                visits
+            );
+            Some(t.split_counts())
+        }
+        Frozen::Table(t) => {
+            out += &format!(
+                "table: {} visited cells, {} bins per continuous feature\n",
+                t.n_cells(),
+                t.bins()
+            );
+            None
+        }
+    };
+    out += "features (index, name [unit], kind, splits):\n";
+    for (i, f) in spec.features.iter().enumerate() {
+        let kind = match f.kind {
+            utree::env::FeatureKind::Discrete { min, max } => format!("discrete {min}..={max}"),
+            utree::env::FeatureKind::Continuous { low, high } => format!("continuous [{low}, {high}]"),
+        };
+        let s = splits
+            .as_ref()
+            .map(|c| format!(", {} splits", c[i]))
+            .unwrap_or_default();
+        out += &format!("  {i:>3}  {}  {kind}{s}\n", f.label());
+    }
+    out += &format!("actions: {}\n", spec.actions.join(", "));
+    Ok(out)
+}
+
+fn run(cli: Cli) -> Result<String, String> {
+    match cli.command {
+        Command::Inspect { file } => inspect(&file),
+        Command::Rules { file, top, all } => {
+            let t = load_tree(&file)?;
+            let limit = (!all).then_some(top);
+            let mut out = to_rules_top(&t, limit);
+            if let Some(k) = limit.filter(|&k| k < t.n_leaves()) {
+                out += &format!("({k} of {} leaves; --all lists every one)\n", t.n_leaves());
+            }
+            Ok(out)
+        }
+        Command::Dot { file, depth } => {
+            let t = load_tree(&file)?;
+            Ok(match depth {
+                Some(d) => to_dot_top(&t, d),
+                None => to_dot(&t),
+            })
+        }
+        Command::Export { lang, file, name, out } => {
+            let t = load_tree(&file)?;
+            let code = match lang {
+                Lang::Rust => to_rust(&t, &name),
+                Lang::C => to_c(&t, &name),
+            }
+            .map_err(|e| e.to_string())?;
+            match out {
+                Some(p) => {
+                    std::fs::write(&p, &code).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+                    Ok(format!("wrote {} ({} bytes)\n", p.display(), code.len()))
+                }
+                None => Ok(code),
+            }
+        }
+        Command::Slice {
+            file,
+            x,
+            y,
+            at,
+            resolution,
+            out,
+        } => {
+            let f = load(&file)?;
+            let s = slice::Slice::new(f.policy().spec(), &x, &y, &at, resolution as usize)?;
+            s.draw(f.policy(), &out, &file.display().to_string())?;
+            Ok(format!("wrote {}\n", out.display()))
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(out) => {
+            print!("{out}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("utree: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,125 @@
+//! The `utree` command on saved files: what each subcommand prints, and
+//! that a bad file or argument ends with a one-line error and exit code 1,
+//! never a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use utree::env::{EnvSpec, Feature};
+use utree::policy::FrozenTree;
+use utree::tree::{BiasedStore, ChildQ, Tree};
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("utree-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A three-leaf tree over `x` (continuous, m) and `cell` (discrete), saved
+/// frozen and as its own JSON.
+fn saved_tree(dir: &Path) -> PathBuf {
+    let spec = EnvSpec {
+        name: "toy".into(),
+        features: vec![
+            Feature::continuous("x", 0.0, 1.0).with_unit("m"),
+            Feature::discrete("cell", 0, 4),
+        ],
+        actions: vec!["left".into(), "right".into()],
+    };
+    let mut t: Tree<BiasedStore> = Tree::new(&spec, 8).unwrap();
+    let (l, r) = t.split(0, 0, 0.5, 1.0, ChildQ::CopyParent).unwrap();
+    let (_, rr) = t.split(r, 1, 2.5, 1.0, ChildQ::CopyParent).unwrap();
+    t.set_q_row(l, &[0.0, 1.0]);
+    t.set_q_row(rr, &[2.0, 1.0]);
+    for _ in 0..3 {
+        t.count_visit(rr);
+    }
+    let f = FrozenTree::from_tree(&t, "sands", serde_json::Value::Null);
+    let p = dir.join("toy.json");
+    std::fs::write(&p, f.to_json().unwrap()).unwrap();
+    p
+}
+
+fn utree(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_utree")).args(args).output().unwrap()
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = utree(args);
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// The command fails with exit code 1 and one line on stderr that contains `what`.
+fn fails(args: &[&str], what: &str) {
+    let o = utree(args);
+    assert_eq!(o.status.code(), Some(1), "{args:?} should fail");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line, got {err}");
+    assert!(err.contains(what), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn every_subcommand_reads_a_saved_tree() {
+    let d = dir();
+    let p = saved_tree(&d);
+    let f = p.to_str().unwrap();
+    let inspect = ok(&["inspect", f]);
+    assert!(inspect.contains("a frozen tree policy"), "{inspect}");
+    assert!(inspect.contains("tree: 3 leaves, 5 nodes, depth 2"), "{inspect}");
+    assert!(inspect.contains("x [m]  continuous [0, 1], 1 splits"), "{inspect}");
+    assert!(inspect.contains("cell  discrete 0..=4, 1 splits"), "{inspect}");
+    let rules = ok(&["rules", f, "--top", "1"]);
+    assert!(
+        rules.starts_with("L2 (100.0% of visits): x [m] > 0.5 and cell >= 3 -> left (Q=2)"),
+        "{rules}"
+    );
+    assert!(rules.contains("(1 of 3 leaves"), "{rules}");
+    assert_eq!(ok(&["rules", f, "--all"]).lines().count(), 3);
+    assert!(ok(&["dot", f]).starts_with("digraph utree"));
+    assert!(ok(&["dot", f, "--depth", "0"]).contains("subtree: 3 leaves"));
+    let rust = ok(&["export", "--lang", "rust", f]);
+    assert!(rust.contains("pub fn act(obs: &[f64; N_FEATURES]) -> u8"), "{rust}");
+    let c = ok(&["export", "--lang", "c", f, "--name", "toy_act"]);
+    assert!(
+        c.contains("uint8_t toy_act(const double obs[TOY_ACT_N_FEATURES])"),
+        "{c}"
+    );
+    let svg = d.join("slice.svg");
+    ok(&["slice", f, "--x", "x", "--y", "cell", "-o", svg.to_str().unwrap()]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("<svg") && text.contains("right") && text.contains("left"));
+}
+
+#[test]
+fn bad_files_and_arguments_end_in_one_line_errors() {
+    let d = dir();
+    let p = saved_tree(&d);
+    let f = p.to_str().unwrap();
+    fails(
+        &["inspect", "/nonexistent/utree.json"],
+        "cannot read /nonexistent/utree.json",
+    );
+    let junk = d.join("junk.json");
+    std::fs::write(&junk, "not json at all").unwrap();
+    fails(&["inspect", junk.to_str().unwrap()], "not a utree file");
+    // A truncated file.
+    let text = std::fs::read_to_string(&p).unwrap();
+    let cut = d.join("cut.json");
+    std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
+    fails(&["rules", cut.to_str().unwrap()], "cannot load");
+    // A file that claims another layout version.
+    let old = d.join("old.json");
+    std::fs::write(&old, text.replace("\"format\":6", "\"format\":2")).unwrap();
+    fails(&["inspect", old.to_str().unwrap()], "layout version 2");
+    fails(
+        &["slice", f, "--x", "x", "--y", "nope"],
+        "no feature `nope`; the features are x, cell",
+    );
+    fails(&["slice", f, "--x", "x", "--y", "x"], "two different features");
+    fails(&["export", "--lang", "rust", f, "--name", "9lives"], "identifier");
+    fails(
+        &["export", "--lang", "c", f, "-o", "/nonexistent/dir/p.h"],
+        "cannot write /nonexistent/dir/p.h",
+    );
+}

@@ -1,0 +1,142 @@
+//! Deploy a learned policy: train SANDS briefly on the physics football
+//! (the default job's settings), freeze it, save the frozen policy and the
+//! learner's checkpoint, load the frozen file back against the robot's own
+//! spec, and drive the robot in its control loop with the loaded policy
+//! alone. Every action the loaded policy takes is checked against the
+//! learner's greedy action. With `--load FILE` it drives a policy saved
+//! elsewhere (the default job writes `out/rapier_football/sands_policy.json`).
+//!
+//! ```sh
+//! cargo run --release --example deploy
+//! cargo run --release --example deploy -- --load out/rapier_football/sands_policy.json
+//! cargo run --release -p utree-cli -- inspect out/deploy/policy.json
+//! ```
+
+use clap::Parser;
+use std::path::PathBuf;
+use utree::policy::{spec_difference, Frozen, FrozenTree, Policy};
+use utree::prelude::*;
+use utree::split::Method;
+use utree::train::run;
+use utree_envs::physics::PhysicsFootball;
+use utree_lab::config::PhysicsJob;
+
+#[derive(Parser)]
+#[command(about = "Train, freeze, save, reload and drive the physics robot with the loaded policy")]
+struct Args {
+    /// Learning episodes before the policy is frozen.
+    #[arg(long, default_value_t = 300)]
+    episodes: usize,
+    /// Seed of the learning run and of the robot's starts.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Episodes driven by the loaded policy.
+    #[arg(long, default_value_t = 50)]
+    drive: usize,
+    /// Drive this saved policy instead of learning one (frozen policy or
+    /// checkpoint, made for the default job's observation).
+    #[arg(long)]
+    load: Option<PathBuf>,
+    /// Output folder (policy.json, checkpoint.json).
+    #[arg(long, default_value = "out/deploy")]
+    out: PathBuf,
+    /// Print one JSON object on the last line.
+    #[arg(long)]
+    json: bool,
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+fn real_main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+
+    let job = PhysicsJob::default();
+    let cfg = job.physics()?;
+    let mut robot = PhysicsFootball::new(cfg)?;
+    let (learned, policy) = match &args.load {
+        // A policy saved elsewhere: load it against the robot's spec.
+        Some(path) => {
+            let policy = Frozen::from_any_json(&std::fs::read_to_string(path)?)?;
+            if let Some(d) = spec_difference(policy.spec(), robot.spec()) {
+                return Err(format!("{} does not fit the robot: {d}", path.display()).into());
+            }
+            (None, policy)
+        }
+        None => {
+            // 1. Learn (on the shaped reward of the default job).
+            let mut rc = job.run_config(Method::Sands, args.seed)?;
+            rc.episodes = args.episodes;
+            let (result, trained) = run(&mut PhysicsFootball::new(cfg)?, &rc, |_, _| {})?;
+            // 2. Freeze and save: the policy to ship, the checkpoint to resume from.
+            let (policy_path, ckpt_path) = (args.out.join("policy.json"), args.out.join("checkpoint.json"));
+            let sizes = (trained.freeze().to_json()?, trained.to_json()?);
+            std::fs::write(&policy_path, &sizes.0)?;
+            std::fs::write(&ckpt_path, &sizes.1)?;
+            println!(
+                "learned {} episodes: {} leaves, goal rate {:.3} in the last 10%; saved {} ({} bytes, frozen) and {} ({} bytes, checkpoint)",
+                args.episodes,
+                result.leaves,
+                result.success_rate_last,
+                policy_path.display(),
+                sizes.0.len(),
+                ckpt_path.display(),
+                sizes.1.len()
+            );
+            // 3. On the robot: load the policy against the robot's own spec.
+            let policy = FrozenTree::load_for(&std::fs::read_to_string(&policy_path)?, robot.spec())?;
+            (Some((trained, sizes.0.len(), sizes.1.len())), Frozen::Tree(policy))
+        }
+    };
+
+    // 4. The control loop: observe, act, step; the loaded policy alone decides.
+    let mut rng = rng_from_seed(args.seed);
+    let (mut obs, mut next) = (Vec::new(), Vec::new());
+    let (mut observations, mut agree, mut goals) = (0u64, 0u64, 0usize);
+    for _ in 0..args.drive {
+        obs.clear();
+        robot.reset(&mut rng, &mut obs);
+        loop {
+            let action = policy.act(&obs)?;
+            observations += 1;
+            if let Some((trained, ..)) = &learned {
+                agree += u64::from(action == trained.agent().greedy_action(&obs));
+            }
+            next.clear();
+            let step = robot.step(action, &mut rng, &mut next);
+            if step.status.is_done() {
+                goals += usize::from(step.success);
+                break;
+            }
+            std::mem::swap(&mut obs, &mut next);
+        }
+    }
+    let agree = learned.as_ref().map(|_| agree as f64 / observations.max(1) as f64);
+    println!(
+        "drove {} episodes with the loaded policy: {goals} goals, {observations} observations{}",
+        args.drive,
+        agree.map_or(String::new(), |a| format!(
+            ", the learner's greedy action agreed on {:.1}% of them",
+            100.0 * a
+        ))
+    );
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "observations": observations,
+                "agree": agree,
+                "goals": goals,
+                "episodes": args.drive,
+                "frozen_bytes": learned.as_ref().map(|l| l.1),
+                "checkpoint_bytes": learned.as_ref().map(|l| l.2),
+            })
+        );
+    }
+    Ok(())
+}
