@@ -28,17 +28,20 @@
 //! use utree::prelude::*;
 //!
 //! # fn main() -> utree::Result<()> {
-//! // A two-state corridor: walk right to the goal.
-//! struct Corridor { x: i64 }
-//! impl Env for Corridor {
-//!     fn spec(&self) -> &EnvSpec {
-//!         static SPEC: std::sync::OnceLock<EnvSpec> = std::sync::OnceLock::new();
-//!         SPEC.get_or_init(|| EnvSpec {
+//! // A corridor: walk right to the goal. The env keeps its spec.
+//! struct Corridor { x: i64, spec: EnvSpec }
+//! impl Corridor {
+//!     fn new() -> Self {
+//!         let spec = EnvSpec {
 //!             name: "corridor".into(),
 //!             features: vec![Feature::discrete("x", 0, 4)],
 //!             actions: vec!["left".into(), "right".into()],
-//!         })
+//!         };
+//!         Corridor { x: 0, spec }
 //!     }
+//! }
+//! impl Env for Corridor {
+//!     fn spec(&self) -> &EnvSpec { &self.spec }
 //!     fn reset(&mut self, _rng: &mut Rng, obs: &mut Vec<f64>) { self.x = 0; obs.push(0.0); }
 //!     fn step(&mut self, a: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
 //!         self.x = (self.x + if a == 1 { 1 } else { -1 }).clamp(0, 4);
@@ -46,11 +49,14 @@
 //!         if self.x == 4 { Step::success(1.0) } else { Step::running(-0.01) }
 //!     }
 //! }
-//! let mut env = TimeLimit::new(Corridor { x: 0 }, 100);
+//! let mut env = TimeLimit::new(Corridor::new(), 100);
 //! let params = UTreeParams::new().capacity(60).min_leaf_samples(40).threshold(0.001).check()?;
 //! let mut agent: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), params, Sands::new(0.1)?)?;
-//! let log = train(&mut env, &mut agent, 200, 7, 10, |_, _, _| {})?;
+//! let log = Trainer::new(200).seed(7).run(&mut env, &mut agent)?;
 //! assert_eq!(log.lengths.len(), 200);
+//! // Freeze the greedy policy to deploy it: no samples, no learner.
+//! let policy = agent.freeze();
+//! assert_eq!(policy.act(&[3.0])?, 1);
 //! # Ok(()) }
 //! ```
 
@@ -83,7 +89,7 @@ pub mod prelude {
     pub use crate::policy::{Frozen, FrozenTable, FrozenTree, Policy};
     pub use crate::rng::{rng_from_seed, Rng, RngExt};
     pub use crate::split::{AnyCriterion, Criterion, Igr, Ks, Method, Sands, Smgr};
-    pub use crate::train::{train, Agent, TrainLog};
+    pub use crate::train::{train, Agent, Session, TrainLog, Trainer};
     pub use crate::tree::{BiasedStore, ChildQ, SampleStore, StoreKind, Tree, TreeStats, TreeView, UnbiasedStore};
     pub use crate::{Error, Result};
 }

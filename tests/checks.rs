@@ -101,7 +101,11 @@ fn bad_specs_and_params_are_clear_errors() {
     let e = UTreeParams::new().min_leaf_samples(400).check().unwrap_err();
     assert!(e.to_string().contains("min_leaf_samples"), "{e}");
     assert!(UTreeParams::new().alpha(0.0).check().is_err());
-    assert!(UTreeParams::new().gamma(1.0).check().is_err());
+    assert!(
+        UTreeParams::new().gamma(1.0).check().is_ok(),
+        "a discount of 1 suits episodes bounded by a time limit"
+    );
+    assert!(UTreeParams::new().gamma(1.0 + 1e-9).check().is_err());
     assert!(UTreeParams::new().threshold(f64::NAN).check().is_err());
     assert!(UTreeParams::new().min_side(0).check().is_err());
     let e = UTreeParams::new().reevaluate_after(0).check().unwrap_err();

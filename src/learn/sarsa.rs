@@ -24,7 +24,8 @@ use std::collections::HashMap;
 pub struct SarsaParams {
     /// Learning rate, in `(0, 1]`.
     pub alpha: f64,
-    /// Discount, in `[0, 1)`.
+    /// Discount, in `[0, 1]`; 1 (no discount) needs episodes that end, by
+    /// a terminal state or a time limit ([`TimeLimit`](crate::env::TimeLimit)).
     pub gamma: f64,
     /// Exploration schedule.
     pub epsilon: EpsilonSchedule,

@@ -83,8 +83,12 @@ pub(crate) fn check_td(alpha: f64, gamma: f64) -> crate::Result<()> {
             "the learning rate must be in (0, 1]",
         ));
     }
-    if !(0.0..1.0).contains(&gamma) {
-        return Err(crate::Error::param("gamma", gamma, "the discount must be in [0, 1)"));
+    if !(0.0..=1.0).contains(&gamma) {
+        return Err(crate::Error::param(
+            "gamma",
+            gamma,
+            "the discount must be in [0, 1] (1 only for episodes that end: a terminal state or a TimeLimit)",
+        ));
     }
     Ok(())
 }

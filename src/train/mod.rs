@@ -5,16 +5,22 @@
 //! |---|---|
 //! | this module | [`Agent`], [`run_episode`], [`train`], [`TrainLog`] |
 //! | `lockstep.rs` | [`train_lockstep`]: several runs stepped in turn in one thread |
-//! | `eval.rs` | greedy and frozen epsilon-greedy episodes (no learning) |
+//! | `trainer.rs` | [`Trainer`]: the loop configured by a builder |
+//! | `session.rs` | [`Session`]: learning in a control loop that is not an [`Env`] |
+//! | `eval.rs` | episodes of a [`Policy`](crate::policy::Policy) (no learning) |
 //! | `experiment.rs` | [`RunConfig`], [`RunResult`], [`Trained`], [`run`], [`run_lockstep`] |
 
 mod eval;
 mod experiment;
 mod lockstep;
+mod session;
+mod trainer;
 
 pub use eval::{evaluate, run_frozen_episode, run_greedy_episode, Evaluation};
 pub use experiment::{run, run_lockstep, RunConfig, RunResult, Trained};
 pub use lockstep::train_lockstep;
+pub use session::Session;
+pub use trainer::Trainer;
 
 use crate::env::{checked_reset_with, checked_step_with, Env, ObsCheck, Status, Step};
 use crate::error::Result;
