@@ -149,7 +149,7 @@ fn main() -> utree::Result<()> {
     let t0 = Instant::now();
     let mut env = TimeLimit::new(Docking::new(), 250);
     let mut sarsa = Sarsa::new(env.spec(), SarsaParams::new().bins(8).epsilon(eps).check()?)?;
-    let log_s = train(&mut env, &mut sarsa, args.episodes, args.seed, 100, |_, _, _| {})?;
+    let log_s = Trainer::new(args.episodes).seed(args.seed).run(&mut env, &mut sarsa)?;
     let t_s = t0.elapsed().as_secs_f64();
     // SANDS on the unbiased store; continuous features score 24 quantile
     // thresholds. A split's children start from their own side's sample
@@ -164,7 +164,7 @@ fn main() -> utree::Result<()> {
         .child_q(args.child_q.parse()?)
         .check()?;
     let mut tree: UTree<Sands, UnbiasedStore> = UTree::new(env.spec(), params, Sands::new(0.1)?)?;
-    let log_t = train(&mut env, &mut tree, args.episodes, args.seed, 100, |_, _, _| {})?;
+    let log_t = Trainer::new(args.episodes).seed(args.seed).run(&mut env, &mut tree)?;
     let t_t = t0.elapsed().as_secs_f64();
 
     let docked = |log: &TrainLog| {
@@ -193,12 +193,12 @@ fn main() -> utree::Result<()> {
         tree.tree().n_leaves(),
         t_t
     );
-    let rules = utree::tree::export::to_rules(tree.tree());
+    let rules = utree::tree::export::to_rules_top(tree.tree(), Some(15));
     println!(
-        "\nThe learned SANDS rules ({} leaves; first 15):",
+        "\nThe learned SANDS rules ({} leaves; the 15 most visited):",
         tree.tree().n_leaves()
     );
-    for line in rules.lines().take(15) {
+    for line in rules.lines() {
         println!("  {line}");
     }
     let counts = tree.tree().split_counts();

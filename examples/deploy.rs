@@ -1,4 +1,4 @@
-//! Deploy a learned policy: train SANDS briefly on the physics football
+//! Deploy a learned policy: train a tree (SANDS by default) briefly on the physics football
 //! (the default job's settings), freeze it, save the frozen policy and the
 //! learner's checkpoint, load the frozen file back against the robot's own
 //! spec, and drive the robot in its control loop with the loaded policy
@@ -13,8 +13,8 @@
 //! ```
 
 use clap::Parser;
-use std::path::PathBuf;
-use utree::policy::{spec_difference, Frozen, FrozenTree, Policy};
+use std::path::{Path, PathBuf};
+use utree::policy::{spec_difference, Frozen, Policy};
 use utree::prelude::*;
 use utree::split::Method;
 use utree::train::run;
@@ -24,6 +24,9 @@ use utree_lab::config::PhysicsJob;
 #[derive(Parser)]
 #[command(about = "Train, freeze, save, reload and drive the physics robot with the loaded policy")]
 struct Args {
+    /// The tree method learned (`sands`, `smgr`, ...).
+    #[arg(long, default_value = "sands")]
+    method: String,
     /// Learning episodes before the policy is frozen.
     #[arg(long, default_value_t = 300)]
     episodes: usize,
@@ -45,6 +48,15 @@ struct Args {
     json: bool,
 }
 
+/// Load a saved policy (any kind) and check it against the robot's spec.
+fn load(path: &Path, spec: &EnvSpec) -> Result<Frozen, Box<dyn std::error::Error>> {
+    let policy = Frozen::from_any_json(&std::fs::read_to_string(path)?)?;
+    match spec_difference(policy.spec(), spec) {
+        Some(d) => Err(format!("{} does not fit the robot: {d}", path.display()).into()),
+        None => Ok(policy),
+    }
+}
+
 fn main() {
     if let Err(e) = real_main() {
         eprintln!("error: {e}");
@@ -61,16 +73,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let mut robot = PhysicsFootball::new(cfg)?;
     let (learned, policy) = match &args.load {
         // A policy saved elsewhere: load it against the robot's spec.
-        Some(path) => {
-            let policy = Frozen::from_any_json(&std::fs::read_to_string(path)?)?;
-            if let Some(d) = spec_difference(policy.spec(), robot.spec()) {
-                return Err(format!("{} does not fit the robot: {d}", path.display()).into());
-            }
-            (None, policy)
-        }
+        Some(path) => (None, load(path, robot.spec())?),
         None => {
             // 1. Learn (on the shaped reward of the default job).
-            let mut rc = job.run_config(Method::Sands, args.seed)?;
+            let mut rc = job.run_config(Method::parse(&args.method)?, args.seed)?;
             rc.episodes = args.episodes;
             let (result, trained) = run(&mut PhysicsFootball::new(cfg)?, &rc, |_, _| {})?;
             // 2. Freeze and save: the policy to ship, the checkpoint to resume from.
@@ -89,8 +95,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 sizes.1.len()
             );
             // 3. On the robot: load the policy against the robot's own spec.
-            let policy = FrozenTree::load_for(&std::fs::read_to_string(&policy_path)?, robot.spec())?;
-            (Some((trained, sizes.0.len(), sizes.1.len())), Frozen::Tree(policy))
+            let policy = load(&policy_path, robot.spec())?;
+            (Some((trained, sizes.0.len(), sizes.1.len())), policy)
         }
     };
 
