@@ -57,6 +57,10 @@ struct Args {
     /// Write the learned tree as Graphviz DOT to this file
     #[arg(long)]
     dot: Option<std::path::PathBuf>,
+    /// Save the final greedy policy, frozen, to this file (read it with
+    /// the `utree` command or `Frozen::from_any_json`)
+    #[arg(long)]
+    save: Option<std::path::PathBuf>,
     /// Print one JSON object as the last line
     #[arg(long)]
     json: bool,
@@ -151,6 +155,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         };
         std::fs::write(path, dot)?;
         println!("  tree written to      {}", path.display());
+    }
+    if let Some(path) = &args.save {
+        std::fs::write(path, trained.freeze().to_json()?)?;
+        println!("  policy written to    {}", path.display());
     }
     if args.json {
         let table = match &trained {

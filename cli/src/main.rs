@@ -220,7 +220,10 @@ fn run(cli: Cli) -> Result<String, String> {
         } => {
             let f = load(&file)?;
             let s = slice::Slice::new(f.policy().spec(), &x, &y, &at, resolution as usize)?;
-            s.draw(f.policy(), &out, &file.display().to_string())?;
+            let name = file
+                .file_name()
+                .map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned());
+            s.draw(f.policy(), &out, &name)?;
             Ok(format!("wrote {}\n", out.display()))
         }
     }
