@@ -135,6 +135,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     }
     println!("  moves (last 10%)     {:.3}", res.mean_length_last);
     println!("  goal rate (last 10%) {:.4}", res.success_rate_last);
+    println!("  return (last 10%)    {:.4}", res.mean_return_last);
     if let Trained::Sarsa(s) = &trained {
         let paper = GridFootball::with_opponents(opponents).paper_state_count();
         let (cells, visited) = (s.table_cells(), s.visited());
@@ -175,6 +176,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             "sands_advantage": res.sands_advantage,
             "moves_last": res.mean_length_last,
             "goal_rate_last": res.success_rate_last,
+            "return_last": res.mean_return_last,
             "leaves": table.unwrap_or(res.leaves),
             "visited_states": table.map(|_| res.leaves),
             "depth": res.depth,
