@@ -24,6 +24,9 @@ use utree_lab::config::PhysicsJob;
 #[derive(Parser)]
 #[command(about = "Train, freeze, save, reload and drive the physics robot with the loaded policy")]
 struct Args {
+    /// The physics job's TOML configuration (default: the default job).
+    #[arg(long)]
+    config: Option<PathBuf>,
     /// The tree method learned (`sands`, `smgr`, ...).
     #[arg(long, default_value = "sands")]
     method: String,
@@ -68,7 +71,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
 
-    let job = PhysicsJob::default();
+    let job = match &args.config {
+        Some(path) => PhysicsJob::load(path)?,
+        None => PhysicsJob::default(),
+    };
     let cfg = job.physics()?;
     let mut robot = PhysicsFootball::new(cfg)?;
     let (learned, policy) = match &args.load {

@@ -224,3 +224,26 @@ fn a_policy_refuses_an_observation_that_does_not_fit() {
     o[0] = f64::NAN;
     assert!(f.act(&o).is_err());
 }
+
+#[test]
+fn a_damaged_file_is_refused_by_its_checksum() {
+    let (_, a) = trained_grid_tree(300);
+    let json = a.freeze().to_json().unwrap();
+    // Flip one digit of a Q-value inside the body: still valid JSON.
+    let at = json.find("\"q\":[").unwrap() + 6;
+    let mut bytes = json.clone().into_bytes();
+    let i = (at..bytes.len())
+        .find(|&i| bytes[i].is_ascii_digit() && bytes[i] != b'0')
+        .unwrap();
+    bytes[i] = if bytes[i] == b'9' { b'8' } else { bytes[i] + 1 };
+    let damaged = String::from_utf8(bytes).unwrap();
+    let e = FrozenTree::from_json(&damaged).unwrap_err();
+    assert!(e.to_string().contains("checksum"), "{e}");
+    // Without its checksum an edited file loads (on purpose), if what the
+    // edit left still fits together: here a visit count.
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    v["header"].as_object_mut().unwrap().remove("checksum");
+    v["body"]["visits"][0] = serde_json::json!(12345);
+    let edited = FrozenTree::from_json(&v.to_string()).unwrap();
+    assert_eq!(edited.visits(0), 12345);
+}

@@ -49,6 +49,8 @@ fn tree_survives_save_and_load() {
     // A split whose children are not side by side is a corrupt save (the
     // lookup links need `right = left + 1`), not a silent mis-lookup.
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    // (Re-serialised, the body's bytes change: drop the checksum.)
+    v["header"].as_object_mut().unwrap().remove("checksum");
     let root = &mut v["body"]["tree"]["nodes"][0]["Split"];
     root["right"] = root["left"].clone();
     let e = UTree::<Sands, UnbiasedStore>::from_json(&v.to_string()).unwrap_err();

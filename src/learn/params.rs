@@ -205,7 +205,8 @@ impl UTreeParams {
         self.extensions.sample_steps = k;
         self
     }
-    /// Validate.
+    /// Validate (the [`Check`](crate::checked::Check) trait's check, callable
+    /// without importing it).
     pub fn check(self) -> Result<Checked<Self>> {
         check_td(self.alpha, self.gamma)?;
         self.epsilon.validate()?;
@@ -281,5 +282,11 @@ impl Extensions {
             ));
         }
         Ok(())
+    }
+}
+
+impl crate::checked::Check for UTreeParams {
+    fn check(self) -> Result<Checked<Self>> {
+        UTreeParams::check(self)
     }
 }

@@ -82,7 +82,8 @@ impl SarsaParams {
         self.lambda = lambda;
         self
     }
-    /// Validate.
+    /// Validate (the [`Check`](crate::checked::Check) trait's check, callable
+    /// without importing it).
     pub fn check(self) -> Result<Checked<Self>> {
         check_td(self.alpha, self.gamma)?;
         check_lambda(self.lambda)?;
@@ -371,6 +372,12 @@ impl Agent for Sarsa {
                 crate::mem::prefetch(w);
             }
         }
+    }
+}
+
+impl crate::checked::Check for SarsaParams {
+    fn check(self) -> Result<Checked<Self>> {
+        SarsaParams::check(self)
     }
 }
 

@@ -79,13 +79,30 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         }
         let mut m = m;
         m.params = m.params.into_inner().check()?;
+        m.criterion.validate()?;
         m.tree
             .check_invariants()
             .map_err(|e| Error::Load(format!("corrupt tree: {e}")))?;
-        if m.queued.len() != m.tree.n_leaves() || m.dirty.iter().any(|&l| l as usize >= m.tree.n_leaves()) {
-            return Err(Error::Load(
-                "corrupt checkpoint: the queue of leaves to evaluate does not fit the tree".into(),
-            ));
+        let n = m.tree.n_leaves();
+        let bad = |what: &str| Err(Error::Load(format!("corrupt checkpoint: {what}")));
+        if m.tree.capacity() != m.params.capacity {
+            return bad("the tree's leaf capacity is not the parameters' capacity");
+        }
+        if !(0.0..=1.0).contains(&m.eps) {
+            return bad("the exploration rate is outside [0, 1]");
+        }
+        if m.cur_leaf as usize >= n || m.queued.len() != n {
+            return bad("the current leaf or the evaluation queue does not fit the tree");
+        }
+        let mut in_queue = vec![false; n];
+        for &l in &m.dirty {
+            match in_queue.get_mut(l as usize) {
+                Some(q) if !*q => *q = true,
+                _ => return bad("the queue of leaves to evaluate names a leaf twice or past the tree"),
+            }
+        }
+        if in_queue != m.queued {
+            return bad("the queue of leaves to evaluate disagrees with its flags");
         }
         Ok(m)
     }

@@ -3,12 +3,15 @@
 //! is (its [`FileKind`] and layout version), which utree wrote it, the
 //! method and parameters, and the [`EnvSpec`] it was learned on; the body
 //! is the policy or learner. Floats round-trip exactly: saving a loaded
-//! file gives the same bytes.
+//! file gives the same bytes. The header holds a CRC-32 of the body's
+//! bytes, so a flipped bit or an edit is refused; remove `checksum` from a
+//! header to load a file edited on purpose.
 
 use crate::env::{EnvSpec, FeatureKind};
 use crate::error::{Error, Result};
-use serde::de::{DeserializeOwned, IgnoredAny};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use serde_json::value::RawValue;
 
 /// Layout version of every file kind this utree writes and reads.
 pub const FORMAT: u32 = 6;
@@ -57,6 +60,9 @@ pub struct Header {
     pub params: serde_json::Value,
     /// The features and actions the policy was learned on.
     pub spec: EnvSpec,
+    /// CRC-32 of the body's bytes, as written (not checked when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checksum: Option<u32>,
 }
 
 impl Header {
@@ -70,6 +76,7 @@ impl Header {
             store: None,
             params,
             spec: spec.clone(),
+            checksum: None,
         }
     }
 
@@ -83,54 +90,66 @@ impl Header {
     }
 }
 
-#[derive(Serialize)]
-struct FileOut<'a, T> {
-    header: &'a Header,
-    body: &'a T,
-}
-
 #[derive(Deserialize)]
-struct FileIn<T> {
+struct FileIn<'a> {
     header: Header,
-    body: T,
+    #[serde(borrow)]
+    body: &'a RawValue,
 }
 
-#[derive(Deserialize)]
-struct HeaderOnly {
-    header: Header,
-    #[allow(dead_code)]
-    body: IgnoredAny,
+fn not_a_file(e: serde_json::Error) -> Error {
+    Error::Load(format!(
+        "not a utree file ({e}); utree files are JSON objects with a `header` and a `body`"
+    ))
 }
 
-/// Write a file.
+/// Write a file: the header (with the body's checksum), then the body.
 pub(crate) fn write<T: Serialize>(header: &Header, body: &T) -> Result<String> {
-    serde_json::to_string(&FileOut { header, body }).map_err(|e| Error::Load(format!("cannot save: {e}")))
+    let err = |e: serde_json::Error| Error::Load(format!("cannot save: {e}"));
+    let body = serde_json::to_string(body).map_err(err)?;
+    let mut header = header.clone();
+    header.checksum = Some(crc32fast::hash(body.as_bytes()));
+    let header = serde_json::to_string(&header).map_err(err)?;
+    Ok(format!("{{\"header\":{header},\"body\":{body}}}"))
 }
 
-/// Read the header of a saved file without building its body: what a tool
-/// shows before it decides how to load the file.
-pub fn peek(s: &str) -> Result<Header> {
-    let h: HeaderOnly = serde_json::from_str(s).map_err(|e| {
-        Error::Load(format!(
-            "not a utree file ({e}); utree files are JSON objects with a `header` and a `body`"
-        ))
-    })?;
-    if h.header.format != FORMAT {
+/// Split a file into its checked header and its body's text.
+fn split(s: &str) -> Result<(Header, &str)> {
+    let f: FileIn = serde_json::from_str(s).map_err(not_a_file)?;
+    let h = f.header;
+    if h.format != FORMAT {
         return Err(Error::Load(format!(
             "the file has layout version {} but this utree (version {}) reads version {FORMAT}; \
              load it with utree {} and save it again",
-            h.header.format,
+            h.format,
             env!("CARGO_PKG_VERSION"),
-            h.header.utree
+            h.utree
         )));
     }
-    Ok(h.header)
+    let body = f.body.get();
+    if let Some(c) = h.checksum {
+        let actual = crc32fast::hash(body.as_bytes());
+        if actual != c {
+            return Err(Error::Load(format!(
+                "the body's checksum is {actual:08x}, not the {c:08x} the header holds: the file is damaged \
+                 (or was edited; remove `checksum` from the header to load it anyway)"
+            )));
+        }
+    }
+    Ok((h, body))
 }
 
-/// Read a file of `kind`: the header is checked (layout version, kind)
-/// before the body is built.
+/// Read the header of a saved file without building its body: what a tool
+/// shows before it decides how to load the file. The layout version and
+/// the checksum are checked.
+pub fn peek(s: &str) -> Result<Header> {
+    split(s).map(|(h, _)| h)
+}
+
+/// Read a file of `kind`: the header is checked (layout version, checksum,
+/// kind) before the body is built.
 pub(crate) fn read<T: DeserializeOwned>(s: &str, kind: FileKind) -> Result<(Header, T)> {
-    let h = peek(s)?;
+    let (h, body) = split(s)?;
     if h.kind != kind {
         return Err(Error::Load(format!(
             "the file is {} (method `{}`), not {}",
@@ -139,9 +158,9 @@ pub(crate) fn read<T: DeserializeOwned>(s: &str, kind: FileKind) -> Result<(Head
             kind.describe()
         )));
     }
-    let f: FileIn<T> =
-        serde_json::from_str(s).map_err(|e| Error::Load(format!("{} with a corrupt body: {e}", kind.describe())))?;
-    Ok((f.header, f.body))
+    let b =
+        serde_json::from_str(body).map_err(|e| Error::Load(format!("{} with a corrupt body: {e}", kind.describe())))?;
+    Ok((h, b))
 }
 
 fn kind_text(k: &FeatureKind) -> String {

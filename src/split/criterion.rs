@@ -103,6 +103,12 @@ pub trait Criterion: Send {
     /// `None`), for a tree on a `store` of this kind: the values tuned on the
     /// grid football (docs/rules/utree.md).
     fn default_threshold(&self, store: StoreKind) -> f64;
+    /// Check the criterion's own parameters (a temperature, a bin count):
+    /// what its constructor checks, run again on a criterion read from a
+    /// file. The default accepts.
+    fn validate(&self) -> crate::Result<()> {
+        Ok(())
+    }
     /// Whether the criterion needs [`Criterion::update`] per sample. When
     /// false (SANDS, SMGR: [`CandidateStats`] is all they read), discrete
     /// features are swept per value from a histogram, without sorting.
@@ -297,6 +303,9 @@ impl Criterion for AnyCriterion {
     }
     fn default_threshold(&self, store: StoreKind) -> f64 {
         dispatch!(self, c => c.default_threshold(store))
+    }
+    fn validate(&self) -> crate::Result<()> {
+        dispatch!(self, c => c.validate())
     }
     fn needs_updates(&self) -> bool {
         dispatch!(self, c => c.needs_updates())

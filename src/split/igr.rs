@@ -72,6 +72,9 @@ impl Igr {
 }
 
 impl Criterion for Igr {
+    fn validate(&self) -> Result<()> {
+        Igr::new(self.bins).map(|_| ())
+    }
     fn default_threshold(&self, store: crate::tree::StoreKind) -> f64 {
         Self::default_threshold_for(store)
     }

@@ -96,13 +96,15 @@ impl Buf {
 }
 
 pub(crate) fn check_tau(tau: f64) -> Result<()> {
-    if tau > 0.0 && tau.is_finite() {
+    // Below 1e-6 the softmax of sample means (Q-scale numbers) overflows to
+    // a one-hot or NaN distribution and no split ever scores.
+    if (1e-6..=1e6).contains(&tau) {
         Ok(())
     } else {
         Err(Error::param(
             "tau",
             tau,
-            "the softmax temperature must be a finite number > 0 (e.g. 0.1)",
+            "the softmax temperature must be in [1e-6, 1e6] (e.g. 0.1)",
         ))
     }
 }
@@ -169,6 +171,9 @@ impl Sands {
 }
 
 impl Criterion for Sands {
+    fn validate(&self) -> Result<()> {
+        check_tau(self.tau)
+    }
     fn default_threshold(&self, _store: crate::tree::StoreKind) -> f64 {
         Self::DEFAULT_THRESHOLD
     }

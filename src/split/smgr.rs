@@ -75,6 +75,9 @@ impl Smgr {
 }
 
 impl Criterion for Smgr {
+    fn validate(&self) -> Result<()> {
+        super::sands::check_tau(self.tau)
+    }
     fn default_threshold(&self, _store: crate::tree::StoreKind) -> f64 {
         Self::DEFAULT_THRESHOLD
     }

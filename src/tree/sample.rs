@@ -392,6 +392,64 @@ impl SampleBlock {
         self.meta[i].hint
     }
 
+    /// Check a block read from a file against the coder of its tree, the
+    /// leaf capacity and the number of nodes: the column lengths agree with
+    /// the sample count, every code, action and node hint is in range and
+    /// every value finite. Allocates nothing.
+    pub fn check(&self, coder: &Coder, cap: usize, n_nodes: usize) -> Result<(), String> {
+        let (d, c, n) = (self.dim, self.ncont, self.action.len());
+        if d != coder.dim() || c != coder.n_cont || self.cap != cap {
+            return Err(format!(
+                "a sample block of dimension {d} ({c} uncoded), capacity {}, in a tree of dimension {} ({} uncoded), capacity {cap}",
+                self.cap,
+                coder.dim(),
+                coder.n_cont
+            ));
+        }
+        let lengths = [
+            self.keys.len(),
+            self.next_codes.len(),
+            self.cont.len(),
+            self.next_cont.len(),
+            self.meta.len(),
+        ];
+        if n > cap || lengths != [n * d, n * d, n * c, n * c, n] {
+            return Err(format!(
+                "{n} samples (capacity {cap}) with columns of lengths {lengths:?}"
+            ));
+        }
+        let na = coder.n_actions;
+        for i in 0..n {
+            let a = self.action[i] as usize;
+            if a >= na {
+                return Err(format!("sample {i} has action {a} of {na}"));
+            }
+            for f in 0..d {
+                let (k, nc, r) = (
+                    self.keys[i * d + f] as usize,
+                    self.next_codes[i * d + f] as usize,
+                    coder.range[f] as usize,
+                );
+                let ok = if r == 0 {
+                    k == a && nc == 0
+                } else {
+                    k % na == a && k / na < r && nc < r
+                };
+                if !ok {
+                    return Err(format!("sample {i} has a bad code for feature {f}"));
+                }
+            }
+            let m = self.meta[i];
+            if !m.reward.is_finite() || m.hint as usize >= n_nodes {
+                return Err(format!("sample {i} has reward {} and node hint {}", m.reward, m.hint));
+            }
+        }
+        if let Some(v) = self.cont.iter().chain(&self.next_cont).find(|v| !v.is_finite()) {
+            return Err(format!("a sample holds the value {v}"));
+        }
+        Ok(())
+    }
+
     /// Set the node hint of slot `i`.
     #[inline]
     pub fn set_hint(&mut self, i: usize, node: u32) {

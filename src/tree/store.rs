@@ -58,6 +58,9 @@ pub trait SampleStore: Clone + Debug + Send + Sync + Serialize + DeserializeOwne
     /// A policy for a leaf that holds samples with these actions, in slot
     /// order (after a split). Same capacity as `self`.
     fn rebuilt(&self, actions: &[u16]) -> Self;
+    /// Whether the store is the shape `new(capacity, n_actions)` makes
+    /// (checked on a store read from a file before anything else).
+    fn fits(&self, capacity: usize, n_actions: usize) -> bool;
     /// Check that a leaf holding samples with these actions respects the
     /// policy's capacity and bookkeeping.
     fn check(&self, actions: &[u16]) -> Result<(), String> {
@@ -93,6 +96,9 @@ impl SampleStore for BiasedStore {
         }
     }
     fn appended(&mut self, _slot: usize, _action: usize) {}
+    fn fits(&self, capacity: usize, _n_actions: usize) -> bool {
+        self.capacity == capacity
+    }
     fn rebuilt(&self, _actions: &[u16]) -> Self {
         self.clone()
     }
@@ -180,6 +186,12 @@ impl SampleStore for UnbiasedStore {
             crate::mem::prefetch(p.wrapping_add(start));
             crate::mem::prefetch(p.wrapping_add(start + self.per_action - 1));
         }
+    }
+    fn fits(&self, capacity: usize, n_actions: usize) -> bool {
+        let fresh = UnbiasedStore::new(capacity, n_actions);
+        self.n_actions == fresh.n_actions
+            && self.per_action == fresh.per_action
+            && (self.lists.is_empty() || self.lists.len() == self.n_actions * (1 + self.per_action))
     }
     fn rebuilt(&self, actions: &[u16]) -> Self {
         let mut s = UnbiasedStore {
