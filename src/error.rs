@@ -22,8 +22,9 @@ pub enum Error {
     /// An observation returned by an environment does not match its spec.
     #[error("environment returned a bad observation: {0}")]
     BadObservation(String),
-    /// A reward returned by an environment is not finite.
-    #[error("environment returned a non-finite reward {reward} at step {step}: rewards must be finite numbers; check the reward computation of your Env::step")]
+    /// A reward returned by an environment is not finite, or beyond
+    /// [`MAX_REWARD`](crate::env::MAX_REWARD) in magnitude.
+    #[error("environment returned the reward {reward} at step {step}: rewards must be finite numbers within ±1e12 (larger ones overflow the Q-values: scale them down); check the reward computation of your Env::step")]
     BadReward {
         /// The reward.
         reward: f64,

@@ -56,7 +56,7 @@ fn bad_environment_output_is_a_clear_error() {
         (2, "`x` is NaN"),
         (3, "integer in 0..=3"),
         (4, "integer in 0..=3"),
-        (5, "non-finite reward"),
+        (5, "must be finite numbers within"),
     ];
     for (fault, msg) in expect {
         let mut env = Faulty {

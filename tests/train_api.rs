@@ -79,7 +79,7 @@ fn a_session_refuses_misuse() {
         .step(f64::NAN, &obs)
         .unwrap_err()
         .to_string()
-        .contains("non-finite reward"));
+        .contains("must be finite numbers within"));
     assert!(s.step(0.0, &obs[1..]).is_err());
     assert!(s.end(Step::running(0.0), &obs).is_err());
     s.end(Step::truncated(0.0), &obs).unwrap();

@@ -128,6 +128,10 @@ pub fn checked_step<E: Env + ?Sized>(
     })
 }
 
+/// The largest reward magnitude accepted from an environment: beyond it
+/// returns summed over long episodes overflow the Q-values.
+pub const MAX_REWARD: f64 = 1e12;
+
 /// [`checked_step`] with the observation checked by `check`, compiled from
 /// `env`'s spec (the learning loop's per-step path).
 pub fn checked_step_with<E: Env + ?Sized>(
@@ -156,7 +160,7 @@ fn step_then_check<E: Env + ?Sized>(
     }
     obs.clear();
     let step = env.step(action, rng, obs);
-    if !step.reward.is_finite() {
+    if !(step.reward.abs() <= MAX_REWARD) {
         return Err(Error::BadReward {
             reward: step.reward,
             step: step_index,

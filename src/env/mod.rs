@@ -18,7 +18,7 @@ mod check;
 mod spec;
 mod wrappers;
 
-pub use check::{checked_reset, checked_reset_with, checked_step, checked_step_with, ObsCheck};
+pub use check::{checked_reset, checked_reset_with, checked_step, checked_step_with, ObsCheck, MAX_REWARD};
 pub use spec::{EnvSpec, Feature, FeatureKind};
 pub use wrappers::TimeLimit;
 

@@ -133,6 +133,15 @@ impl EnvSpec {
                         f.name
                     )))
                 }
+                // Values travel as f64: a range wider than 2^53 has integers
+                // that an f64 cannot hold.
+                FeatureKind::Discrete { min, max } if i128::from(max) - i128::from(min) >= 1 << 53 => {
+                    return Err(Error::InvalidSpec(format!(
+                        "feature {i} `{}` has the range {min}..={max}, wider than 2^53 values; \
+                         declare it continuous, or narrow the range",
+                        f.name
+                    )))
+                }
                 FeatureKind::Continuous { low, high } if !(low.is_finite() && high.is_finite() && low < high) => {
                     return Err(Error::InvalidSpec(format!(
                         "feature {i} `{}` has bounds [{low}, {high}]; use finite bounds with low < high",

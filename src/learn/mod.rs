@@ -31,7 +31,7 @@ pub use explore::{epsilon_greedy, EpsilonSchedule};
 pub use grid::MAX_GRID_LEAVES;
 pub use params::{Extensions, UTreeParams};
 pub use process::ProcessStats;
-pub use sarsa::{Sarsa, SarsaParams};
+pub use sarsa::{Sarsa, SarsaParams, MAX_DENSE_CELLS};
 pub use shaping::{ObsFn, Potential, Shaped};
 pub use td::Traces;
 pub use utree::UTree;

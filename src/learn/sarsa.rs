@@ -31,13 +31,18 @@ pub struct SarsaParams {
     pub epsilon: EpsilonSchedule,
     /// Bins per continuous feature (at least 1).
     pub bins: usize,
-    /// Largest table, in cells, that is stored densely.
+    /// Largest table, in cells, that is stored densely (at most
+    /// [`MAX_DENSE_CELLS`]); larger tables keep only their visited cells.
     pub dense_limit: u64,
     /// Trace decay of SARSA(lambda), in `[0, 1]`; 0 (the default) is the
     /// paper's one-step SARSA. **Not in the paper**: see [`Traces`](super::Traces).
     #[serde(default)]
     pub lambda: f64,
 }
+
+/// The largest `dense_limit`: a dense table of 2^28 cells of 6 actions
+/// takes 12 GiB.
+pub const MAX_DENSE_CELLS: u64 = 1 << 28;
 
 impl Default for SarsaParams {
     fn default() -> Self {
@@ -88,6 +93,13 @@ impl SarsaParams {
         check_td(self.alpha, self.gamma)?;
         check_lambda(self.lambda)?;
         self.epsilon.validate()?;
+        if self.dense_limit > MAX_DENSE_CELLS {
+            return Err(Error::param(
+                "dense_limit",
+                self.dense_limit,
+                format!("a dense table holds at most {MAX_DENSE_CELLS} cells; larger tables are stored sparsely"),
+            ));
+        }
         if self.bins == 0 {
             return Err(Error::param(
                 "bins",

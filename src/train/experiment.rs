@@ -76,6 +76,23 @@ impl RunConfig {
             potential: None,
         }
     }
+    /// Check the run's own settings (the learners' parameters are checked
+    /// when the learner is built): at least one episode per curve point,
+    /// at most [`MAX_EPISODES`](super::MAX_EPISODES) episodes.
+    pub fn validate(&self) -> Result<()> {
+        if self.curve_every == 0 {
+            return Err(Error::param("curve_every", 0, "a curve point needs at least 1 episode"));
+        }
+        if self.episodes > super::MAX_EPISODES {
+            return Err(Error::param(
+                "episodes",
+                self.episodes,
+                format!("at most {} per run (the training log keeps 14 bytes per episode)", super::MAX_EPISODES),
+            ));
+        }
+        Ok(())
+    }
+
     /// The threshold in effect.
     pub fn threshold(&self) -> f64 {
         self.threshold.unwrap_or(self.method.default_threshold())
@@ -439,6 +456,9 @@ trait Train {
 /// `spec` and hand them to `t`: the one place where a method becomes an
 /// agent type.
 fn with_agents<T: Train>(spec: &EnvSpec, cfgs: &[RunConfig], t: T) -> Result<T::Out> {
+    for c in cfgs {
+        c.validate()?;
+    }
     fn trees<S: SampleStore>(spec: &EnvSpec, cfgs: &[RunConfig]) -> Result<Vec<(UTree<AnyCriterion, S>, f64)>> {
         cfgs.iter()
             .map(|c| {

@@ -23,7 +23,7 @@ pub use session::Session;
 pub use trainer::Trainer;
 
 use crate::env::{checked_reset_with, checked_step_with, Env, ObsCheck, Status, Step};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::rng::{run_rngs, Rng};
 use serde::{Deserialize, Serialize};
 
@@ -84,13 +84,34 @@ impl EpisodeStats {
     }
 }
 
-/// Reusable observation buffers for [`run_episode`], and the observation
-/// check compiled from the environment's spec.
+/// The step guard of a learning episode: an episode that runs this many
+/// steps without ending is an error (an env that never ends would hang the
+/// loop). Wrap such an env in [`TimeLimit`](crate::env::TimeLimit), or set
+/// another guard with [`Buffers::max_episode_steps`] or
+/// [`Trainer::max_episode_steps`].
+pub const MAX_EPISODE_STEPS: u32 = 10_000_000;
+
+/// The most episodes one run may ask for: the training log keeps 14 bytes
+/// per episode (a billion episodes take 14 GB).
+pub const MAX_EPISODES: usize = 1_000_000_000;
+
+/// Reusable observation buffers for [`run_episode`], the observation check
+/// compiled from the environment's spec, and the step guard.
 #[derive(Debug, Default, Clone)]
 pub struct Buffers {
     pub(crate) obs: Vec<f64>,
     pub(crate) next: Vec<f64>,
     pub(crate) check: ObsCheck,
+    max_steps: Option<u32>,
+}
+
+impl Buffers {
+    /// Buffers whose episodes fail after `n` steps without an end
+    /// (default [`MAX_EPISODE_STEPS`]).
+    pub fn max_episode_steps(mut self, n: u32) -> Self {
+        self.max_steps = Some(n);
+        self
+    }
 }
 
 /// Reset `env` into `buf.obs`, checked against its spec.
@@ -119,6 +140,18 @@ pub fn run_episode<E: Env + ?Sized, A: Agent + ?Sized>(
         if step.status.is_done() {
             agent.end_episode(agent_rng)?;
             return Ok(EpisodeStats::ended(length, ret, step));
+        }
+        let limit = buf.max_steps.unwrap_or(MAX_EPISODE_STEPS);
+        if length >= limit {
+            return Err(Error::param(
+                "max_episode_steps",
+                limit,
+                format!(
+                    "`{}` ran an episode {limit} steps without ending it; end episodes in Env::step, \
+                     wrap the env in TimeLimit, or raise the guard (Trainer::max_episode_steps)",
+                    env.spec().name
+                ),
+            ));
         }
         std::mem::swap(&mut buf.obs, &mut buf.next);
         action = next_action;
@@ -149,12 +182,15 @@ impl TrainLog {
     /// `size_every` (at least 1).
     pub(crate) fn with_capacity(episodes: usize, size_every: usize) -> Self {
         let size_every = size_every.max(1);
+        // Reserve up front no more than a million episodes: the vectors
+        // grow past that as the episodes come.
+        let n = episodes.min(1 << 20);
         TrainLog {
-            lengths: Vec::with_capacity(episodes),
-            successes: Vec::with_capacity(episodes),
-            returns: Vec::with_capacity(episodes),
-            status: Vec::with_capacity(episodes),
-            sizes: Vec::with_capacity(episodes / size_every + 1),
+            lengths: Vec::with_capacity(n),
+            successes: Vec::with_capacity(n),
+            returns: Vec::with_capacity(n),
+            status: Vec::with_capacity(n),
+            sizes: Vec::with_capacity(n / size_every + 1),
             size_every,
         }
     }
@@ -240,10 +276,29 @@ pub fn train_while<E: Env + ?Sized, A: Agent + ?Sized>(
     episodes: usize,
     seed: u64,
     size_every: usize,
+    progress: impl FnMut(usize, &EpisodeStats, &A) -> bool,
+) -> Result<TrainLog> {
+    train_with(env, agent, episodes, seed, size_every, Buffers::default(), progress)
+}
+
+/// [`train_while`] with given buffers (their step guard).
+pub(crate) fn train_with<E: Env + ?Sized, A: Agent + ?Sized>(
+    env: &mut E,
+    agent: &mut A,
+    episodes: usize,
+    seed: u64,
+    size_every: usize,
+    mut buf: Buffers,
     mut progress: impl FnMut(usize, &EpisodeStats, &A) -> bool,
 ) -> Result<TrainLog> {
+    if episodes > MAX_EPISODES {
+        return Err(Error::param(
+            "episodes",
+            episodes,
+            format!("at most {MAX_EPISODES} per run (the training log keeps 14 bytes per episode)"),
+        ));
+    }
     let (mut env_rng, mut agent_rng) = run_rngs(seed);
-    let mut buf = Buffers::default();
     let mut log = TrainLog::with_capacity(episodes, size_every);
     for ep in 0..episodes {
         let st = run_episode(env, agent, &mut env_rng, &mut agent_rng, &mut buf)?;

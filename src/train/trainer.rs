@@ -1,7 +1,7 @@
 //! [`Trainer`]: the learning loop configured by a builder instead of
 //! positional arguments.
 
-use super::{train_while, Agent, EpisodeStats, TrainLog};
+use super::{train_with, Agent, Buffers, EpisodeStats, TrainLog};
 use crate::env::Env;
 use crate::error::{Error, Result};
 
@@ -23,13 +23,14 @@ type Stop<'a> = Box<dyn FnMut(usize, &EpisodeStats) -> bool + 'a>;
 /// ```
 ///
 /// Defaults: seed 0, the agent's size recorded every 100 episodes, no
-/// callback. The environment's and the agent's random streams both derive
+/// callback, the step guard of [`MAX_EPISODE_STEPS`](super::MAX_EPISODE_STEPS). The environment's and the agent's random streams both derive
 /// from the seed ([`run_rngs`](crate::rng::run_rngs)), so a seed gives the
 /// same run on every machine and thread count.
 pub struct Trainer<'a> {
     episodes: usize,
     seed: u64,
     size_every: usize,
+    max_steps: Option<u32>,
     on_episode: Option<Hook<'a>>,
     stop_when: Option<Stop<'a>>,
 }
@@ -41,6 +42,7 @@ impl<'a> Trainer<'a> {
             episodes,
             seed: 0,
             size_every: 100,
+            max_steps: None,
             on_episode: None,
             stop_when: None,
         }
@@ -54,6 +56,13 @@ impl<'a> Trainer<'a> {
     /// [`TrainLog::sizes`] (at least 1).
     pub fn size_every(mut self, n: usize) -> Self {
         self.size_every = n;
+        self
+    }
+    /// Fail an episode that runs `n` steps without ending (default
+    /// [`MAX_EPISODE_STEPS`](super::MAX_EPISODE_STEPS)): the guard against
+    /// an env that never ends.
+    pub fn max_episode_steps(mut self, n: u32) -> Self {
+        self.max_steps = Some(n);
         self
     }
     /// Call `f(episode, stats)` after every episode (progress bars, logs).
@@ -78,7 +87,11 @@ impl<'a> Trainer<'a> {
             ));
         }
         let (hook, stop) = (&mut self.on_episode, &mut self.stop_when);
-        train_while(env, agent, self.episodes, self.seed, self.size_every, |ep, st, _| {
+        let buf = match self.max_steps {
+            Some(n) => Buffers::default().max_episode_steps(n),
+            None => Buffers::default(),
+        };
+        train_with(env, agent, self.episodes, self.seed, self.size_every, buf, |ep, st, _| {
             if let Some(h) = hook.as_mut() {
                 h(ep, st);
             }
