@@ -136,8 +136,18 @@ struct Args {
     child_q: String,
 }
 
-fn main() -> utree::Result<()> {
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+fn real_main() -> utree::Result<()> {
     let args = Args::parse();
+    if args.episodes == 0 {
+        return Err(Error::param("episodes", 0, "learn at least 1 episode per method"));
+    }
     // Explore fully at first (the tree's single leaf has no optimism to
     // drive exploration, unlike a zero-initialised table), then decay.
     let eps = EpsilonSchedule {

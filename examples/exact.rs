@@ -20,17 +20,28 @@ struct Args {
     opponents: String,
     /// Exploration rate of the epsilon-soft policy (default: the paper's
     /// rate over the last 10% of episodes, 0.2 * 0.99999^95000)
-    #[arg(long, default_value_t = 0.0774)]
+    #[arg(long, default_value_t = 0.0774, value_parser = in_range(0.0, 1.0, true))]
     eps: f64,
     /// Opponent homes x1,y1,x2,y2
     #[arg(long, default_value = "3,2,3,4")]
     homes: String,
     /// Discount
-    #[arg(long, default_value_t = 0.95)]
+    #[arg(long, default_value_t = 0.95, value_parser = in_range(0.0, 1.0, false))]
     gamma: f64,
     /// Print one JSON object as the last line
     #[arg(long)]
     json: bool,
+}
+
+/// A number in `[lo, hi]` (`[lo, hi)` unless `closed`), checked as the
+/// command line is read.
+fn in_range(lo: f64, hi: f64, closed: bool) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |s| {
+        let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+        let ok = v >= lo && (v < hi || (closed && v == hi));
+        ok.then_some(v)
+            .ok_or_else(|| format!("must be in [{lo}, {hi}{}", if closed { "]" } else { ")" }))
+    }
 }
 
 fn main() {
@@ -60,7 +71,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
     let mdp = Mdp::build(&model)?;
     let t_build = t0.elapsed().as_secs_f64();
-    let opt = mdp.optimum(args.gamma, args.eps, 1000);
+    let opt = mdp.optimum(args.gamma, args.eps, 1000)?;
     let (sweeps, sweeps_eps) = opt.sweeps;
     let (greedy_moves, eps_moves) = (opt.greedy_moves, opt.eps_soft_moves);
     let wall = t0.elapsed().as_secs_f64();

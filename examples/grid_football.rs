@@ -90,6 +90,10 @@ fn main() {
 
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
+    // Output files are checked writable before any training.
+    for path in [&args.dot, &args.save].into_iter().flatten() {
+        std::fs::File::create(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
     let (opponents, method) = (args.opponents, args.method);
     let mut env = GridFootball::new(GridConfig::new(opponents))?;
     let mut cfg = RunConfig::new(method, args.episodes, args.seed)

@@ -123,3 +123,42 @@ fn bad_files_and_arguments_end_in_one_line_errors() {
         "cannot write /nonexistent/dir/p.h",
     );
 }
+
+/// Mutated files (flipped bytes, truncations) through every subcommand:
+/// each run ends with exit code 0 or 1, never a panic or a signal.
+#[test]
+fn mutated_files_never_crash_the_command() {
+    use utree::rng::{rng_from_seed, RngExt};
+    let d = dir();
+    let p = saved_tree(&d);
+    let text = std::fs::read(&p).unwrap();
+    let mut rng = rng_from_seed(17);
+    let out = d.join("fuzz.svg");
+    let mut runs = 0;
+    for case in 0..40 {
+        let mut b = text.clone();
+        if case % 2 == 0 {
+            let i = rng.random_range(0..b.len());
+            b[i] ^= 1 << rng.random_range(0..8);
+        } else {
+            b.truncate(rng.random_range(0..b.len()));
+        }
+        let f = d.join(format!("fuzz{case}.json"));
+        std::fs::write(&f, &b).unwrap();
+        let f = f.to_str().unwrap();
+        for args in [
+            vec!["inspect", f],
+            vec!["rules", f, "--all"],
+            vec!["dot", f],
+            vec!["export", "--lang", "c", f],
+            vec!["slice", f, "--x", "x", "--y", "cell", "-o", out.to_str().unwrap()],
+        ] {
+            let o = utree(&args);
+            let code = o.status.code();
+            assert!(matches!(code, Some(0) | Some(1)), "{args:?} ended with {code:?}");
+            assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+            runs += 1;
+        }
+    }
+    eprintln!("{runs} runs of the command on mutated files");
+}

@@ -89,7 +89,9 @@ pub fn exact_model(kind: Opponents, out: &Path) -> Result<Mdp<GridState>, String
 
 /// The optimum of a model at the paper's discount and final exploration rate.
 pub fn exact_for(mdp: &Mdp<GridState>) -> Exact {
-    let o = mdp.optimum(0.95, 0.0774, 1000);
+    let o = mdp
+        .optimum(0.95, 0.0774, 1000)
+        .expect("the paper's discount and epsilon are in range");
     Exact {
         reachable_states: mdp.n_states(),
         greedy_moves: o.greedy_moves,

@@ -160,7 +160,7 @@ fn step_then_check<E: Env + ?Sized>(
     }
     obs.clear();
     let step = env.step(action, rng, obs);
-    if !(step.reward.abs() <= MAX_REWARD) {
+    if !(step.reward.is_finite() && step.reward.abs() <= MAX_REWARD) {
         return Err(Error::BadReward {
             reward: step.reward,
             step: step_index,

@@ -72,8 +72,22 @@ impl<S: Copy> Mdp<S> {
     /// `Q*`, the optimal epsilon-soft fixed point (warm-started from `Q*`)
     /// and the exact expected moves of both policies, episodes capped at
     /// `cap` moves. Values converge to `1e-12`; actions within `1e-9` of the
-    /// best count as ties.
-    pub fn optimum(&self, gamma: f64, epsilon: f64, cap: usize) -> Optimum {
+    /// best count as ties. `gamma` must be in `[0, 1)` (value iteration
+    /// converges only below 1), `epsilon` in `[0, 1]`, `cap` at least 1.
+    pub fn optimum(&self, gamma: f64, epsilon: f64, cap: usize) -> crate::Result<Optimum> {
+        if !(0.0..1.0).contains(&gamma) {
+            return Err(crate::Error::param(
+                "gamma",
+                gamma,
+                "the exact solver needs a discount in [0, 1) (value iteration converges only below 1)",
+            ));
+        }
+        if !(0.0..=1.0).contains(&epsilon) {
+            return Err(crate::Error::param("epsilon", epsilon, "must be in [0, 1]"));
+        }
+        if cap == 0 {
+            return Err(crate::Error::param("cap", 0, "episodes need at least one move"));
+        }
         let (q_star, s1) = self.solve(gamma, 0.0, 1e-12, 10_000);
         let greedy_moves = self
             .expected_moves(&Rule::Deterministic(self.greedy(&q_star, 1e-9)), cap)
@@ -84,13 +98,13 @@ impl<S: Copy> Mdp<S> {
             epsilon,
         };
         let eps_soft_moves = self.expected_moves(&soft, cap).moves;
-        Optimum {
+        Ok(Optimum {
             q_star,
             greedy_moves,
             eps_soft_moves,
             epsilon,
             sweeps: (s1, s2),
-        }
+        })
     }
 
     /// State values `max_a q(s, a)`.

@@ -87,7 +87,10 @@ impl RunConfig {
             return Err(Error::param(
                 "episodes",
                 self.episodes,
-                format!("at most {} per run (the training log keeps 14 bytes per episode)", super::MAX_EPISODES),
+                format!(
+                    "at most {} per run (the training log keeps 14 bytes per episode)",
+                    super::MAX_EPISODES
+                ),
             ));
         }
         Ok(())

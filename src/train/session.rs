@@ -57,7 +57,7 @@ impl<'a, A: Agent + ?Sized> Session<'a, A> {
 
     fn checked(&self, obs: &[f64], reward: f64) -> Result<()> {
         self.check.check(&self.spec, obs)?;
-        if !(reward.abs() <= crate::env::MAX_REWARD) {
+        if !(reward.is_finite() && reward.abs() <= crate::env::MAX_REWARD) {
             return Err(Error::BadReward {
                 reward,
                 step: self.length as usize,

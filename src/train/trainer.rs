@@ -91,11 +91,19 @@ impl<'a> Trainer<'a> {
             Some(n) => Buffers::default().max_episode_steps(n),
             None => Buffers::default(),
         };
-        train_with(env, agent, self.episodes, self.seed, self.size_every, buf, |ep, st, _| {
-            if let Some(h) = hook.as_mut() {
-                h(ep, st);
-            }
-            !stop.as_mut().is_some_and(|s| s(ep, st))
-        })
+        train_with(
+            env,
+            agent,
+            self.episodes,
+            self.seed,
+            self.size_every,
+            buf,
+            |ep, st, _| {
+                if let Some(h) = hook.as_mut() {
+                    h(ep, st);
+                }
+                !stop.as_mut().is_some_and(|s| s(ep, st))
+            },
+        )
     }
 }

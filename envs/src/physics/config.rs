@@ -150,6 +150,15 @@ impl PhysicsConfig {
             ));
         }
         for (name, v) in [
+            ("drive.track", self.drive.track),
+            ("drive.max_speed", self.drive.max_speed),
+            ("drive.max_accel", self.drive.max_accel),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(Error::param(name, v, "must be a finite number > 0"));
+            }
+        }
+        for (name, v) in [
             ("ball_damping", self.ball_damping),
             ("kick_speed", self.kick_speed),
             ("position_noise", self.position_noise),

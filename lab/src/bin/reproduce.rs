@@ -124,11 +124,20 @@ struct Args {
 
 type Error = Box<dyn std::error::Error>;
 
-fn parse_list<T>(s: &str, f: impl Fn(&str) -> utree::Result<T>) -> Result<Vec<T>, Error> {
-    Ok(s.split(',')
+/// A comma-separated list of `what`, not empty, without repeats.
+fn parse_list<T: PartialEq>(s: &str, what: &str, f: impl Fn(&str) -> utree::Result<T>) -> Result<Vec<T>, Error> {
+    let v: Vec<T> = s
+        .split(',')
         .filter(|x| !x.trim().is_empty())
         .map(|x| f(x.trim()))
-        .collect::<Result<_, _>>()?)
+        .collect::<Result<_, _>>()?;
+    if v.is_empty() {
+        return Err(format!("--{what} lists nothing; give a comma-separated list").into());
+    }
+    if (1..v.len()).any(|i| v[..i].contains(&v[i])) {
+        return Err(format!("--{what} lists an entry twice: `{s}`").into());
+    }
+    Ok(v)
 }
 
 fn parse_overrides(s: &str, what: &str) -> Result<BTreeMap<Method, f64>, Error> {
@@ -166,8 +175,8 @@ fn main() {
 fn real_main() -> Result<(), Error> {
     let args = Args::parse();
     let child_q: Option<ChildQ> = args.child_q.as_deref().map(str::parse).transpose()?;
-    let kinds = parse_list(&args.opponents, Opponents::parse)?;
-    let methods = parse_list(&args.methods, Method::parse)?;
+    let kinds = parse_list(&args.opponents, "opponents", Opponents::parse)?;
+    let methods = parse_list(&args.methods, "methods", Method::parse)?;
     let thresholds = parse_overrides(&args.thresholds, "thresholds")?;
     let taus = parse_overrides(&args.taus, "taus")?;
     let shard: Option<Shard> = args.shard.as_deref().map(str::parse).transpose()?;
