@@ -22,7 +22,10 @@ use utree_lab::compare::{compare, Comparison, Settings};
 use utree_lab::config::PhysicsJob;
 
 #[derive(Parser, Debug)]
-#[command(about = "SANDS, SMGR and the other criteria against flat SARSA, paired by seed")]
+#[command(
+    about = "SANDS, SMGR and the other criteria against flat SARSA, paired by seed",
+    allow_negative_numbers = true
+)]
 struct Args {
     /// The task: `grid` (the paper's grid football) or `physics` (the rapier2d football)
     #[arg(long, default_value = "physics")]

@@ -122,7 +122,10 @@ impl Env for Docking {
 }
 
 #[derive(Parser, Debug)]
-#[command(about = "A docking robot learned with SANDS and flat SARSA")]
+#[command(
+    about = "A docking robot learned with SANDS and flat SARSA",
+    allow_negative_numbers = true
+)]
 struct Args {
     /// Learning episodes per method
     #[arg(long, default_value_t = 4000)]

@@ -22,7 +22,10 @@ use utree_envs::physics::PhysicsFootball;
 use utree_lab::config::PhysicsJob;
 
 #[derive(Parser)]
-#[command(about = "Train, freeze, save, reload and drive the physics robot with the loaded policy")]
+#[command(
+    about = "Train, freeze, save, reload and drive the physics robot with the loaded policy",
+    allow_negative_numbers = true
+)]
 struct Args {
     /// The physics job's TOML configuration (default: the default job).
     #[arg(long)]

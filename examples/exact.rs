@@ -13,7 +13,7 @@ use utree::exact::Mdp;
 use utree_envs::grid::{Cell, GridConfig, GridModel, Opponents};
 
 #[derive(Parser, Debug)]
-#[command(about = "Exact optimum of the grid football")]
+#[command(about = "Exact optimum of the grid football", allow_negative_numbers = true)]
 struct Args {
     /// static, offender or midfielder
     #[arg(long, default_value = "midfielder")]

@@ -16,7 +16,7 @@ use utree::tree::export;
 use utree_envs::grid::{GridConfig, GridFootball, Opponents};
 
 #[derive(Parser, Debug)]
-#[command(about = "U-Tree / SARSA on the paper's grid football")]
+#[command(about = "U-Tree / SARSA on the paper's grid football", allow_negative_numbers = true)]
 struct Args {
     /// static, offender or midfielder
     #[arg(long, default_value = "midfielder", value_parser = |s: &str| Opponents::parse(s))]
@@ -152,6 +152,10 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let rate = res.steps as f64 / res.wall_s / 1e6;
     println!("  env steps            {} ({rate:.2} M steps/s)", res.steps);
     println!("  wall time            {:.2} s", res.wall_s);
+    let peak = utree_lab::record::peak_rss_mb();
+    if let Some(mb) = peak {
+        println!("  peak memory          {mb:.1} MB");
+    }
     if let Some(path) = &args.dot {
         let dot = match &trained {
             Trained::Biased(t) => export::to_dot(t.tree()),
@@ -187,6 +191,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             "evaluations": res.evaluations,
             "steps": res.steps,
             "wall_s": res.wall_s,
+            "peak_rss_mb": peak,
         });
         println!("{v}");
     }

@@ -16,7 +16,10 @@ use utree::train::RunConfig;
 use utree_envs::grid::{GridConfig, GridFootball, Opponents};
 
 #[derive(Parser, Debug)]
-#[command(about = "Flat SARSA: nanoseconds per step, alone and in lockstep batches")]
+#[command(
+    about = "Flat SARSA: nanoseconds per step, alone and in lockstep batches",
+    allow_negative_numbers = true
+)]
 struct Args {
     /// Opponent kind (the midfielder's table is 144 MB: a miss per step)
     #[arg(long, default_value = "midfielder")]

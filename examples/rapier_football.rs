@@ -23,7 +23,10 @@ use utree_lab::config::PhysicsJob;
 use utree_lab::physics::run_job;
 
 #[derive(Parser, Debug)]
-#[command(about = "SANDS and SMGR against flat SARSA on the rapier2d physics football")]
+#[command(
+    about = "SANDS and SMGR against flat SARSA on the rapier2d physics football",
+    allow_negative_numbers = true
+)]
 struct Args {
     /// A TOML job configuration (default: the `learn` preset)
     #[arg(long, conflicts_with = "preset")]
@@ -97,6 +100,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     println!("{}", result.table());
     for line in result.write(&args.out)? {
         println!("{line}");
+    }
+    if let Some(mb) = utree_lab::record::peak_rss_mb() {
+        println!("peak memory {mb:.0} MB");
     }
     if args.json {
         let argv: Vec<String> = std::env::args().skip(1).collect();

@@ -72,7 +72,9 @@ fn grid_football_example_quick_mode() {
         ] {
             assert!(v.get(k).is_some(), "missing {k} in {v}");
         }
+        // Timing and memory vary between runs; the rest must not.
         v.as_object_mut().unwrap().remove("wall_s");
+        v.as_object_mut().unwrap().remove("peak_rss_mb");
         v
     };
     assert_eq!(run(), run());
@@ -196,4 +198,19 @@ fn compare_example_quick_mode() {
     let err = example_error("compare", &["--env", "maze"]);
     assert!(err.contains("grid"), "{err}");
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// A long grid run keeps its memory bounded: the tree's leaves hold at most
+/// `capacity` samples each, and the training log 14 bytes per episode. The
+/// short version of the 10-million-step run in docs/reliability.md.
+#[test]
+fn a_long_grid_run_stays_within_its_memory_bound() {
+    let v = example_json("grid_football", &["--episodes", "30000", "--json", "--quiet"]);
+    let steps = v["steps"].as_u64().unwrap();
+    assert!(steps > 1_000_000, "{steps} steps");
+    let Some(mb) = v["peak_rss_mb"].as_f64() else {
+        eprintln!("peak memory not reported on this system: check skipped");
+        return;
+    };
+    assert!(mb < 64.0, "peak memory {mb} MB after {steps} steps");
 }

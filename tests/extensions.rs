@@ -211,13 +211,14 @@ fn line_spec() -> EnvSpec {
 fn sample_mean_children_start_at_their_sides_sample_means() {
     let spec = line_spec();
     let p = UTreeParams::new()
-        .threshold(-1.0)
+        .threshold(0.0)
         .capacity(60)
         .min_leaf_samples(40)
         .child_q(ChildQ::SampleMean)
         .check()
         .unwrap();
-    let mut agent: UTree<Sands, BiasedStore> = UTree::new(&spec, p, Sands::new(0.1).unwrap()).unwrap();
+    // KS scores any split of differing value distributions above 0.
+    let mut agent: UTree<Ks, BiasedStore> = UTree::new(&spec, p, Ks::new()).unwrap();
     let mut rng = rng_from_seed(3);
     // Action 0 pays x below 0.5 and 2x above; action 1 is taken twice only
     // (fewer than `min_side` on any side), so both children keep Q(1).

@@ -78,7 +78,7 @@ fn utree_updates_a_leaf_every_step() {
     let p = UTreeParams::new()
         .capacity(60)
         .min_leaf_samples(30)
-        .threshold(-1.0)
+        .threshold(0.0)
         .epsilon(constant_epsilon(0.2))
         .check()
         .unwrap();

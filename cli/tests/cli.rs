@@ -8,8 +8,9 @@ use utree::env::{EnvSpec, Feature};
 use utree::policy::FrozenTree;
 use utree::tree::{BiasedStore, ChildQ, Tree};
 
-fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("utree-cli-{}", std::process::id()));
+/// A scratch folder of its own for each test (they run in parallel).
+fn dir(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("utree-cli-{}-{test}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -61,7 +62,7 @@ fn fails(args: &[&str], what: &str) {
 
 #[test]
 fn every_subcommand_reads_a_saved_tree() {
-    let d = dir();
+    let d = dir("subcommands");
     let p = saved_tree(&d);
     let f = p.to_str().unwrap();
     let inspect = ok(&["inspect", f]);
@@ -93,7 +94,7 @@ fn every_subcommand_reads_a_saved_tree() {
 
 #[test]
 fn bad_files_and_arguments_end_in_one_line_errors() {
-    let d = dir();
+    let d = dir("errors");
     let p = saved_tree(&d);
     let f = p.to_str().unwrap();
     fails(
@@ -129,7 +130,7 @@ fn bad_files_and_arguments_end_in_one_line_errors() {
 #[test]
 fn mutated_files_never_crash_the_command() {
     use utree::rng::{rng_from_seed, RngExt};
-    let d = dir();
+    let d = dir("mutated");
     let p = saved_tree(&d);
     let text = std::fs::read(&p).unwrap();
     let mut rng = rng_from_seed(17);

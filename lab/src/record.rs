@@ -182,6 +182,15 @@ pub fn mean_of(g: &Groups, k: Opponents, m: Method, f: impl Fn(&Record) -> f64) 
         .map(|v| v.iter().map(|r| f(r)).sum::<f64>() / v.len() as f64)
 }
 
+/// The process's peak resident memory so far, in MB (`VmHWM` of
+/// `/proc/self/status`); `None` where the system does not report it.
+pub fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

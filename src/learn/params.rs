@@ -227,11 +227,12 @@ impl UTreeParams {
                 ),
             ));
         }
-        if let Some(t) = self.threshold.filter(|t| !t.is_finite()) {
+        if let Some(t) = self.threshold.filter(|t| !(t.is_finite() && *t >= 0.0)) {
             return Err(Error::param(
                 "threshold",
                 t,
-                "the split threshold must be a finite number (or None for the criterion's default)",
+                "the split threshold must be a finite number >= 0 (or None for the criterion's default); \
+                 below 0 every candidate would split",
             ));
         }
         if self.split.min_side == 0 {

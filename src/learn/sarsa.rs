@@ -127,8 +127,10 @@ enum Table {
     },
 }
 
-/// Tabular SARSA (the paper's flat baseline).
+/// Tabular SARSA (the paper's flat baseline). Deserialising one checks
+/// that its table fits its spec and bins.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "SarsaData")]
 pub struct Sarsa {
     pub(super) spec: EnvSpec,
     pub(super) params: Checked<SarsaParams>,
@@ -139,6 +141,50 @@ pub struct Sarsa {
     row: usize,
     #[serde(skip)]
     traces: Traces,
+}
+
+/// A [`Sarsa`] as it is read, checked before it becomes one.
+#[derive(Deserialize)]
+struct SarsaData {
+    spec: EnvSpec,
+    params: Checked<SarsaParams>,
+    disc: Discretizer,
+    n_actions: usize,
+    table: Table,
+    eps: f64,
+    row: usize,
+}
+
+impl TryFrom<SarsaData> for Sarsa {
+    type Error = Error;
+    fn try_from(d: SarsaData) -> Result<Self> {
+        let m = Sarsa {
+            spec: d.spec,
+            params: d.params,
+            disc: d.disc,
+            n_actions: d.n_actions,
+            table: d.table,
+            eps: d.eps,
+            row: d.row,
+            traces: Traces::default(),
+        };
+        let rows = match &m.table {
+            Table::Dense { q, .. } => q.nrows(),
+            Table::Sparse { rows, .. } => rows.len().max(1),
+        };
+        let fits = Discretizer::new(&m.spec, m.params.bins).is_ok_and(|d| d == m.disc)
+            && m.table_fits()
+            && (0.0..=1.0).contains(&m.eps)
+            && m.row < rows
+            && (m.disc.cells() <= m.params.dense_limit) == matches!(m.table, Table::Dense { .. });
+        if !fits {
+            return Err(Error::Load(
+                "corrupt flat SARSA checkpoint: its table, exploration rate or current cell does not fit its spec and bins"
+                    .into(),
+            ));
+        }
+        Ok(m)
+    }
 }
 
 impl Sarsa {

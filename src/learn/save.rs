@@ -77,33 +77,6 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 m.criterion.name()
             )));
         }
-        let mut m = m;
-        m.params = m.params.into_inner().check()?;
-        m.criterion.validate()?;
-        m.tree
-            .check_invariants()
-            .map_err(|e| Error::Load(format!("corrupt tree: {e}")))?;
-        let n = m.tree.n_leaves();
-        let bad = |what: &str| Err(Error::Load(format!("corrupt checkpoint: {what}")));
-        if m.tree.capacity() != m.params.capacity {
-            return bad("the tree's leaf capacity is not the parameters' capacity");
-        }
-        if !(0.0..=1.0).contains(&m.eps) {
-            return bad("the exploration rate is outside [0, 1]");
-        }
-        if m.cur_leaf as usize >= n || m.queued.len() != n {
-            return bad("the current leaf or the evaluation queue does not fit the tree");
-        }
-        let mut in_queue = vec![false; n];
-        for &l in &m.dirty {
-            match in_queue.get_mut(l as usize) {
-                Some(q) if !*q => *q = true,
-                _ => return bad("the queue of leaves to evaluate names a leaf twice or past the tree"),
-            }
-        }
-        if in_queue != m.queued {
-            return bad("the queue of leaves to evaluate disagrees with its flags");
-        }
         Ok(m)
     }
 
@@ -147,15 +120,8 @@ impl Sarsa {
 
     /// Load a checkpoint written by [`Sarsa::to_json`].
     pub fn from_json(s: &str) -> Result<Self> {
+        // The table is checked as it is read.
         let (_, m): (Header, Self) = crate::policy::file_read(s, FileKind::TableCheckpoint)?;
-        let mut m = m;
-        m.params = m.params.into_inner().check()?;
-        let fresh = Sarsa::new(&m.spec, m.params.clone())?;
-        if fresh.table_cells() != m.table_cells() || !m.table_fits() {
-            return Err(Error::Load(
-                "corrupt checkpoint: the table does not fit its spec and bins".into(),
-            ));
-        }
         Ok(m)
     }
 
@@ -169,15 +135,14 @@ impl Sarsa {
 /// The tree of a checkpoint, whatever its criterion (the other fields of
 /// the learner are skipped).
 #[derive(Deserialize)]
+#[serde(bound(deserialize = "S: SampleStore"))]
 struct TreeOnly<S> {
     tree: crate::tree::Tree<S>,
 }
 
-fn frozen_from_checkpoint<S: SampleStore + for<'de> Deserialize<'de>>(s: &str) -> Result<FrozenTree> {
+fn frozen_from_checkpoint<S: SampleStore>(s: &str) -> Result<FrozenTree> {
+    // The tree is checked as it is read.
     let (h, b): (Header, TreeOnly<S>) = crate::policy::file_read(s, FileKind::TreeCheckpoint)?;
-    b.tree
-        .check_invariants()
-        .map_err(|e| Error::Load(format!("corrupt tree: {e}")))?;
     Ok(FrozenTree::from_tree(&b.tree, &h.method, h.params))
 }
 
@@ -201,6 +166,67 @@ impl crate::policy::Frozen {
                     )))
                 }
             }),
+        })
+    }
+}
+
+/// A U-Tree as it is read, checked in [`TryFrom`] before it becomes one.
+#[derive(Deserialize)]
+#[serde(bound(deserialize = "C: Deserialize<'de>, S: SampleStore"))]
+pub(super) struct UTreeData<C, S> {
+    params: crate::checked::Checked<super::UTreeParams>,
+    criterion: C,
+    tree: crate::tree::Tree<S>,
+    eps: f64,
+    episodes: u64,
+    cur_leaf: crate::tree::LeafId,
+    dirty: Vec<crate::tree::LeafId>,
+    queued: Vec<bool>,
+    stats: super::ProcessStats,
+}
+
+impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
+    type Error = Error;
+    /// The parameters were checked as they were read, and the tree
+    /// ([`Tree::check_invariants`](crate::tree::Tree::check_invariants));
+    /// here the criterion and the learner's own state.
+    fn try_from(d: UTreeData<C, S>) -> Result<Self> {
+        d.criterion.validate()?;
+        let n = d.tree.n_leaves();
+        let bad = |what: &str| Err(Error::Load(format!("corrupt checkpoint: {what}")));
+        if d.tree.capacity() != d.params.capacity {
+            return bad("the tree's leaf capacity is not the parameters' capacity");
+        }
+        if !(0.0..=1.0).contains(&d.eps) {
+            return bad("the exploration rate is outside [0, 1]");
+        }
+        if d.cur_leaf as usize >= n || d.queued.len() != n {
+            return bad("the current leaf or the evaluation queue does not fit the tree");
+        }
+        let mut in_queue = vec![false; n];
+        for &l in &d.dirty {
+            match in_queue.get_mut(l as usize) {
+                Some(q) if !*q => *q = true,
+                _ => return bad("the queue of leaves to evaluate names a leaf twice or past the tree"),
+            }
+        }
+        if in_queue != d.queued {
+            return bad("the queue of leaves to evaluate disagrees with its flags");
+        }
+        Ok(UTree {
+            params: d.params,
+            criterion: d.criterion,
+            tree: d.tree,
+            eps: d.eps,
+            episodes: d.episodes,
+            cur_leaf: d.cur_leaf,
+            dirty: d.dirty,
+            queued: d.queued,
+            stats: d.stats,
+            splitter: Default::default(),
+            values: Vec::new(),
+            traces: Default::default(),
+            pending: Default::default(),
         })
     }
 }

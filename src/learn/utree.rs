@@ -20,7 +20,14 @@ use crate::tree::{LeafId, SampleStore, StoreKind, Tree, TreeStats};
 use serde::{Deserialize, Serialize};
 
 /// A U-Tree learner, generic over its split criterion `C` and sample store `S`.
+///
+/// Deserialising one (through [`UTree::from_json`] or serde directly)
+/// checks it whole: parameters, criterion, tree, exploration state.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(
+    try_from = "super::save::UTreeData<C, S>",
+    bound(deserialize = "C: Criterion + Deserialize<'de>, S: SampleStore")
+)]
 pub struct UTree<C, S> {
     pub(super) params: Checked<UTreeParams>,
     pub(super) criterion: C,

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Igr {
     /// Number of equal-width value bins, at least 2.
-    pub bins: usize,
+    bins: usize,
     #[serde(skip)]
     st: State,
 }
@@ -44,6 +44,10 @@ fn entropy(counts: impl Iterator<Item = u32>, n: u32, xlogx: &[f64]) -> f64 {
 }
 
 impl Igr {
+    /// The number of value bins.
+    pub fn bins(&self) -> usize {
+        self.bins
+    }
     /// IGR with `bins` value bins.
     pub fn new(bins: usize) -> Result<Self> {
         if !(2..=u16::MAX as usize).contains(&bins) {

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sands {
     /// Softmax temperature, `> 0`.
-    pub tau: f64,
+    tau: f64,
     /// Score each action's policy change on its advantage over the leaf's
     /// policy on each side, not on its raw value (see the module doc; not in
     /// the paper). **Default** `false`, the paper's eq. 16.
@@ -110,6 +110,10 @@ pub(crate) fn check_tau(tau: f64) -> Result<()> {
 }
 
 impl Sands {
+    /// The softmax temperature.
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
     /// SANDS with temperature `tau`.
     pub fn new(tau: f64) -> Result<Self> {
         check_tau(tau)?;

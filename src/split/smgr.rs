@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Smgr {
     /// Softmax temperature, `> 0`.
-    pub tau: f64,
+    tau: f64,
     #[serde(skip)]
     buf: Buf,
 }
@@ -36,6 +36,10 @@ fn plogp(p: f64) -> f64 {
 }
 
 impl Smgr {
+    /// The softmax temperature.
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
     /// SMGR with temperature `tau`.
     pub fn new(tau: f64) -> Result<Self> {
         check_tau(tau)?;

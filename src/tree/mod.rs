@@ -97,7 +97,7 @@ impl Link {
 
 /// The tree: nodes, leaves, Q-values (`leaves x actions`, row-major) and samples.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "TreeData<S>", bound(deserialize = "S: Deserialize<'de>"))]
+#[serde(try_from = "TreeData<S>", bound(deserialize = "S: SampleStore"))]
 pub struct Tree<S> {
     spec: EnvSpec,
     nodes: Vec<Node>,
@@ -124,7 +124,9 @@ struct TreeData<S> {
     coder: Coder,
 }
 
-impl<S> TryFrom<TreeData<S>> for Tree<S> {
+/// A tree read from a file is checked whole ([`Tree::check_invariants`])
+/// before it is used.
+impl<S: SampleStore> TryFrom<TreeData<S>> for Tree<S> {
     type Error = Error;
     fn try_from(d: TreeData<S>) -> Result<Self> {
         let mut t = Tree {
@@ -138,6 +140,8 @@ impl<S> TryFrom<TreeData<S>> for Tree<S> {
             coder: d.coder,
         };
         t.links = t.links_from_nodes()?;
+        t.check_invariants()
+            .map_err(|e| Error::Load(format!("corrupt tree: {e}")))?;
         Ok(t)
     }
 }

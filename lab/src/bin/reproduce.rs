@@ -25,7 +25,10 @@ use utree_lab::schedule::Shard;
 use utree_lab::tune::{parse_grid, read_tuned, Tuned, Tuning};
 
 #[derive(Parser, Debug, Clone)]
-#[command(about = "Reproduce the paper's tables 1-3 and figure 3 on the grid football")]
+#[command(
+    about = "Reproduce the paper's tables 1-3 and figure 3 on the grid football",
+    allow_negative_numbers = true
+)]
 struct Args {
     /// Runs per method and opponent kind (paper: 30)
     #[arg(long, default_value_t = 30)]
