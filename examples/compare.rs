@@ -52,6 +52,9 @@ struct Args {
     /// Output folder (runs.jsonl, curves.svg, table.md)
     #[arg(long, default_value = "out/compare")]
     out: PathBuf,
+    /// Rebuild the table, curves and summary of a runs file instead of running
+    #[arg(long, value_name = "RUNS.jsonl")]
+    from: Option<std::path::PathBuf>,
     /// Print the summary as one JSON object on the last line
     #[arg(long)]
     json: bool,
@@ -90,6 +93,11 @@ fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
 
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
+    if let Some(path) = &args.from {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let cmp = Comparison::from_runs(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        return report(&cmp, &args, &path.display().to_string());
+    }
     let methods: Vec<Method> = args
         .methods
         .split(',')
@@ -135,15 +143,18 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         }
         other => return Err(format!("--env `{other}`: use `grid` or `physics`").into()),
     };
+    report(&cmp, &args, &format!("{}, {} opponents", args.env, kind))
+}
+
+/// Print the table, write table.md, curves.svg and summary.json.
+fn report(cmp: &Comparison, args: &Args, title: &str) -> Result<(), Box<dyn std::error::Error>> {
     let table = cmp.table();
-    println!("{}, {} opponents\n\n{table}", args.env, kind);
+    println!("{title}\n\n{table}");
+    std::fs::create_dir_all(&args.out)?;
     std::fs::write(args.out.join("table.md"), &table)?;
+    std::fs::write(args.out.join("summary.json"), cmp.json().to_string())?;
     cmp.plot(&args.out.join("curves.svg"))?;
-    println!(
-        "runs -> {}, curves -> {}",
-        args.out.join("runs.jsonl").display(),
-        args.out.join("curves.svg").display()
-    );
+    println!("table.md, summary.json and curves.svg -> {}", args.out.display());
     if args.json {
         println!("{}", cmp.json());
     }

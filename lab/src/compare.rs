@@ -121,6 +121,27 @@ pub struct Comparison {
     pub runs: Vec<Run>,
 }
 
+impl Comparison {
+    /// The comparison of the runs of a JSON-lines runs file (what
+    /// [`compare`] appends), methods in the order they first appear.
+    pub fn from_runs(text: &str) -> Result<Self, String> {
+        let mut runs: Vec<Run> = Vec::new();
+        for (i, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+            runs.push(serde_json::from_str(line).map_err(|e| format!("line {}: not a run record: {e}", i + 1))?);
+        }
+        let mut methods: Vec<Method> = Vec::new();
+        for r in &runs {
+            if !methods.contains(&r.result.method) {
+                methods.push(r.result.method);
+            }
+        }
+        if runs.is_empty() {
+            return Err("the file holds no runs".into());
+        }
+        Ok(Comparison { methods, runs })
+    }
+}
+
 /// Run every method of `settings` on every seed. `make_env(seed)` builds a
 /// fresh environment for a run, `config(method, seed)` its configuration
 /// (the run's seed must be `seed`). Runs go in parallel on the rayon pool;
