@@ -87,6 +87,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             // 1. Learn (on the shaped reward of the default job).
             let mut rc = job.run_config(Method::parse(&args.method)?, args.seed)?;
             rc.episodes = args.episodes;
+            rc.potential = job.potential(&cfg)?;
             let (result, trained) = run(&mut PhysicsFootball::new(cfg)?, &rc, |_, _| {})?;
             // 2. Freeze and save: the policy to ship, the checkpoint to resume from.
             let (policy_path, ckpt_path) = (args.out.join("policy.json"), args.out.join("checkpoint.json"));
