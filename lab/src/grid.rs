@@ -250,8 +250,13 @@ impl Sweep {
                                 let mdp = mdp?;
                                 let t_greedy = Instant::now();
                                 let model = GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
-                                let agent = trained.agent();
-                                let pol = mdp.policy_of(&model, |o| agent.greedy_action(o));
+                                let frozen = trained.freeze();
+                                let policy = frozen.policy();
+                                let pol = mdp.policy_of(&model, |o| {
+                                    policy
+                                        .act(o)
+                                        .expect("the model's observations fit the spec the policy learned on")
+                                });
                                 greedy_moves = Some(mdp.expected_moves(&pol, 1000).moves);
                                 greedy_s = Some(t_greedy.elapsed().as_secs_f64());
                             }

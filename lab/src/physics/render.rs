@@ -1,7 +1,7 @@
 //! One greedy episode of a learned policy, and its animated SVG (SMIL):
 //! field, goals, robots, ball, with trails for viewers without animation.
 
-use crate::api::{derive_seed, rng_from_seed, Agent, Env};
+use crate::api::{derive_seed, rng_from_seed, Env, Policy};
 use std::fmt::Write as _;
 use utree_envs::grid::Opponents;
 use utree_envs::physics::{
@@ -9,15 +9,15 @@ use utree_envs::physics::{
     ROBOT_HALF,
 };
 
-/// Play one greedy episode (no exploration, no learning) and record frames.
-pub fn greedy_episode(cfg: PhysicsConfig, agent: &dyn Agent, seed: u64) -> Result<Vec<Snapshot>, String> {
+/// Play one episode of a policy (no exploration, no learning) and record frames.
+pub fn greedy_episode(cfg: PhysicsConfig, policy: &dyn Policy, seed: u64) -> Result<Vec<Snapshot>, String> {
     let mut env = PhysicsFootball::new(cfg).map_err(|e| e.to_string())?;
     let mut rng = rng_from_seed(derive_seed(seed, "render"));
     let mut obs = Vec::new();
     env.reset(&mut rng, &mut obs);
     let mut frames = vec![env.snapshot()];
     loop {
-        let a = agent.greedy_action(&obs);
+        let a = policy.act(&obs).map_err(|e| e.to_string())?;
         obs.clear();
         let s = env.step(a, &mut rng, &mut obs);
         frames.push(env.snapshot());

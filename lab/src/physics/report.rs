@@ -189,7 +189,7 @@ impl JobResult {
                 g.3
             ));
             // One greedy episode of the learned policy, rendered.
-            let frames = greedy_episode(self.cfg, o.trained.agent(), self.job.seed)?;
+            let frames = greedy_episode(self.cfg, o.trained.freeze().policy(), self.job.seed)?;
             std::fs::write(out.join("episode.svg"), render_episode(&frames, self.job.opponents))?;
             lines.push(format!(
                 "greedy {} episode: {} control steps -> {}",
