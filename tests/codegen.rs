@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::sands_agent;
+use common::{random_observations, sands_agent};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -20,26 +20,6 @@ fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("utree-codegen-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// Observations over each feature's range (a continuous feature's bounds
-/// widened by a tenth on each side).
-fn observations(spec: &EnvSpec, seed: u64) -> Vec<Vec<f64>> {
-    let mut rng = rng_from_seed(seed);
-    (0..N_OBS)
-        .map(|_| {
-            spec.features
-                .iter()
-                .map(|f| match f.kind {
-                    FeatureKind::Discrete { min, max } => rng.random_range(min..=max) as f64,
-                    FeatureKind::Continuous { low, high } => {
-                        let pad = 0.1 * (high - low);
-                        rng.random_range(low - pad..high + pad)
-                    }
-                })
-                .collect()
-        })
-        .collect()
 }
 
 /// The frozen tree's actions for `obs`.
@@ -162,7 +142,7 @@ fn generated_code_acts_as_a_grid_tree() {
     train(&mut env, &mut a, 3000, 5, 100, |_, _, _| {}).unwrap();
     let tree = a.freeze();
     assert!(tree.n_leaves() > 10);
-    let obs = observations(env.spec(), 21);
+    let obs = random_observations(env.spec(), N_OBS, 21);
     assert_eq!(check_rust(&tree, &obs, "grid"), N_OBS);
     if let Some(agree) = check_c(&tree, &obs, "grid") {
         assert_eq!(agree, N_OBS);
@@ -181,7 +161,7 @@ fn generated_code_acts_as_a_physics_tree() {
         UTree::new(env.spec(), p.check().unwrap(), Sands::new(0.1).unwrap()).unwrap();
     train(&mut env, &mut a, 20, 3, 10, |_, _, _| {}).unwrap();
     let tree = a.freeze();
-    let obs = observations(env.spec(), 22);
+    let obs = random_observations(env.spec(), N_OBS, 22);
     assert_eq!(check_rust(&tree, &obs, "physics"), N_OBS);
     if let Some(agree) = check_c(&tree, &obs, "physics") {
         assert_eq!(agree, N_OBS);

@@ -7,34 +7,13 @@
 
 mod common;
 
-use common::sands_agent;
+use common::{random_observations, sands_agent};
 use utree::policy::{FrozenTable, FrozenTree, Policy};
 use utree::prelude::*;
 use utree::rng::run_rngs;
 use utree::train::{run_episode, Buffers};
 use utree_envs::grid::{GridFootball, Opponents};
 use utree_envs::physics::{ObsGroups, PhysicsConfig, PhysicsFootball};
-
-/// `n` observations drawn uniformly over each feature's range: every value
-/// of a discrete feature, a continuous feature's bounds widened by a tenth
-/// on each side (values outside the nominal bounds are valid input).
-fn random_observations(spec: &EnvSpec, n: usize, seed: u64) -> Vec<Vec<f64>> {
-    let mut rng = rng_from_seed(seed);
-    (0..n)
-        .map(|_| {
-            spec.features
-                .iter()
-                .map(|f| match f.kind {
-                    FeatureKind::Discrete { min, max } => rng.random_range(min..=max) as f64,
-                    FeatureKind::Continuous { low, high } => {
-                        let pad = 0.1 * (high - low);
-                        rng.random_range(low - pad..high + pad)
-                    }
-                })
-                .collect()
-        })
-        .collect()
-}
 
 /// How many of `obs` the policy and the agent act on alike.
 fn agreement(policy: &dyn Policy, agent: &dyn Agent, obs: &[Vec<f64>]) -> usize {

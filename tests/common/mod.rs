@@ -76,3 +76,24 @@ impl Env for Corridor {
         }
     }
 }
+
+/// `n` observations drawn uniformly over each feature's range: every value
+/// of a discrete feature, a continuous feature's bounds widened by a tenth
+/// on each side (values outside the nominal bounds are valid input).
+pub fn random_observations(spec: &EnvSpec, n: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = rng_from_seed(seed);
+    (0..n)
+        .map(|_| {
+            spec.features
+                .iter()
+                .map(|f| match f.kind {
+                    FeatureKind::Discrete { min, max } => rng.random_range(min..=max) as f64,
+                    FeatureKind::Continuous { low, high } => {
+                        let pad = 0.1 * (high - low);
+                        rng.random_range(low - pad..high + pad)
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
