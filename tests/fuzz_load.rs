@@ -279,3 +279,26 @@ fn cyclic_and_dangling_trees_are_refused() {
         }
     }
 }
+
+/// Counts a loader could allocate from (a store's action count and list
+/// length, a sample block's dimension and capacity, the tree's capacity)
+/// set to 10^12: refused before anything is allocated.
+#[test]
+fn huge_claimed_counts_are_refused_before_allocating() {
+    for path in [
+        "/body/tree/leaves/0/store/n_actions",
+        "/body/tree/leaves/0/store/per_action",
+        "/body/tree/leaves/0/samples/dim",
+        "/body/tree/leaves/0/samples/cap",
+        "/body/tree/leaves/0/samples/ncont",
+        "/body/tree/capacity",
+        "/body/params/capacity",
+    ] {
+        let mut v: Value = serde_json::from_str(&files()[0]).unwrap();
+        v["header"].as_object_mut().unwrap().remove("checksum");
+        *v.pointer_mut(path)
+            .unwrap_or_else(|| panic!("{path} in the checkpoint")) = 1_000_000_000_000u64.into();
+        let e = Tree::from_json(&v.to_string()).unwrap_err();
+        assert!(e.to_string().contains("cannot load"), "{path}: {e}");
+    }
+}
