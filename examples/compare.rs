@@ -18,7 +18,7 @@ use utree::split::Method;
 use utree::train::RunConfig;
 use utree_envs::grid::{GridFootball, Opponents};
 use utree_envs::physics::PhysicsFootball;
-use utree_lab::compare::{compare, Comparison, Settings};
+use utree_lab::compare::{compare, parse_seeds, Comparison, Settings};
 use utree_lab::config::PhysicsJob;
 
 #[derive(Parser, Debug)]
@@ -68,27 +68,6 @@ fn main() {
         eprintln!("error: {e}");
         std::process::exit(2);
     }
-}
-
-/// `1-5` or `1,2,7`.
-fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
-    let bad = |p: &str| format!("--seeds: `{p}` is not a seed or a range like 1-5");
-    let mut seeds = Vec::new();
-    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        match part.split_once('-') {
-            Some((a, b)) => {
-                let (a, b): (u64, u64) = (a.parse().map_err(|_| bad(part))?, b.parse().map_err(|_| bad(part))?);
-                if b < a || b - a >= 10_000 {
-                    return Err(format!(
-                        "--seeds: the range `{part}` must go up, by at most 10,000 seeds"
-                    ));
-                }
-                seeds.extend(a..=b);
-            }
-            None => seeds.push(part.parse().map_err(|_| bad(part))?),
-        }
-    }
-    Ok(seeds)
 }
 
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
@@ -148,12 +127,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
 
 /// Print the table, write table.md, curves.svg and summary.json.
 fn report(cmp: &Comparison, args: &Args, title: &str) -> Result<(), Box<dyn std::error::Error>> {
-    let table = cmp.table();
-    println!("{title}\n\n{table}");
-    std::fs::create_dir_all(&args.out)?;
-    std::fs::write(args.out.join("table.md"), &table)?;
-    std::fs::write(args.out.join("summary.json"), cmp.json().to_string())?;
-    cmp.plot(&args.out.join("curves.svg"))?;
+    println!("{title}\n\n{}", cmp.table());
+    cmp.write(&args.out)?;
     println!("table.md, summary.json and curves.svg -> {}", args.out.display());
     if args.json {
         println!("{}", cmp.json());

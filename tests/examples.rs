@@ -214,3 +214,35 @@ fn a_long_grid_run_stays_within_its_memory_bound() {
     };
     assert!(mb < 64.0, "peak memory {mb} MB after {steps} steps");
 }
+
+/// The classic suite's example runs every task and writes its summary.
+#[test]
+fn classic_example_quick_mode() {
+    let dir = std::env::temp_dir().join(format!("utree-classic-{}", std::process::id()));
+    for env in ["cartpole", "mountaincar", "acrobot", "cliffwalking", "frozenlake"] {
+        let out = dir.join(env);
+        let v = example_json(
+            "classic",
+            &[
+                "--env",
+                env,
+                "--seeds",
+                "1-2",
+                "--episodes",
+                "20",
+                "--eval-episodes",
+                "2",
+                "--json",
+                "--quiet",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        );
+        for m in ["sarsa", "sands", "smgr"] {
+            assert!(v["methods"][m]["mean_return"]["mean"].is_number(), "{env} {m}: {v}");
+        }
+        assert!(out.join("summary.json").exists() && out.join("runs.jsonl").exists());
+    }
+    assert!(example_error("classic", &["--env", "pong"]).contains("use cartpole"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

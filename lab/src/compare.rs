@@ -121,7 +121,39 @@ pub struct Comparison {
     pub runs: Vec<Run>,
 }
 
+/// Seeds as a command line gives them: a range `1-5` or a list `1,2,7`
+/// (ranges go up, by at most 10,000 seeds).
+pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
+    let bad = |p: &str| format!("--seeds: `{p}` is not a seed or a range like 1-5");
+    let mut seeds = Vec::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b): (u64, u64) = (a.parse().map_err(|_| bad(part))?, b.parse().map_err(|_| bad(part))?);
+                if b < a || b - a >= 10_000 {
+                    return Err(format!(
+                        "--seeds: the range `{part}` must go up, by at most 10,000 seeds"
+                    ));
+                }
+                seeds.extend(a..=b);
+            }
+            None => seeds.push(part.parse().map_err(|_| bad(part))?),
+        }
+    }
+    Ok(seeds)
+}
+
 impl Comparison {
+    /// Write `table.md`, `summary.json` ([`Comparison::json`]) and
+    /// `curves.svg` into `out` (created if needed).
+    pub fn write(&self, out: &std::path::Path) -> Result<(), String> {
+        let err = |e: std::io::Error| format!("cannot write into {}: {e}", out.display());
+        std::fs::create_dir_all(out).map_err(err)?;
+        std::fs::write(out.join("table.md"), self.table()).map_err(err)?;
+        std::fs::write(out.join("summary.json"), self.json().to_string()).map_err(err)?;
+        self.plot(&out.join("curves.svg"))
+    }
+
     /// The comparison of the runs of a JSON-lines runs file (what
     /// [`compare`] appends), methods in the order they first appear.
     pub fn from_runs(text: &str) -> Result<Self, String> {

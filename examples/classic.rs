@@ -1,0 +1,108 @@
+//! The classic suite (CartPole-v1, MountainCar-v0, Acrobot-v1,
+//! CliffWalking-v0, FrozenLake8x8-v1) through the benchmark against flat
+//! SARSA, every learner on the library's defaults (`RunConfig::new`): no
+//! per-task setting but the episode budget.
+//!
+//! ```text
+//! cargo run --release --example classic -- --env cartpole --methods sarsa,sands,smgr \
+//!     --seeds 1-5 [--episodes N] [--json]
+//! ```
+
+use clap::Parser;
+use std::path::PathBuf;
+use utree::env::Env;
+use utree::split::Method;
+use utree::train::RunConfig;
+use utree_envs::classic::{Acrobot, CartPole, CliffWalking, FrozenLake, MountainCar};
+use utree_lab::compare::{compare, parse_seeds, Comparison, Settings};
+
+#[derive(Parser, Debug)]
+#[command(
+    about = "The classic suite: tree learners against flat SARSA",
+    allow_negative_numbers = true
+)]
+struct Args {
+    /// cartpole, mountaincar, acrobot, cliffwalking or frozenlake
+    #[arg(long, default_value = "cartpole")]
+    env: String,
+    /// Comma-separated methods (sarsa, ks, uks, igr, uigr, smgr, sands)
+    #[arg(long, default_value = "sarsa,sands,smgr")]
+    methods: String,
+    /// Seeds: a range `1-5` or a list `1,2,7`
+    #[arg(long, default_value = "1-5")]
+    seeds: String,
+    /// Learning episodes per run (default: the task's budget, see `budget`)
+    #[arg(long)]
+    episodes: Option<usize>,
+    /// Greedy episodes of each final policy, played frozen
+    #[arg(long, default_value_t = 100)]
+    eval_episodes: usize,
+    /// Output folder (runs.jsonl, table.md, summary.json, curves.svg)
+    #[arg(long, default_value = "out/classic")]
+    out: PathBuf,
+    /// Print the summary as one JSON object on the last line
+    #[arg(long)]
+    json: bool,
+    /// No progress bar
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// The default episode budget of each task.
+fn budget(env: &str) -> usize {
+    match env {
+        "cartpole" | "acrobot" => 2_000,
+        "mountaincar" => 5_000,
+        _ => 10_000,
+    }
+}
+
+fn run<E: Env + Send>(settings: &Settings, episodes: usize, make: impl Fn() -> E + Sync) -> Result<Comparison, String> {
+    compare(
+        settings,
+        |_| Ok(make()),
+        |m, seed| Ok(RunConfig::new(m, episodes, seed)),
+    )
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+fn real_main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let methods: Vec<Method> = args
+        .methods
+        .split(',')
+        .map(|m| Method::parse(m.trim()))
+        .collect::<Result<_, _>>()?;
+    let mut settings = Settings::new(methods, parse_seeds(&args.seeds)?);
+    settings.eval_episodes = args.eval_episodes;
+    settings.quiet = args.quiet;
+    settings.runs_file = Some(args.out.join("runs.jsonl"));
+    settings.validate()?;
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    let episodes = args.episodes.unwrap_or_else(|| budget(&args.env));
+    let cmp = match args.env.as_str() {
+        "cartpole" => run(&settings, episodes, CartPole::new)?,
+        "mountaincar" => run(&settings, episodes, MountainCar::new)?,
+        "acrobot" => run(&settings, episodes, Acrobot::new)?,
+        "cliffwalking" => run(&settings, episodes, CliffWalking::new)?,
+        "frozenlake" => run(&settings, episodes, FrozenLake::new)?,
+        other => {
+            return Err(
+                format!("--env `{other}`: use cartpole, mountaincar, acrobot, cliffwalking or frozenlake").into(),
+            )
+        }
+    };
+    println!("{}, {episodes} episodes per run\n\n{}", args.env, cmp.table());
+    cmp.write(&args.out)?;
+    println!("runs, table.md, summary.json and curves.svg -> {}", args.out.display());
+    if args.json {
+        println!("{}", cmp.json());
+    }
+    Ok(())
+}
