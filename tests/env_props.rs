@@ -86,3 +86,53 @@ proptest! {
         prop_assert!(d.index(&obs) < d.cells());
     }
 }
+
+/// The distractor wrapper adds k features in [0, 1] after the env's own,
+/// names them, leaves rewards and statuses alone, and with k = 0 changes
+/// nothing at all.
+#[test]
+fn distractors_add_irrelevant_features_and_nothing_else() {
+    use utree::env::{Distractors, Env, Status};
+    use utree::rng::rng_from_seed;
+    use utree_envs::classic::CartPole;
+    let run = |k: usize| {
+        let mut env = Distractors::new(CartPole::new(), k);
+        let mut rng = rng_from_seed(5);
+        let mut obs = Vec::new();
+        env.reset(&mut rng, &mut obs);
+        let mut rows = vec![obs.clone()];
+        let mut steps = Vec::new();
+        for t in 0..30 {
+            obs.clear();
+            steps.push(env.step(t % 2, &mut rng, &mut obs));
+            rows.push(obs.clone());
+        }
+        (env.spec().clone(), rows, steps)
+    };
+    let (spec0, rows0, steps0) = run(0);
+    let mut plain = CartPole::new();
+    assert_eq!(spec0.features, plain.spec().features);
+    let mut rng = rng_from_seed(5);
+    let mut obs = Vec::new();
+    plain.reset(&mut rng, &mut obs);
+    assert_eq!(obs, rows0[0], "k = 0 leaves the env as it is");
+    let (spec, rows, steps) = run(5);
+    let names: Vec<&str> = spec.features[4..].iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, ["noise_0", "drift_0", "noise_1", "drift_1", "noise_2"]);
+    for r in &rows {
+        assert_eq!(r.len(), 9);
+        assert!(r[4..].iter().all(|v| (0.0..=1.0).contains(v)), "{r:?}");
+    }
+    // Drifts move slowly, noise does not.
+    let jump = |f: usize| rows.windows(2).map(|w| (w[1][f] - w[0][f]).abs()).fold(0.0, f64::max);
+    assert!(jump(5) <= 0.05 + 1e-12 && jump(7) <= 0.05 + 1e-12);
+    assert!(jump(4) > 0.1);
+    // The task itself is untouched: the cart draws its start first and
+    // then no more, so its states, rewards and statuses are those of k = 0.
+    let r: Vec<(f64, Status)> = steps.iter().map(|s| (s.reward, s.status)).collect();
+    let r0: Vec<(f64, Status)> = steps0.iter().map(|s| (s.reward, s.status)).collect();
+    assert_eq!(r, r0);
+    for (a, b) in rows.iter().zip(&rows0) {
+        assert_eq!(a[..4], b[..4]);
+    }
+}

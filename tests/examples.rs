@@ -246,3 +246,26 @@ fn classic_example_quick_mode() {
     assert!(example_error("classic", &["--env", "pong"]).contains("use cartpole"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The distractor example runs, writes its table and picture.
+#[test]
+fn distractors_example_quick_mode() {
+    let out = std::env::temp_dir().join(format!("utree-distractors-{}", std::process::id()));
+    let stdout = run_example(
+        "distractors",
+        &[
+            "--k",
+            "0,2",
+            "--seeds",
+            "1",
+            "--episodes",
+            "20",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert!(stdout.contains("| 2 |"), "{stdout}");
+    assert!(out.join("distractors.svg").exists() && out.join("k2").join("summary.json").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}

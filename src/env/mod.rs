@@ -12,7 +12,7 @@
 //! |---|---|
 //! | `spec.rs` | [`EnvSpec`], [`Feature`], [`FeatureKind`] |
 //! | `check.rs` | [`ObsCheck`], [`checked_reset`], [`checked_step`] |
-//! | `wrappers.rs` | [`TimeLimit`] |
+//! | `wrappers.rs` | [`TimeLimit`], [`Distractors`] |
 
 mod check;
 mod spec;
@@ -20,7 +20,7 @@ mod wrappers;
 
 pub use check::{checked_reset, checked_reset_with, checked_step, checked_step_with, ObsCheck, MAX_REWARD};
 pub use spec::{EnvSpec, Feature, FeatureKind};
-pub use wrappers::TimeLimit;
+pub use wrappers::{Distractors, TimeLimit};
 
 use crate::rng::Rng;
 use serde::{Deserialize, Serialize};

@@ -43,3 +43,87 @@ impl<E: Env> Env for TimeLimit<E> {
         s
     }
 }
+
+/// A wrapper that appends `k` irrelevant features to an environment's
+/// observation, alternately `noise_i`, uniform in [0, 1] and drawn afresh
+/// every step, and `drift_i`, a slow random walk (steps uniform in
+/// [-0.05, 0.05], reflected into [0, 1], restarting uniform at every
+/// reset). Neither says anything about the task: a learner that abstracts
+/// well ignores them; a flat table's cells multiply by `bins^k`. The draws
+/// come from the env's `rng` after the wrapped env's own, so with `k = 0`
+/// the wrapped env is unchanged.
+#[derive(Debug, Clone)]
+pub struct Distractors<E> {
+    env: E,
+    k: usize,
+    spec: EnvSpec,
+    /// The drifting features' values (`k / 2` of them).
+    drift: Vec<f64>,
+}
+
+impl<E: Env> Distractors<E> {
+    /// Wrap `env` with `k` distractor features (`noise_0`, `drift_0`,
+    /// `noise_1`, ...).
+    pub fn new(env: E, k: usize) -> Self {
+        let mut spec = env.spec().clone();
+        spec.name = format!("{}+{k}distractors", spec.name);
+        for i in 0..k {
+            let name = if i % 2 == 0 {
+                format!("noise_{}", i / 2)
+            } else {
+                format!("drift_{}", i / 2)
+            };
+            spec.features.push(super::Feature::continuous(name, 0.0, 1.0));
+        }
+        Distractors {
+            env,
+            k,
+            spec,
+            drift: vec![0.5; k / 2],
+        }
+    }
+
+    /// The wrapped environment.
+    pub fn inner(&self) -> &E {
+        &self.env
+    }
+
+    fn push(&mut self, rng: &mut Rng, obs: &mut Vec<f64>) {
+        use crate::rng::RngExt;
+        for i in 0..self.k {
+            if i % 2 == 0 {
+                obs.push(rng.random::<f64>());
+            } else {
+                let d = &mut self.drift[i / 2];
+                let x = *d + rng.random_range(-0.05..0.05);
+                *d = if x < 0.0 {
+                    -x
+                } else if x > 1.0 {
+                    2.0 - x
+                } else {
+                    x
+                };
+                obs.push(*d);
+            }
+        }
+    }
+}
+
+impl<E: Env> Env for Distractors<E> {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    fn reset(&mut self, rng: &mut Rng, obs: &mut Vec<f64>) {
+        use crate::rng::RngExt;
+        self.env.reset(rng, obs);
+        for d in &mut self.drift {
+            *d = rng.random::<f64>();
+        }
+        self.push(rng, obs);
+    }
+    fn step(&mut self, action: usize, rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
+        let s = self.env.step(action, rng, obs);
+        self.push(rng, obs);
+        s
+    }
+}
