@@ -89,7 +89,7 @@ pub mod prelude {
     pub use crate::policy::{Frozen, FrozenTable, FrozenTree, Policy};
     pub use crate::rng::{rng_from_seed, Rng, RngExt};
     pub use crate::split::{AnyCriterion, Criterion, Igr, Ks, Method, Sands, Smgr};
-    pub use crate::train::{train, Agent, Session, TrainLog, Trainer};
+    pub use crate::train::{train, Agent, ControlLoop, TrainLog, Trainer};
     pub use crate::tree::{BiasedStore, ChildQ, SampleStore, StoreKind, Tree, TreeStats, TreeView, UnbiasedStore};
     pub use crate::{Error, Result};
 }

@@ -1,5 +1,5 @@
 //! The builder and push-style APIs: `Trainer` runs what `train` runs, and a
-//! `Session` fed an environment's outputs learns exactly what `train`
+//! `ControlLoop` fed an environment's outputs learns exactly what `train`
 //! learns on it; misuse is an error, not a panic.
 
 mod common;
@@ -36,15 +36,15 @@ fn the_trainer_runs_what_train_runs_and_stops_when_asked() {
 }
 
 #[test]
-fn a_session_fed_an_environment_learns_what_train_learns() {
+fn a_control_loop_fed_an_environment_learns_what_train_learns() {
     let mut env = GridFootball::with_opponents(Opponents::Offender);
     let mut trained = sands_agent(&env, 0.01);
     let log = train(&mut env, &mut trained, 400, 8, 100, |_, _, _| {}).unwrap();
-    // The same environment driven by hand, its outputs pushed into a session.
+    // The same environment driven by hand, its outputs pushed into a control loop.
     let spec = env.spec().clone();
     let mut pushed = sands_agent(&env, 0.01);
     let mut env_rng = run_rngs(8).0;
-    let mut s = Session::new(&mut pushed, &spec, 8).unwrap();
+    let mut s = ControlLoop::new(&mut pushed, &spec, 8).unwrap();
     let (mut obs, mut lengths) = (Vec::new(), Vec::new());
     for _ in 0..400 {
         obs.clear();
@@ -65,11 +65,11 @@ fn a_session_fed_an_environment_learns_what_train_learns() {
 }
 
 #[test]
-fn a_session_refuses_misuse() {
+fn a_control_loop_refuses_misuse() {
     let env = GridFootball::with_opponents(Opponents::Static);
     let spec = env.spec().clone();
     let mut agent = sands_agent(&env, 0.01);
-    let mut s = Session::new(&mut agent, &spec, 1).unwrap();
+    let mut s = ControlLoop::new(&mut agent, &spec, 1).unwrap();
     let mut obs = Vec::new();
     env.clone().reset(&mut rng_from_seed(1), &mut obs);
     assert!(s.step(0.0, &obs).unwrap_err().to_string().contains("begin"));

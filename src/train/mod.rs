@@ -6,20 +6,20 @@
 //! | this module | [`Agent`], [`run_episode`], [`train`], [`TrainLog`] |
 //! | `lockstep.rs` | [`train_lockstep`]: several runs stepped in turn in one thread |
 //! | `trainer.rs` | [`Trainer`]: the loop configured by a builder |
-//! | `session.rs` | [`Session`]: learning in a control loop that is not an [`Env`] |
+//! | `control_loop.rs` | [`ControlLoop`]: learning in a control loop that is not an [`Env`] |
 //! | `eval.rs` | episodes of a [`Policy`](crate::policy::Policy) (no learning) |
 //! | `experiment.rs` | [`RunConfig`], [`RunResult`], [`Trained`], [`run`], [`run_lockstep`] |
 
+mod control_loop;
 mod eval;
 mod experiment;
 mod lockstep;
-mod session;
 mod trainer;
 
+pub use control_loop::ControlLoop;
 pub use eval::{evaluate, run_frozen_episode, run_greedy_episode, Evaluation};
 pub use experiment::{run, run_lockstep, RunConfig, RunResult, Trained};
 pub use lockstep::train_lockstep;
-pub use session::Session;
 pub use trainer::Trainer;
 
 use crate::env::{checked_reset_with, checked_step_with, Env, ObsCheck, Status, Step};

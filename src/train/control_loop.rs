@@ -1,6 +1,6 @@
-//! [`Session`]: learning inside a control loop that is not an [`Env`]
+//! [`ControlLoop`]: learning inside a control loop that is not an [`Env`]
 //! (crate::env::Env): the robot's code pushes each observation and reward,
-//! the session returns the action to take.
+//! the loop returns the action to take.
 
 use super::{Agent, EpisodeStats};
 use crate::env::{EnvSpec, ObsCheck, Status, Step};
@@ -10,7 +10,7 @@ use crate::rng::{run_rngs, Rng};
 /// A learning agent driven from outside, one control step at a time:
 ///
 /// ```text
-/// let mut s = Session::new(&mut agent, &spec, seed)?;
+/// let mut s = ControlLoop::new(&mut agent, &spec, seed)?;
 /// loop {                                  // episodes
 ///     let mut a = s.begin(&robot.observe())?;
 ///     loop {                              // control steps
@@ -23,10 +23,10 @@ use crate::rng::{run_rngs, Rng};
 /// ```
 ///
 /// Every observation is checked against the spec and every reward must be
-/// finite. With the agent's stream of [`run_rngs`]`(seed)`, a session fed an
+/// finite. With the agent's stream of [`run_rngs`]`(seed)`, a control loop fed an
 /// environment's outputs learns exactly what [`train`](super::train) learns
 /// on that environment with the same seed.
-pub struct Session<'a, A: Agent + ?Sized> {
+pub struct ControlLoop<'a, A: Agent + ?Sized> {
     agent: &'a mut A,
     spec: EnvSpec,
     check: ObsCheck,
@@ -38,11 +38,11 @@ pub struct Session<'a, A: Agent + ?Sized> {
     running: bool,
 }
 
-impl<'a, A: Agent + ?Sized> Session<'a, A> {
-    /// A session of `agent`, which learns on `spec`, from `seed`.
+impl<'a, A: Agent + ?Sized> ControlLoop<'a, A> {
+    /// A control loop of `agent`, which learns on `spec`, from `seed`.
     pub fn new(agent: &'a mut A, spec: &EnvSpec, seed: u64) -> Result<Self> {
         spec.validate()?;
-        Ok(Session {
+        Ok(ControlLoop {
             agent,
             check: ObsCheck::new(spec),
             spec: spec.clone(),
@@ -70,7 +70,7 @@ impl<'a, A: Agent + ?Sized> Session<'a, A> {
     pub fn begin(&mut self, obs: &[f64]) -> Result<usize> {
         if self.running {
             return Err(Error::param(
-                "session",
+                "control_loop",
                 "begin",
                 "an episode is running; close it with end() first",
             ));
@@ -95,7 +95,7 @@ impl<'a, A: Agent + ?Sized> Session<'a, A> {
     pub fn end(&mut self, last: Step, next_obs: &[f64]) -> Result<EpisodeStats> {
         if last.status == Status::Running {
             return Err(Error::param(
-                "session",
+                "control_loop",
                 "end(Step::running(..))",
                 "end an episode with a terminated, success or truncated step; use step() while it goes on",
             ));
@@ -109,7 +109,7 @@ impl<'a, A: Agent + ?Sized> Session<'a, A> {
     fn push(&mut self, step: Step, next_obs: &[f64]) -> Result<usize> {
         if !self.running {
             return Err(Error::param(
-                "session",
+                "control_loop",
                 "step",
                 "no episode is running; call begin(obs) first",
             ));
