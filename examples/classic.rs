@@ -11,10 +11,9 @@
 use clap::Parser;
 use std::path::PathBuf;
 use utree::env::Env;
-use utree::split::Method;
 use utree::train::RunConfig;
 use utree_envs::classic::{Acrobot, CartPole, CliffWalking, FrozenLake, MountainCar};
-use utree_lab::compare::{compare, parse_seeds, Comparison, Settings};
+use utree_lab::compare::{compare, Comparison, Settings};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -74,16 +73,10 @@ fn main() {
 
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let methods: Vec<Method> = args
-        .methods
-        .split(',')
-        .map(|m| Method::parse(m.trim()))
-        .collect::<Result<_, _>>()?;
-    let mut settings = Settings::new(methods, parse_seeds(&args.seeds)?);
+    let mut settings = Settings::parse(&args.methods, &args.seeds)?;
     settings.eval_episodes = args.eval_episodes;
     settings.quiet = args.quiet;
     settings.runs_file = Some(args.out.join("runs.jsonl"));
-    settings.validate()?;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let episodes = args.episodes.unwrap_or_else(|| budget(&args.env));
     let cmp = match args.env.as_str() {

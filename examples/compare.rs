@@ -14,11 +14,10 @@
 
 use clap::Parser;
 use std::path::PathBuf;
-use utree::split::Method;
 use utree::train::RunConfig;
 use utree_envs::grid::{GridFootball, Opponents};
 use utree_envs::physics::PhysicsFootball;
-use utree_lab::compare::{compare, parse_seeds, Comparison, Settings};
+use utree_lab::compare::{compare, Comparison, Settings};
 use utree_lab::config::PhysicsJob;
 
 #[derive(Parser, Debug)]
@@ -77,17 +76,11 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         let cmp = Comparison::from_runs(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         return report(&cmp, &args, &path.display().to_string());
     }
-    let methods: Vec<Method> = args
-        .methods
-        .split(',')
-        .map(|m| Method::parse(m.trim()))
-        .collect::<Result<_, _>>()?;
     let kind = Opponents::parse(&args.opponents)?;
-    let mut settings = Settings::new(methods, parse_seeds(&args.seeds)?);
+    let mut settings = Settings::parse(&args.methods, &args.seeds)?;
     settings.eval_episodes = args.eval_episodes;
     settings.quiet = args.quiet;
     settings.runs_file = Some(args.out.join("runs.jsonl"));
-    settings.validate()?;
     let cmp: Comparison = match args.env.as_str() {
         "grid" => {
             if args.config.is_some() {

@@ -12,11 +12,10 @@
 use clap::Parser;
 use std::path::PathBuf;
 use utree::env::Distractors;
-use utree::split::Method;
 use utree::train::RunConfig;
 use utree_envs::classic::CartPole;
 use utree_envs::grid::{GridFootball, Opponents};
-use utree_lab::compare::{compare, parse_seeds, Settings};
+use utree_lab::compare::{compare, Settings};
 use utree_lab::plot::{panels, Line, Panel};
 
 #[derive(Parser, Debug)]
@@ -54,17 +53,12 @@ fn main() {
 
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let methods: Vec<Method> = args
-        .methods
-        .split(',')
-        .map(|m| Method::parse(m.trim()))
-        .collect::<Result<_, _>>()?;
     let ks: Vec<usize> = args
         .k
         .split(',')
         .map(|k| k.trim().parse().map_err(|_| format!("--k: `{k}` is not a count")))
         .collect::<Result<_, _>>()?;
-    let seeds = parse_seeds(&args.seeds)?;
+    let Settings { methods, seeds, .. } = Settings::parse(&args.methods, &args.seeds)?;
     let episodes = args
         .episodes
         .unwrap_or(if args.env == "grid" { 100_000 } else { 2_000 });

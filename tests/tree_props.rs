@@ -5,7 +5,7 @@ use proptest::prelude::*;
 use utree::env::{EnvSpec, Feature};
 use utree::rng::rng_from_seed;
 use utree::tree::{BiasedStore, SampleStore, UnbiasedStore};
-use utree::tree::{ChildQ, Node, Tree};
+use utree::tree::{ChildQ, Node, Tree, TreeView};
 
 fn spec() -> EnvSpec {
     EnvSpec {

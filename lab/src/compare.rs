@@ -62,6 +62,19 @@ impl Settings {
         }
     }
 
+    /// Settings from a command line's lists: comma-separated methods
+    /// (`sarsa,sands,smgr`) and seeds ([`parse_seeds`]), checked
+    /// ([`Settings::validate`]).
+    pub fn parse(methods: &str, seeds: &str) -> Result<Self, String> {
+        let methods = methods
+            .split(',')
+            .map(|m| Method::parse(m.trim()).map_err(|e| e.to_string()))
+            .collect::<Result<_, _>>()?;
+        let s = Settings::new(methods, parse_seeds(seeds)?);
+        s.validate()?;
+        Ok(s)
+    }
+
     /// Refuse an empty or repeated method or seed list.
     pub fn validate(&self) -> Result<(), String> {
         if self.methods.is_empty() {

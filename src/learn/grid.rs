@@ -5,7 +5,7 @@ use super::{Discretizer, UTree};
 use crate::env::EnvSpec;
 use crate::error::{Error, Result};
 use crate::split::Criterion;
-use crate::tree::{ChildQ, LeafId, SampleStore, Tree};
+use crate::tree::{ChildQ, LeafId, SampleStore, Tree, TreeView};
 
 /// Most leaves a starting grid (`initial_bins`) may have.
 pub const MAX_GRID_LEAVES: u64 = 1 << 20;

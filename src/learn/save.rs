@@ -7,7 +7,7 @@
 use super::{Sarsa, UTree};
 use crate::env::EnvSpec;
 use crate::error::{Error, Result};
-use crate::policy::{spec_difference, FileKind, FrozenTable, FrozenTree, Header};
+use crate::policy::{check_fits, file_split, read_body, FileKind, Frozen, FrozenTable, FrozenTree, Header};
 use crate::split::Criterion;
 use crate::tree::{SampleStore, StoreKind};
 use serde::{Deserialize, Serialize};
@@ -21,10 +21,6 @@ fn store_name(k: StoreKind) -> &'static str {
         StoreKind::Biased => "biased",
         StoreKind::Unbiased => "unbiased",
     }
-}
-
-fn check_spec(h: &Header, spec: &EnvSpec) -> Result<()> {
-    spec_difference(&h.spec, spec).map_or(Ok(()), |d| Err(Error::SpecMismatch(d)))
 }
 
 impl<C: Criterion, S: SampleStore> UTree<C, S> {
@@ -61,7 +57,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     where
         C: for<'de> Deserialize<'de>,
     {
-        let h = crate::policy::peek(s)?;
+        let (h, body) = file_split(s)?;
         let want = store_name(S::KIND);
         if h.kind == FileKind::TreeCheckpoint && h.store.as_deref() != Some(want) {
             return Err(Error::Load(format!(
@@ -69,7 +65,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 h.store.as_deref().unwrap_or("unnamed")
             )));
         }
-        let (h, m): (Header, Self) = crate::policy::file_read(s, FileKind::TreeCheckpoint)?;
+        let m: Self = read_body(&h, body, FileKind::TreeCheckpoint)?;
         if m.criterion.name() != h.method {
             return Err(Error::Load(format!(
                 "the checkpoint names criterion `{}` but its body holds `{}`",
@@ -87,7 +83,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         C: for<'de> Deserialize<'de>,
     {
         let m = Self::from_json(s)?;
-        check_spec(&m.header(), spec)?;
+        check_fits(m.tree.spec(), spec)?;
         Ok(m)
     }
 }
@@ -121,14 +117,15 @@ impl Sarsa {
     /// Load a checkpoint written by [`Sarsa::to_json`].
     pub fn from_json(s: &str) -> Result<Self> {
         // The table is checked as it is read.
-        let (_, m): (Header, Self) = crate::policy::file_read(s, FileKind::TableCheckpoint)?;
-        Ok(m)
+        let (h, body) = file_split(s)?;
+        read_body(&h, body, FileKind::TableCheckpoint)
     }
 
     /// Load a checkpoint made for `spec`.
     pub fn load_for(s: &str, spec: &EnvSpec) -> Result<Self> {
         let m = Self::from_json(s)?;
-        spec_difference(&m.spec, spec).map_or(Ok(m), |d| Err(Error::SpecMismatch(d)))
+        check_fits(&m.spec, spec)?;
+        Ok(m)
     }
 }
 
@@ -140,26 +137,26 @@ struct TreeOnly<S> {
     tree: crate::tree::Tree<S>,
 }
 
-fn frozen_from_checkpoint<S: SampleStore>(s: &str) -> Result<FrozenTree> {
+fn frozen_from_checkpoint<S: SampleStore>(h: Header, body: &str) -> Result<FrozenTree> {
     // The tree is checked as it is read.
-    let (h, b): (Header, TreeOnly<S>) = crate::policy::file_read(s, FileKind::TreeCheckpoint)?;
+    let b: TreeOnly<S> = read_body(&h, body, FileKind::TreeCheckpoint)?;
     Ok(FrozenTree::from_tree(&b.tree, &h.method, h.params))
 }
 
-impl crate::policy::Frozen {
+impl Frozen {
     /// The frozen policy of any utree file: a frozen tree or table as it
     /// is, a checkpoint's learner frozen (the greedy policy it had when it
     /// was saved). What a tool that reads every kind calls.
     pub fn from_any_json(s: &str) -> Result<Self> {
-        use crate::policy::Frozen;
-        let h = crate::policy::peek(s)?;
+        // The file is scanned once: its header, then the body as its kind.
+        let (h, body) = file_split(s)?;
         Ok(match h.kind {
-            FileKind::FrozenTree => Frozen::Tree(FrozenTree::from_json(s)?),
-            FileKind::FrozenTable => Frozen::Table(FrozenTable::from_json(s)?),
-            FileKind::TableCheckpoint => Frozen::Table(Sarsa::from_json(s)?.freeze()),
+            FileKind::FrozenTree => Frozen::Tree(FrozenTree::from_parts(h, body)?),
+            FileKind::FrozenTable => Frozen::Table(FrozenTable::from_parts(h, body)?),
+            FileKind::TableCheckpoint => Frozen::Table(read_body::<Sarsa>(&h, body, h.kind)?.freeze()),
             FileKind::TreeCheckpoint => Frozen::Tree(match h.store.as_deref() {
-                Some("biased") => frozen_from_checkpoint::<crate::tree::BiasedStore>(s)?,
-                Some("unbiased") => frozen_from_checkpoint::<crate::tree::UnbiasedStore>(s)?,
+                Some("biased") => frozen_from_checkpoint::<crate::tree::BiasedStore>(h, body)?,
+                Some("unbiased") => frozen_from_checkpoint::<crate::tree::UnbiasedStore>(h, body)?,
                 other => {
                     return Err(Error::Load(format!(
                         "a U-Tree checkpoint with an unknown sample store {other:?}; expected `biased` or `unbiased`"

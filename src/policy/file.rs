@@ -79,15 +79,6 @@ impl Header {
             checksum: None,
         }
     }
-
-    /// Check that the file was made for `spec`: the first difference in
-    /// features or actions is the error.
-    pub fn check_spec(&self, spec: &EnvSpec) -> Result<()> {
-        match spec_difference(&self.spec, spec) {
-            None => Ok(()),
-            Some(d) => Err(Error::SpecMismatch(d)),
-        }
-    }
 }
 
 #[derive(Deserialize)]
@@ -113,8 +104,9 @@ pub(crate) fn write<T: Serialize>(header: &Header, body: &T) -> Result<String> {
     Ok(format!("{{\"header\":{header},\"body\":{body}}}"))
 }
 
-/// Split a file into its checked header and its body's text.
-fn split(s: &str) -> Result<(Header, &str)> {
+/// Split a file into its checked header (layout version, checksum) and
+/// its body's text.
+pub(crate) fn split(s: &str) -> Result<(Header, &str)> {
     let f: FileIn = serde_json::from_str(s).map_err(not_a_file)?;
     let h = f.header;
     if h.format != FORMAT {
@@ -146,10 +138,8 @@ pub fn peek(s: &str) -> Result<Header> {
     split(s).map(|(h, _)| h)
 }
 
-/// Read a file of `kind`: the header is checked (layout version, checksum,
-/// kind) before the body is built.
-pub(crate) fn read<T: DeserializeOwned>(s: &str, kind: FileKind) -> Result<(Header, T)> {
-    let (h, body) = split(s)?;
+/// Build a file's body of `kind`, once its header is checked.
+pub(crate) fn read_body<T: DeserializeOwned>(h: &Header, body: &str, kind: FileKind) -> Result<T> {
     if h.kind != kind {
         return Err(Error::Load(format!(
             "the file is {} (method `{}`), not {}",
@@ -158,9 +148,13 @@ pub(crate) fn read<T: DeserializeOwned>(s: &str, kind: FileKind) -> Result<(Head
             kind.describe()
         )));
     }
-    let b =
-        serde_json::from_str(body).map_err(|e| Error::Load(format!("{} with a corrupt body: {e}", kind.describe())))?;
-    Ok((h, b))
+    serde_json::from_str(body).map_err(|e| Error::Load(format!("{} with a corrupt body: {e}", kind.describe())))
+}
+
+/// An error naming the first difference between the spec a file was saved
+/// with and an environment's ([`spec_difference`]), if any.
+pub(crate) fn check_fits(saved: &EnvSpec, env: &EnvSpec) -> Result<()> {
+    spec_difference(saved, env).map_or(Ok(()), |d| Err(Error::SpecMismatch(d)))
 }
 
 fn kind_text(k: &FeatureKind) -> String {

@@ -22,15 +22,14 @@ mod table;
 mod tree;
 
 pub use codegen::{to_c, to_rust};
+pub(crate) use file::{check_fits, read_body, split as file_split, write as file_write};
 pub use file::{peek, spec_difference, FileKind, Header, FORMAT};
-pub(crate) use file::{read as file_read, write as file_write};
 pub use table::FrozenTable;
 pub use tree::FrozenTree;
 
 use crate::env::EnvSpec;
 use crate::error::Result;
 use crate::train::Agent;
-use serde::{Deserialize, Serialize};
 
 /// Something that acts: an observation in, an action out. No learning, no
 /// randomness.
@@ -79,7 +78,7 @@ impl<A: Agent + ?Sized> Policy for Greedy<'_, A> {
 
 /// A frozen policy of either kind, as [`Trained::freeze`](crate::train::Trained::freeze)
 /// gives it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Frozen {
     /// A U-Tree's.
     Tree(FrozenTree),
@@ -110,16 +109,10 @@ impl Policy for Frozen {
         self.policy().spec()
     }
     fn act(&self, obs: &[f64]) -> Result<usize> {
-        match self {
-            Frozen::Tree(t) => t.act(obs),
-            Frozen::Table(t) => t.act(obs),
-        }
+        self.policy().act(obs)
     }
     fn action_values(&self, obs: &[f64]) -> Result<Option<&[f64]>> {
-        match self {
-            Frozen::Tree(t) => t.action_values(obs),
-            Frozen::Table(t) => t.action_values(obs),
-        }
+        self.policy().action_values(obs)
     }
 }
 

@@ -12,8 +12,7 @@ use serde::{Deserialize, Serialize};
 /// A frozen table policy: the greedy action of the observation's cell
 /// ([`Sarsa::freeze`](crate::learn::Sarsa::freeze)); a cell the table never
 /// visited has Q-values 0, as in the learner.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "Body", into = "Body")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct FrozenTable {
     spec: EnvSpec,
     params: serde_json::Value,
@@ -26,37 +25,20 @@ pub struct FrozenTable {
     zeros: Vec<f64>,
 }
 
-#[derive(Clone, Serialize, Deserialize)]
+/// What a frozen table saves besides its header (spec, parameters).
+#[derive(Serialize)]
+struct BodyOut<'a> {
+    bins: usize,
+    cells: &'a [u64],
+    q: &'a [f64],
+}
+
+/// The same, as it is read.
+#[derive(Deserialize)]
 struct Body {
-    #[serde(default)]
-    spec: Option<EnvSpec>,
-    #[serde(default)]
-    params: serde_json::Value,
     bins: usize,
     cells: Vec<u64>,
     q: Vec<f64>,
-}
-
-impl From<FrozenTable> for Body {
-    fn from(t: FrozenTable) -> Body {
-        Body {
-            spec: Some(t.spec),
-            params: t.params,
-            bins: t.bins,
-            cells: t.cells,
-            q: t.q,
-        }
-    }
-}
-
-impl TryFrom<Body> for FrozenTable {
-    type Error = Error;
-    fn try_from(b: Body) -> Result<Self> {
-        let spec = b
-            .spec
-            .ok_or_else(|| Error::Load("a frozen table without its environment spec".into()))?;
-        FrozenTable::new(spec, b.params, b.bins, b.cells, b.q)
-    }
 }
 
 impl FrozenTable {
@@ -136,22 +118,31 @@ impl FrozenTable {
 
     /// Save as a self-describing JSON file.
     pub fn to_json(&self) -> Result<String> {
-        let mut b = Body::from(self.clone());
-        b.spec = None;
-        b.params = serde_json::Value::Null;
-        file::write(&self.header(), &b)
+        let body = BodyOut {
+            bins: self.bins,
+            cells: &self.cells,
+            q: &self.q,
+        };
+        file::write(&self.header(), &body)
     }
 
     /// Load a file written by [`to_json`](Self::to_json), checking all of it.
     pub fn from_json(s: &str) -> Result<Self> {
-        let (h, b): (Header, Body) = file::read(s, FileKind::FrozenTable)?;
+        let (h, body) = file::split(s)?;
+        Self::from_parts(h, body)
+    }
+
+    /// Build from a file's checked header and its body's text.
+    pub(crate) fn from_parts(h: Header, body: &str) -> Result<Self> {
+        let b: Body = file::read_body(&h, body, FileKind::FrozenTable)?;
         FrozenTable::new(h.spec, h.params, b.bins, b.cells, b.q)
     }
 
     /// Load a file and check that it was made for `spec`.
     pub fn load_for(s: &str, spec: &EnvSpec) -> Result<Self> {
         let t = FrozenTable::from_json(s)?;
-        file::spec_difference(&t.spec, spec).map_or(Ok(t), |d| Err(Error::SpecMismatch(d)))
+        file::check_fits(&t.spec, spec)?;
+        Ok(t)
     }
 }
 

@@ -6,13 +6,12 @@ use super::Policy;
 use crate::env::EnvSpec;
 use crate::error::{Error, Result};
 use crate::q::argmax;
-use crate::tree::{descend_links, links_of, LeafId, Link, Node, NodeId, SampleStore, Tree, TreeView};
+use crate::tree::{descend_links, links_of, walk_nodes, LeafId, Link, Node, SampleStore, Tree, TreeView};
 use serde::{Deserialize, Serialize};
 
 /// A frozen tree policy: acts greedily on the Q-values its tree had when
 /// it was frozen ([`UTree::freeze`](crate::learn::UTree::freeze)).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "Body", into = "Body")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct FrozenTree {
     spec: EnvSpec,
     method: String,
@@ -25,44 +24,22 @@ pub struct FrozenTree {
     links: Vec<Link>,
 }
 
-/// What a frozen tree saves besides its header (and, in [`Frozen`](super::Frozen),
-/// with its header inline).
-#[derive(Clone, Serialize, Deserialize)]
+/// What a frozen tree saves besides its header (spec, method, parameters).
+#[derive(Serialize)]
+struct BodyOut<'a> {
+    nodes: &'a [Node],
+    q: &'a [f64],
+    greedy: &'a [u16],
+    visits: &'a [u64],
+}
+
+/// The same, as it is read.
+#[derive(Deserialize)]
 struct Body {
-    #[serde(default)]
-    spec: Option<EnvSpec>,
-    #[serde(default)]
-    method: String,
-    #[serde(default)]
-    params: serde_json::Value,
     nodes: Vec<Node>,
     q: Vec<f64>,
     greedy: Vec<u16>,
     visits: Vec<u64>,
-}
-
-impl From<FrozenTree> for Body {
-    fn from(t: FrozenTree) -> Body {
-        Body {
-            spec: Some(t.spec),
-            method: t.method,
-            params: t.params,
-            nodes: t.nodes,
-            q: t.q,
-            greedy: t.greedy,
-            visits: t.visits,
-        }
-    }
-}
-
-impl TryFrom<Body> for FrozenTree {
-    type Error = Error;
-    fn try_from(b: Body) -> Result<Self> {
-        let spec = b
-            .spec
-            .ok_or_else(|| Error::Load("a frozen tree without its environment spec".into()))?;
-        FrozenTree::build(spec, b.method, b.params, b.nodes, b.q, b.greedy, b.visits)
-    }
 }
 
 impl FrozenTree {
@@ -102,48 +79,19 @@ impl FrozenTree {
     ) -> Result<Self> {
         spec.validate()?;
         let bad = |m: String| Error::Load(format!("corrupt frozen tree: {m}"));
-        if nodes.is_empty() {
-            return Err(bad("no nodes".into()));
-        }
-        let mut seen = vec![false; nodes.len()];
         let mut leaf_seen = vec![false; nodes.len()];
         let mut n_leaves = 0usize;
-        let mut stack: Vec<NodeId> = vec![0];
-        while let Some(i) = stack.pop() {
-            let slot = seen
-                .get_mut(i as usize)
-                .ok_or_else(|| bad(format!("a child index {i} past the {} nodes", nodes.len())))?;
-            if std::mem::replace(slot, true) {
-                return Err(bad(format!("node {i} is reached twice")));
+        walk_nodes(&nodes, spec.n_features(), |_, leaf, _| {
+            let s = leaf_seen
+                .get_mut(leaf as usize)
+                .ok_or_else(|| format!("leaf id {leaf} past the {} nodes", nodes.len()))?;
+            if std::mem::replace(s, true) {
+                return Err(format!("leaf {leaf} appears twice"));
             }
-            match nodes[i as usize] {
-                Node::Split {
-                    feature,
-                    threshold,
-                    left,
-                    right,
-                    ..
-                } => {
-                    if feature as usize >= spec.n_features() || !threshold.is_finite() {
-                        return Err(bad(format!("node {i} tests feature {feature} <= {threshold}")));
-                    }
-                    stack.push(right);
-                    stack.push(left);
-                }
-                Node::Leaf { leaf } => {
-                    let s = leaf_seen
-                        .get_mut(leaf as usize)
-                        .ok_or_else(|| bad(format!("leaf id {leaf} past the {} nodes", nodes.len())))?;
-                    if std::mem::replace(s, true) {
-                        return Err(bad(format!("leaf {leaf} appears twice")));
-                    }
-                    n_leaves += 1;
-                }
-            }
-        }
-        if let Some(i) = seen.iter().position(|s| !s) {
-            return Err(bad(format!("node {i} is not reached from the root")));
-        }
+            n_leaves += 1;
+            Ok(())
+        })
+        .map_err(bad)?;
         if leaf_seen[..n_leaves].iter().any(|s| !s) {
             return Err(bad(format!("leaf ids are not 0..{n_leaves}")));
         }
@@ -220,17 +168,24 @@ impl FrozenTree {
 
     /// Save as a self-describing JSON file ([`super::Header`] + body).
     pub fn to_json(&self) -> Result<String> {
-        let mut b = Body::from(self.clone());
-        // The spec, method and parameters are in the header.
-        b.spec = None;
-        b.method = String::new();
-        b.params = serde_json::Value::Null;
-        file::write(&self.header(), &b)
+        let body = BodyOut {
+            nodes: &self.nodes,
+            q: &self.q,
+            greedy: &self.greedy,
+            visits: &self.visits,
+        };
+        file::write(&self.header(), &body)
     }
 
     /// Load a file written by [`to_json`](Self::to_json), checking all of it.
     pub fn from_json(s: &str) -> Result<Self> {
-        let (h, b): (Header, Body) = file::read(s, FileKind::FrozenTree)?;
+        let (h, body) = file::split(s)?;
+        Self::from_parts(h, body)
+    }
+
+    /// Build from a file's checked header and its body's text.
+    pub(crate) fn from_parts(h: Header, body: &str) -> Result<Self> {
+        let b: Body = file::read_body(&h, body, FileKind::FrozenTree)?;
         FrozenTree::build(h.spec, h.method, h.params, b.nodes, b.q, b.greedy, b.visits)
     }
 
@@ -238,7 +193,8 @@ impl FrozenTree {
     /// bounds, units and actions); the error names the first difference.
     pub fn load_for(s: &str, spec: &EnvSpec) -> Result<Self> {
         let t = FrozenTree::from_json(s)?;
-        super::file::spec_difference(&t.spec, spec).map_or(Ok(t), |d| Err(Error::SpecMismatch(d)))
+        file::check_fits(&t.spec, spec)?;
+        Ok(t)
     }
 }
 

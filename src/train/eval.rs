@@ -93,9 +93,7 @@ fn frozen_episode<E: Env + ?Sized, P: Policy + ?Sized>(
     buf: &mut Buffers,
     max_steps: u32,
 ) -> Result<EpisodeStats> {
-    if let Some(d) = crate::policy::spec_difference(policy.spec(), env.spec()) {
-        return Err(Error::SpecMismatch(d));
-    }
+    crate::policy::check_fits(policy.spec(), env.spec())?;
     reset_into(env, env_rng, buf)?;
     let n_actions = env.spec().actions.len();
     let mut length = 0u32;

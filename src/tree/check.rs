@@ -1,6 +1,6 @@
 //! The structural invariants of a [`Tree`], checked after loading and in tests.
 
-use super::{Coder, LeafId, Node, SampleStore, Tree};
+use super::{Coder, LeafId, Node, NodeId, SampleStore, Tree};
 use crate::q::max_value;
 
 impl<S: SampleStore> Tree<S> {
@@ -28,29 +28,12 @@ impl<S: SampleStore> Tree<S> {
                 self.vmax.len()
             ));
         }
-        let mut seen = vec![false; n_nodes];
-        let mut stack = vec![(0u32, 0u32)];
-        while let Some((n, depth)) = stack.pop() {
-            let slot = seen
-                .get_mut(n as usize)
-                .ok_or_else(|| format!("a child index {n} past the {n_nodes} nodes"))?;
-            if std::mem::replace(slot, true) {
-                return Err(format!("node {n} is reached twice"));
+        walk_nodes(&self.nodes, self.spec.n_features(), |n, leaf, depth| {
+            match self.leaves.get(leaf as usize) {
+                Some(l) if l.node == n && l.depth == depth => Ok(()),
+                _ => Err(format!("node {n} holds leaf {leaf}, whose record points elsewhere")),
             }
-            match self.nodes[n as usize] {
-                Node::Split { left, right, .. } => {
-                    stack.push((left, depth + 1));
-                    stack.push((right, depth + 1));
-                }
-                Node::Leaf { leaf } => match self.leaves.get(leaf as usize) {
-                    Some(l) if l.node == n && l.depth == depth => {}
-                    _ => return Err(format!("node {n} holds leaf {leaf}, whose record points elsewhere")),
-                },
-            }
-        }
-        if let Some(i) = seen.iter().position(|s| !s) {
-            return Err(format!("node {i} is not reached from the root"));
-        }
+        })?;
         if self.links_from_nodes().map_err(|e| e.to_string())? != self.links {
             return Err("the lookup links disagree with the nodes".into());
         }
@@ -88,5 +71,50 @@ impl<S: SampleStore> Tree<S> {
             }
         }
         Ok(())
+    }
+}
+
+/// Walk `nodes` from the root (node 0), checking that every node is
+/// reached exactly once (a cycle or a shared child is an error, not a
+/// hang), that child indices lie in the arena and that every split tests a
+/// feature below `n_features` against a finite threshold; `leaf(node, leaf,
+/// depth)` checks each leaf on the way.
+pub(crate) fn walk_nodes(
+    nodes: &[Node],
+    n_features: usize,
+    mut leaf: impl FnMut(NodeId, LeafId, u32) -> std::result::Result<(), String>,
+) -> std::result::Result<(), String> {
+    if nodes.is_empty() {
+        return Err("no nodes".into());
+    }
+    let mut seen = vec![false; nodes.len()];
+    let mut stack = vec![(0 as NodeId, 0u32)];
+    while let Some((n, depth)) = stack.pop() {
+        let slot = seen
+            .get_mut(n as usize)
+            .ok_or_else(|| format!("a child index {n} past the {} nodes", nodes.len()))?;
+        if std::mem::replace(slot, true) {
+            return Err(format!("node {n} is reached twice"));
+        }
+        match nodes[n as usize] {
+            Node::Split {
+                feature,
+                threshold,
+                left,
+                right,
+                ..
+            } => {
+                if feature as usize >= n_features || !threshold.is_finite() {
+                    return Err(format!("node {n} tests feature {feature} <= {threshold}"));
+                }
+                stack.push((right, depth + 1));
+                stack.push((left, depth + 1));
+            }
+            Node::Leaf { leaf: l } => leaf(n, l, depth)?,
+        }
+    }
+    match seen.iter().position(|s| !s) {
+        Some(i) => Err(format!("node {i} is not reached from the root")),
+        None => Ok(()),
     }
 }

@@ -12,6 +12,7 @@
 //! | [`export`] | Graphviz DOT and rule listings |
 
 mod check;
+pub(crate) use check::walk_nodes;
 pub mod export;
 mod leaf;
 mod sample;
@@ -510,17 +511,6 @@ impl<S: SampleStore> Tree<S> {
             mean_depth,
             samples: self.leaves.iter().map(|l| l.samples.len()).sum(),
         }
-    }
-
-    /// How many splits test each feature (index = feature).
-    pub fn split_counts(&self) -> Vec<usize> {
-        let mut c = vec![0; self.spec.n_features()];
-        for n in &self.nodes {
-            if let Node::Split { feature, .. } = n {
-                c[*feature as usize] += 1;
-            }
-        }
-        c
     }
 
     /// The axis-aligned box `[low, high]` per feature of a node's region

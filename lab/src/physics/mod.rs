@@ -8,7 +8,7 @@ pub mod render;
 pub mod report;
 pub mod tree;
 
-use crate::api::{derive_seed, rng_from_seed, run, EpisodeStats, Method, Policy, RunResult, Status, Trained};
+use crate::api::{derive_seed, rng_from_seed, run, EpisodeStats, Frozen, Method, Policy, RunResult, Status, Trained};
 use crate::config::PhysicsJob;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::time::Instant;
@@ -66,6 +66,9 @@ pub struct Outcome {
     pub res: RunResult,
     /// The trained agent.
     pub trained: Trained,
+    /// Its final greedy policy, frozen once: what the evaluations, the
+    /// episode picture and the saved policy file play.
+    pub frozen: Frozen,
     /// Own goals per episode over the last 10% of the learning episodes.
     pub own_goal_rate: f64,
     /// Frozen evaluations: greedy, then at `eval.eps` (none for 0 episodes).
@@ -123,9 +126,10 @@ fn train(job: &PhysicsJob, cfg: PhysicsConfig, method: Method, pb: &ProgressBar)
         }
     })
     .map_err(|e| e.to_string())?;
+    let frozen = trained.freeze();
     let eval = if job.eval.episodes > 0 {
         pb.set_message("frozen evaluation");
-        Some(both_evals(job, cfg, trained.freeze().policy(), job.eval.episodes)?)
+        Some(both_evals(job, cfg, frozen.policy(), job.eval.episodes)?)
     } else {
         None
     };
@@ -139,6 +143,7 @@ fn train(job: &PhysicsJob, cfg: PhysicsConfig, method: Method, pb: &ProgressBar)
         own_goal_rate: own as f64 / n.max(1) as f64,
         res,
         trained,
+        frozen,
         eval,
     })
 }

@@ -143,7 +143,7 @@ impl JobResult {
         for o in &self.outcomes {
             std::fs::write(
                 out.join(format!("{}_policy.json", o.method.name())),
-                o.trained.freeze().to_json()?,
+                o.frozen.to_json()?,
             )?;
         }
         let tree_outcome = self
@@ -189,7 +189,7 @@ impl JobResult {
                 g.3
             ));
             // One greedy episode of the learned policy, rendered.
-            let frames = greedy_episode(self.cfg, o.trained.freeze().policy(), self.job.seed)?;
+            let frames = greedy_episode(self.cfg, o.frozen.policy(), self.job.seed)?;
             std::fs::write(out.join("episode.svg"), render_episode(&frames, self.job.opponents))?;
             lines.push(format!(
                 "greedy {} episode: {} control steps -> {}",
