@@ -14,6 +14,7 @@ use utree::split::Method;
 use utree::train::{run, RunConfig, Trained};
 use utree::tree::export;
 use utree_envs::grid::{GridConfig, GridFootball, Opponents};
+use utree_lab::grid::{exact_greedy_moves, grid_mdp};
 
 #[derive(Parser, Debug)]
 #[command(about = "U-Tree / SARSA on the paper's grid football", allow_negative_numbers = true)]
@@ -51,6 +52,11 @@ struct Args {
     /// Q-values of a split's children: `copy` (the paper's), `zero` or `mean`
     #[arg(long, default_value = "copy")]
     child_q: utree::tree::ChildQ,
+    /// Episodes a slowly filling leaf waits before it is evaluated on what
+    /// it holds (default: a quarter of the episodes; 0: wait for
+    /// `min_leaf_samples`, the paper's rule)
+    #[arg(long)]
+    patience: Option<u64>,
     /// Exploration `start,decay,min` (default the paper's 0.2,0.99999,0)
     #[arg(long, default_value = "0.2,0.99999,0", value_parser = epsilon)]
     epsilon: EpsilonSchedule,
@@ -61,6 +67,10 @@ struct Args {
     /// the `utree` command or `Frozen::from_any_json`)
     #[arg(long)]
     save: Option<std::path::PathBuf>,
+    /// Also compute the exact expected moves of the final greedy policy
+    /// (`greedy_moves`, through the exact model of the task)
+    #[arg(long)]
+    greedy_exact: bool,
     /// Print one JSON object as the last line
     #[arg(long)]
     json: bool,
@@ -107,6 +117,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     }
     cfg.utree.extensions.reevaluate_after = args.reevaluate_after;
     cfg.utree.extensions.child_q = args.child_q;
+    if let Some(p) = args.patience {
+        cfg.utree.extensions.patience = (p > 0).then_some(p);
+    }
     let pb = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -149,6 +162,20 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         println!("  depth                {}", res.depth);
         println!("  leaf evaluations     {}", res.evaluations);
     }
+    let greedy_moves = if args.greedy_exact {
+        let mdp = grid_mdp(opponents)?;
+        let frozen = trained.freeze();
+        let policy = frozen.policy();
+        let moves = exact_greedy_moves(&mdp, opponents, |o| {
+            policy
+                .act(o)
+                .expect("the model's observations fit the spec the policy learned on")
+        })?;
+        println!("  greedy moves (exact) {moves:.4}");
+        Some(moves)
+    } else {
+        None
+    };
     let rate = res.steps as f64 / res.wall_s / 1e6;
     println!("  env steps            {} ({rate:.2} M steps/s)", res.steps);
     println!("  wall time            {:.2} s", res.wall_s);
@@ -183,6 +210,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             "tau": res.tau,
             "sands_advantage": res.sands_advantage,
             "moves_last": res.mean_length_last,
+            "greedy_moves": greedy_moves,
             "goal_rate_last": res.success_rate_last,
             "return_last": res.mean_return_last,
             "leaves": table.unwrap_or(res.leaves),

@@ -112,6 +112,13 @@ fn bad_specs_and_params_are_clear_errors() {
     assert!(e.to_string().contains("reevaluate_after"), "{e}");
     let e = UTreeParams::new().max_leaves(Some(0)).check().unwrap_err();
     assert!(e.to_string().contains("max_leaves"), "{e}");
+    let e = UTreeParams::new().patience(Some(0)).check().unwrap_err();
+    assert!(e.to_string().contains("patience"), "{e}");
+    let paper = UTreeParams::paper();
+    assert_eq!(paper.extensions.patience, None);
+    assert_eq!(paper.extensions.noise_permutations, 0);
+    assert_eq!(UTreeParams::for_budget(100_000), UTreeParams::default());
+    assert_eq!(UTreeParams::for_budget(8_000).extensions.patience, Some(2_000));
     let eps = EpsilonSchedule {
         decay: 1.5,
         ..Default::default()

@@ -269,3 +269,59 @@ fn distractors_example_quick_mode() {
     assert!(out.join("distractors.svg").exists() && out.join("k2").join("summary.json").exists());
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The anytime example evaluates each checkpoint exactly and writes its
+/// records, table and picture; bad arguments are one-line errors.
+#[test]
+fn anytime_example_quick_mode() {
+    let out = std::env::temp_dir().join(format!("utree-anytime-{}", std::process::id()));
+    let stdout = run_example(
+        "anytime",
+        &[
+            "--opponents",
+            "static",
+            "--methods",
+            "sands",
+            "--seeds",
+            "1",
+            "--episodes",
+            "400",
+            "--every",
+            "200",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert!(stdout.contains("| sands | 400 |"), "{stdout}");
+    let lines = std::fs::read_to_string(out.join("anytime.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), 2);
+    for l in lines.lines() {
+        let v: serde_json::Value = serde_json::from_str(l).unwrap();
+        // Static opponents: the greedy policy's exact moves are at least the optimum.
+        assert!(v["greedy_moves"].as_f64().unwrap() >= 10.42, "{l}");
+    }
+    assert!(out.join("anytime.svg").exists());
+    assert!(example_error("anytime", &["--methods", "sarsa"]).contains("tree methods"));
+    assert!(example_error("anytime", &["--every", "0"]).contains("at least 1"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `grid_football --greedy-exact` adds the exact moves of the greedy policy.
+#[test]
+fn grid_football_greedy_exact() {
+    let v = example_json(
+        "grid_football",
+        &[
+            "--opponents",
+            "static",
+            "--episodes",
+            "300",
+            "--greedy-exact",
+            "--quiet",
+            "--json",
+        ],
+    );
+    let g = v["greedy_moves"].as_f64().unwrap();
+    assert!(g >= 10.42 && g.is_finite(), "{v}");
+}

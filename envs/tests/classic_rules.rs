@@ -168,3 +168,19 @@ fn frozen_lake_holes_end_the_episode_and_the_ice_slips_one_way_in_three() {
         assert!((p - 1.0 / 3.0).abs() < 0.015, "{cell:?}: {p}");
     }
 }
+
+#[test]
+fn the_discrete_tasks_exact_optima() {
+    use utree_envs::classic::exact::{optimal_return, CliffModel, LakeModel};
+    // CliffWalking: the shortest safe path, 13 steps at -1.
+    let cliff = optimal_return(&CliffModel { max_steps: 500 }).unwrap();
+    assert!((cliff + 13.0).abs() < 1e-9, "cliff optimum {cliff}");
+    // FrozenLake 8x8 slippery within 200 steps: a success probability,
+    // below 1 (the slips reach holes from some cells whatever the policy)
+    // and well above the 0.57 of the best learner in the suite.
+    let lake = optimal_return(&LakeModel::default()).unwrap();
+    assert!((0.85..0.99).contains(&lake), "lake optimum {lake}");
+    // Without slips every step goes where chosen: the goal is sure.
+    assert!(lake < 1.0 - 1e-6);
+    println!("exact optima: cliff {cliff}, lake {lake:.4}");
+}

@@ -118,6 +118,9 @@ pub struct LearnSettings {
     pub max_leaves: Option<usize>,
     /// Re-evaluate a full leaf only after this many new samples.
     pub reevaluate_after: u32,
+    /// Permutations of the noise yardstick of continuous splits (0 = off,
+    /// the library's default; see `Extensions::noise_permutations`).
+    pub noise_permutations: u8,
     /// Steps per tree sample (k-step returns).
     pub sample_steps: u8,
     /// Q-values of a split's children: `copy`, `zero` or `mean`.
@@ -194,7 +197,8 @@ impl Default for LearnSettings {
             min_side: 3,
             max_thresholds: 24,
             max_leaves: None,
-            reevaluate_after: 1,
+            reevaluate_after: 8,
+            noise_permutations: 0,
             sample_steps: 10,
             child_q: "copy".into(),
             initial_bins: 3,
@@ -394,6 +398,7 @@ impl PhysicsJob {
         cfg.tau = l.tau.get(&method).copied();
         cfg.sarsa.bins = l.bins;
         cfg.utree.extensions.reevaluate_after = l.reevaluate_after;
+        cfg.utree.extensions.noise_permutations = l.noise_permutations;
         cfg.utree.extensions.initial_bins = l.initial_bins;
         cfg.sands_advantage = l.sands_advantage;
         cfg.utree.extensions.child_q = self.child_q()?;

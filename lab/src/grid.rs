@@ -79,12 +79,30 @@ pub struct Exact {
 /// The exact model of an opponent kind, with its optimum written to
 /// `out/exact-{kind}.json`.
 pub fn exact_model(kind: Opponents, out: &Path) -> Result<Mdp<GridState>, String> {
-    let mdp =
-        Mdp::build(&GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+    let mdp = grid_mdp(kind)?;
     let path = out.join(format!("exact-{kind}.json"));
     let json = serde_json::to_string(&exact_for(&mdp)).map_err(|e| e.to_string())?;
     std::fs::write(&path, json).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     Ok(mdp)
+}
+
+/// The grid football's exact model against `kind` (every reachable state
+/// and its transitions).
+pub fn grid_mdp(kind: Opponents) -> Result<Mdp<GridState>, String> {
+    Mdp::build(&GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?).map_err(|e| e.to_string())
+}
+
+/// The exact expected moves of the deterministic policy `act` (observation
+/// -> action) on `mdp`, the model against `kind`, episodes cut at 1,000
+/// moves as in the task.
+pub fn exact_greedy_moves(
+    mdp: &Mdp<GridState>,
+    kind: Opponents,
+    act: impl FnMut(&[f64]) -> usize,
+) -> Result<f64, String> {
+    let model = GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
+    let pol = mdp.policy_of(&model, act);
+    Ok(mdp.expected_moves(&pol, 1000).moves)
 }
 
 /// The optimum of a model at the paper's discount and final exploration rate.
@@ -249,15 +267,13 @@ impl Sweep {
                             if let Some(mdp) = model_of(kind) {
                                 let mdp = mdp?;
                                 let t_greedy = Instant::now();
-                                let model = GridModel::new(GridConfig::new(kind)).map_err(|e| e.to_string())?;
                                 let frozen = trained.freeze();
                                 let policy = frozen.policy();
-                                let pol = mdp.policy_of(&model, |o| {
+                                greedy_moves = Some(exact_greedy_moves(mdp, kind, |o| {
                                     policy
                                         .act(o)
                                         .expect("the model's observations fit the spec the policy learned on")
-                                });
-                                greedy_moves = Some(mdp.expected_moves(&pol, 1000).moves);
+                                })?);
                                 greedy_s = Some(t_greedy.elapsed().as_secs_f64());
                             }
                         }

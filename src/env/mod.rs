@@ -12,7 +12,7 @@
 //! |---|---|
 //! | `spec.rs` | [`EnvSpec`], [`Feature`], [`FeatureKind`] |
 //! | `check.rs` | [`ObsCheck`], [`checked_reset`], [`checked_step`] |
-//! | `wrappers.rs` | [`TimeLimit`], [`Distractors`] |
+//! | `wrappers.rs` | [`TimeLimit`], [`Distractors`], [`ScaleReward`] |
 
 mod check;
 mod spec;
@@ -20,7 +20,7 @@ mod wrappers;
 
 pub use check::{checked_reset, checked_reset_with, checked_step, checked_step_with, ObsCheck, MAX_REWARD};
 pub use spec::{EnvSpec, Feature, FeatureKind};
-pub use wrappers::{Distractors, TimeLimit};
+pub use wrappers::{Distractors, ScaleReward, TimeLimit};
 
 use crate::rng::Rng;
 use serde::{Deserialize, Serialize};

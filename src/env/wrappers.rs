@@ -127,3 +127,38 @@ impl<E: Env> Env for Distractors<E> {
         s
     }
 }
+
+/// A wrapper that rescales an environment's rewards: `r' = factor * r +
+/// shift` on every step. For checking that a learner does not depend on the
+/// unit of the rewards (a U-Tree grows the same tree with a positive
+/// `factor`; with a power of two, bit for bit).
+#[derive(Debug, Clone)]
+pub struct ScaleReward<E> {
+    /// The wrapped environment.
+    pub env: E,
+    /// Factor applied to every reward.
+    pub factor: f64,
+    /// Constant added to every reward after the factor.
+    pub shift: f64,
+}
+
+impl<E: Env> ScaleReward<E> {
+    /// Wrap `env`: rewards become `factor * r + shift`.
+    pub fn new(env: E, factor: f64, shift: f64) -> Self {
+        ScaleReward { env, factor, shift }
+    }
+}
+
+impl<E: Env> Env for ScaleReward<E> {
+    fn spec(&self) -> &EnvSpec {
+        self.env.spec()
+    }
+    fn reset(&mut self, rng: &mut Rng, obs: &mut Vec<f64>) {
+        self.env.reset(rng, obs)
+    }
+    fn step(&mut self, action: usize, rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
+        let mut s = self.env.step(action, rng, obs);
+        s.reward = self.factor * s.reward + self.shift;
+        s
+    }
+}

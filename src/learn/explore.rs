@@ -31,6 +31,28 @@ impl Default for EpsilonSchedule {
 }
 
 impl EpsilonSchedule {
+    /// The schedule of a run of `episodes` episodes: start 0.2 and decay by
+    /// `1 - 1/episodes` per episode, so that exploration falls to
+    /// `0.2 / e` (about 0.074) at the end of the budget whatever its length,
+    /// no floor. At the paper's 100,000 episodes this is the paper's
+    /// schedule, bit for bit (`1 - 1e-5 == 0.99999` in `f64`).
+    pub fn for_budget(episodes: usize) -> Self {
+        EpsilonSchedule {
+            start: 0.2,
+            decay: 1.0 - 1.0 / episodes.max(1) as f64,
+            min: 0.0,
+        }
+        .keep_positive()
+    }
+
+    /// A one-episode budget would decay to 0: keep the decay in `(0, 1]`.
+    fn keep_positive(mut self) -> Self {
+        if self.decay <= 0.0 {
+            self.decay = 1.0;
+        }
+        self
+    }
+
     /// Check the ranges.
     pub fn validate(&self) -> Result<()> {
         if !(0.0..=1.0).contains(&self.start) {
@@ -74,5 +96,31 @@ pub fn epsilon_greedy(q: &[f64], epsilon: f64, rng: &mut Rng) -> usize {
         rng.random_range(0..q.len())
     } else {
         greedy_random_ties(q, rng)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::EpsilonSchedule;
+
+    #[test]
+    fn the_budget_schedule_is_the_papers_at_100000_episodes() {
+        assert_eq!(EpsilonSchedule::for_budget(100_000), EpsilonSchedule::default());
+    }
+
+    #[test]
+    fn the_budget_schedule_ends_near_start_over_e() {
+        for n in [10, 2_000, 20_000] {
+            let s = EpsilonSchedule::for_budget(n);
+            s.validate().unwrap();
+            let end = s.after(n as u64);
+            assert!((end - 0.2 / std::f64::consts::E).abs() < 0.01, "{n}: {end}");
+        }
+        // A budget of one or zero episodes keeps a valid, constant schedule.
+        for n in [0, 1] {
+            let s = EpsilonSchedule::for_budget(n);
+            s.validate().unwrap();
+            assert_eq!(s.decay, 1.0);
+        }
     }
 }

@@ -16,8 +16,11 @@ use serde::{Deserialize, Serialize};
 /// `capacity = 360` samples per leaf, `min_leaf_samples = 240`,
 /// `min_side = 3`, the criterion's own threshold
 /// ([`Criterion::default_threshold`](crate::split::Criterion::default_threshold)),
-/// a processing phase after every episode, no cap on thresholds, and every
-/// [`Extensions`] field at the paper's value.
+/// a processing phase after every episode, no cap on thresholds, and the
+/// [`Extensions`] at the paper's values but one: the patience of slowly
+/// filling leaves ([`UTreeParams::paper`] turns it off). These are the defaults of the
+/// paper's 100,000-episode runs; [`UTreeParams::for_budget`] fits the
+/// exploration and the patience to another budget.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UTreeParams {
     /// Learning rate, in `(0, 1]`.
@@ -87,6 +90,29 @@ pub struct Extensions {
     /// the paper's).
     #[serde(default)]
     pub max_leaves: Option<usize>,
+    /// Patience of a leaf that fills slowly, in episodes: a leaf holding
+    /// fewer than `min_leaf_samples` samples (but at least `2 * min_side`)
+    /// is evaluated on what it holds once this many episodes have passed
+    /// since it was made or last evaluated. A leaf the greedy policy avoids
+    /// gets samples only from exploration; without patience it may never
+    /// fill, never split, and keep the wrong values that make the policy
+    /// avoid it. `None`: wait for `min_leaf_samples` (the paper's rule).
+    /// **Default** a quarter of the budget ([`UTreeParams::for_budget`]):
+    /// `Some(25000)` for the paper's 100,000 episodes (docs/rules/utree.md;
+    /// not in the paper).
+    #[serde(default)]
+    pub patience: Option<u64>,
+    /// The noise yardstick of a split on a continuous feature: the winning
+    /// candidate must score above the best score of the same feature on
+    /// each of this many copies of the leaf's samples whose values were
+    /// shuffled among the samples of the same action (which keeps every
+    /// action's mean and destroys any link to the feature). 0 (the
+    /// **default**, the paper's rule): no yardstick. Not in the paper; it
+    /// measured no help on the classic suite and the physics football
+    /// (docs/extensions.md). Discrete features are tested only in leaves
+    /// evaluated early, by patience.
+    #[serde(default)]
+    pub noise_permutations: u8,
 }
 
 fn one_u8() -> u8 {
@@ -106,6 +132,8 @@ impl Default for Extensions {
             child_q: ChildQ::CopyParent,
             lambda: 0.0,
             max_leaves: None,
+            patience: Some(25_000),
+            noise_permutations: 0,
         }
     }
 }
@@ -127,9 +155,26 @@ impl Default for UTreeParams {
 }
 
 impl UTreeParams {
-    /// Defaults (see the type's doc).
+    /// Defaults (see the type's doc): [`UTreeParams::for_budget`] of the
+    /// paper's 100,000 episodes.
     pub fn new() -> Self {
         Self::default()
+    }
+    /// The library's defaults for a run of `episodes` episodes: the
+    /// exploration schedule of [`EpsilonSchedule::for_budget`] and a
+    /// patience of a quarter of the budget (at least 1 episode); every
+    /// other field at its default. `for_budget(100_000)` is the default.
+    pub fn for_budget(episodes: usize) -> Self {
+        UTreeParams {
+            epsilon: EpsilonSchedule::for_budget(episodes),
+            ..Self::default()
+        }
+        .patience(Some((episodes as u64 / 4).max(1)))
+    }
+    /// The paper's rules: the defaults without the extension that is on by
+    /// default (no patience).
+    pub fn paper() -> Self {
+        Self::default().patience(None).noise_permutations(0)
     }
     /// Set the split threshold (instead of the criterion's default).
     pub fn threshold(mut self, t: f64) -> Self {
@@ -185,6 +230,17 @@ impl UTreeParams {
     /// Cap the number of leaves ([`Extensions::max_leaves`]).
     pub fn max_leaves(mut self, n: Option<usize>) -> Self {
         self.extensions.max_leaves = n;
+        self
+    }
+    /// Set the patience of slowly filling leaves ([`Extensions::patience`]).
+    pub fn patience(mut self, episodes: Option<u64>) -> Self {
+        self.extensions.patience = episodes;
+        self
+    }
+    /// Set the permutations of the noise yardstick (0 = off;
+    /// [`Extensions::noise_permutations`]).
+    pub fn noise_permutations(mut self, n: u8) -> Self {
+        self.extensions.noise_permutations = n;
         self
     }
     /// Set the trace decay (0 = one-step SARSA, the paper's;
@@ -266,6 +322,13 @@ impl Extensions {
                 "max_leaves",
                 0,
                 "a tree has at least 1 leaf: use None for no limit, or at least 1 (1 = never split)",
+            ));
+        }
+        if self.patience == Some(0) {
+            return Err(Error::param(
+                "patience",
+                0,
+                "use None to wait for min_leaf_samples, or at least 1 episode",
             ));
         }
         if self.sample_steps == 0 {

@@ -5,6 +5,7 @@
 
 use super::UTree;
 use crate::error::Result;
+use crate::rng::{derive_seed, splitmix64};
 use crate::split::{Candidate, Criterion, SplitParams, Splitter};
 use crate::tree::{ChildQ, LeafId, SampleStore, Tree};
 use serde::{Deserialize, Serialize};
@@ -18,11 +19,18 @@ pub struct ProcessStats {
     pub splits: u64,
     /// Samples re-valued.
     pub values: u64,
+    /// Noise yardsticks computed (each `noise_permutations` sweeps of one
+    /// feature).
+    #[serde(default)]
+    pub noise_tests: u64,
 }
 
-/// The best candidate of `leaf`'s samples with values `values` (one split
-/// search; a free function so that the values may be a field of the
-/// learner).
+/// Visits of a leaf after which its noise yardstick is computed again.
+pub(crate) const YARDSTICK_REFRESH: u64 = 64;
+
+/// The best candidate of `leaf`'s samples with values `values` over the
+/// features `f` with `keep(f)` (one split search; a free function so that
+/// the values may be a field of the learner).
 fn search<C: Criterion, S: SampleStore>(
     splitter: &mut Splitter,
     tree: &Tree<S>,
@@ -30,9 +38,37 @@ fn search<C: Criterion, S: SampleStore>(
     criterion: &mut C,
     leaf: LeafId,
     values: &[f64],
+    keep: impl Fn(usize) -> bool,
 ) -> Option<Candidate> {
     let block = &tree.leaf(leaf).samples;
-    splitter.best_split(tree.spec(), tree.coder(), params, criterion, block, values)
+    splitter.best_split_where(tree.spec(), tree.coder(), params, criterion, block, values, keep)
+}
+
+/// Permute `values` among the samples of the same action (`actions[j]` is
+/// sample `j`'s), in place: every action keeps its values, and so its mean,
+/// while any link between a value and the sample's features is gone.
+///
+/// The permutation is a function of `seed` and of the slots each action
+/// holds: within an action the slots are ordered by a hash of
+/// `(seed, slot)`, and slot `i` of that order receives the value of the
+/// action's `i`-th slot. A leaf is evaluated again after every new sample;
+/// with the same seed its permutation stays the same as long as its slots
+/// do, so the yardstick moves with the samples, as the real scores do, and
+/// a noise split does not get a fresh chance at every evaluation.
+pub(crate) fn permute_within_actions(values: &mut [f64], actions: &[u16], n_actions: usize, seed: u64) {
+    let mut groups: Vec<Vec<usize>> = vec![Vec::new(); n_actions];
+    for (j, &a) in actions.iter().enumerate() {
+        groups[a as usize].push(j);
+    }
+    let mut from = Vec::new();
+    for group in &mut groups {
+        from.clear();
+        from.extend(group.iter().map(|&j| values[j]));
+        group.sort_by_key(|&j| splitmix64(seed ^ j as u64));
+        for (&j, &v) in group.iter().zip(&from) {
+            values[j] = v;
+        }
+    }
 }
 
 impl<C: Criterion, S: SampleStore> UTree<C, S> {
@@ -51,13 +87,33 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         self.best_candidate(leaf)
     }
 
-    /// `V(T)` of every sample of `leaf`, into `self.values`.
+    /// The scale the criteria see the values in: the largest absolute
+    /// reward seen so far (1 before any non-zero reward). Dividing the
+    /// sample values by it makes every criterion's score, and so the tree,
+    /// independent of the unit of the rewards.
+    pub fn reward_scale(&self) -> f64 {
+        if self.reward_scale > 0.0 {
+            self.reward_scale
+        } else {
+            1.0
+        }
+    }
+
+    /// `V(T)` of every sample of `leaf`, in units of the reward scale, into
+    /// `self.values`.
     fn revalue(&mut self, leaf: LeafId) {
         self.tree.sample_values(leaf, self.params.gamma, &mut self.values);
+        let scale = self.reward_scale();
+        if scale != 1.0 {
+            for v in &mut self.values {
+                *v /= scale;
+            }
+        }
         self.stats.values += self.values.len() as u64;
     }
 
-    /// The best candidate of `leaf` on the values just computed.
+    /// The best candidate of `leaf` on the values just computed, over all
+    /// features (no yardstick).
     fn best_candidate(&mut self, leaf: LeafId) -> Option<Candidate> {
         self.stats.evaluations += 1;
         search(
@@ -67,7 +123,95 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             &mut self.criterion,
             leaf,
             &self.values,
+            |_| true,
         )
+    }
+
+    /// The candidate `leaf` splits on, if any: the best of the features'
+    /// best candidates ([`Splitter::per_feature`], one search) that beats the
+    /// threshold and, on a continuous feature, beats it by the noise
+    /// yardstick too ([`Self::yardstick`]); a feature that fails the
+    /// yardstick gives way to the next best.
+    fn chosen_candidate(&mut self, leaf: LeafId, threshold: f64) -> Option<Candidate> {
+        let best = self.best_candidate(leaf)?;
+        let permutations = self.params.extensions.noise_permutations;
+        if best.score.value <= threshold || permutations == 0 {
+            return (best.score.value > threshold).then_some(best);
+        }
+        // Early evaluations (a patient leaf below min_leaf_samples) test
+        // every feature; full leaves only the continuous ones.
+        let early = self.tree.leaf(leaf).samples.len() < self.params.min_leaf_samples;
+        // The features' best candidates, best first (ties: lower feature).
+        let mut cands: Vec<Candidate> = self.splitter.per_feature().iter().flatten().copied().collect();
+        cands.sort_by(|a, b| b.score.value.total_cmp(&a.score.value).then(a.feature.cmp(&b.feature)));
+        for c in cands {
+            if c.score.value <= threshold {
+                return None;
+            }
+            if !early && self.tree.spec().features[c.feature].is_discrete() {
+                return Some(c);
+            }
+            if c.score.value - self.yardstick(leaf, c.feature, permutations) > threshold {
+                return Some(c);
+            }
+        }
+        None
+    }
+
+    /// The noise yardstick of `feature` in `leaf` ([`Self::noise_score`]),
+    /// computed again only once the leaf has been visited
+    /// [`YARDSTICK_REFRESH`] times since it was last computed: a full leaf
+    /// is evaluated after every new sample, and its yardstick moves slowly
+    /// (its permutations are fixed), so recomputing it each time would
+    /// multiply the cost of the search by the permutations for nothing.
+    fn yardstick(&mut self, leaf: LeafId, feature: usize, permutations: u8) -> f64 {
+        let now = self.tree.leaf(leaf).visits;
+        let f = feature as u32;
+        let cached = self.yardsticks[leaf as usize]
+            .iter()
+            .find(|y| y.0 == f && now.saturating_sub(y.2) < YARDSTICK_REFRESH)
+            .map(|y| y.1);
+        if let Some(score) = cached {
+            return score;
+        }
+        let score = self.noise_score(leaf, feature, permutations);
+        let ys = &mut self.yardsticks[leaf as usize];
+        ys.retain(|y| y.0 != f);
+        ys.push((f, score, now));
+        score
+    }
+
+    /// The noise yardstick of `feature` in `leaf`: the best score of the
+    /// feature's candidates over `permutations` copies of the values just
+    /// computed, each permuted among the samples of the same action
+    /// ([`permute_within_actions`], seeded by the leaf's node and the copy's
+    /// number; the learner's own random stream is untouched); `f64::MIN`
+    /// (finite, so that it saves) when no copy has a candidate.
+    fn noise_score(&mut self, leaf: LeafId, feature: usize, permutations: u8) -> f64 {
+        let node = self.tree.leaf(leaf).node as u64;
+        let mut best = f64::MIN;
+        let mut shuffled = std::mem::take(&mut self.shuffled);
+        for p in 0..permutations {
+            shuffled.clear();
+            shuffled.extend_from_slice(&self.values);
+            let block = &self.tree.leaf(leaf).samples;
+            let seed = derive_seed(node ^ (u64::from(p) << 32), "noise yardstick");
+            permute_within_actions(&mut shuffled, block.actions(), self.tree.n_actions(), seed);
+            if let Some(c) = search(
+                &mut self.splitter,
+                &self.tree,
+                &self.params.split,
+                &mut self.criterion,
+                leaf,
+                &shuffled,
+                |f| f == feature,
+            ) {
+                best = best.max(c.score.value);
+            }
+        }
+        self.shuffled = shuffled;
+        self.stats.noise_tests += 1;
+        best
     }
 
     /// Per side of candidate `c` of `leaf` and per action, the mean of the
@@ -84,10 +228,12 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     fn action_means<const G: usize>(&self, leaf: LeafId, group: impl Fn(usize) -> usize) -> [Vec<Option<f64>>; G] {
         let a = self.tree.n_actions();
         let block = &self.tree.leaf(leaf).samples;
+        // The values are in units of the reward scale; the means are Q-values.
+        let scale = self.reward_scale();
         let (mut sum, mut n) = (vec![[0.0; G]; a], vec![[0usize; G]; a]);
         for (i, &v) in self.values.iter().enumerate() {
             let (act, g) = (block.action(i), group(i));
-            sum[act][g] += v;
+            sum[act][g] += v * scale;
             n[act][g] += 1;
         }
         let min = self.params.split.min_side.max(1);
@@ -111,9 +257,28 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         self.tree.set_q_row(leaf, &row);
     }
 
-    /// The processing phase: evaluate every leaf that received samples since
-    /// its last evaluation and holds at least `min_leaf_samples`; split it
-    /// when its best score exceeds the threshold. Returns the splits made.
+    /// Whether `leaf` is evaluated in this processing phase: it received
+    /// `reevaluate_after` samples since its last evaluation, and it holds
+    /// `min_leaf_samples`, or, once its patience has run out, at least half
+    /// of them.
+    fn due(&self, leaf: LeafId) -> bool {
+        let l = self.tree.leaf(leaf);
+        let ext = &self.params.extensions;
+        if l.fresh < ext.reevaluate_after {
+            return false;
+        }
+        let n = l.samples.len();
+        n >= self.params.min_leaf_samples
+            || (2 * n >= self.params.min_leaf_samples
+                && ext
+                    .patience
+                    .is_some_and(|p| self.episodes.saturating_sub(self.since[leaf as usize]) >= p))
+    }
+
+    /// The processing phase: evaluate every leaf that is due
+    /// ([`Self::due`]); split it on its chosen candidate
+    /// ([`Self::chosen_candidate`]: above the threshold and, on a continuous
+    /// feature, the noise yardstick). Returns the splits made.
     pub fn process(&mut self) -> Result<usize> {
         let threshold = self.threshold();
         let mut pending = std::mem::take(&mut self.dirty);
@@ -123,13 +288,11 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             self.queued[leaf as usize] = false;
             // A leaf below min_leaf_samples or with too few fresh samples
             // keeps its count and is queued again by its next sample.
-            let l = self.tree.leaf(leaf);
-            let due =
-                l.fresh >= self.params.extensions.reevaluate_after && l.samples.len() >= self.params.min_leaf_samples;
-            if !due {
+            if !self.due(leaf) {
                 continue;
             }
             self.tree.mark_evaluated(leaf);
+            self.since[leaf as usize] = self.episodes;
             // A full tree is not evaluated: no candidate could be split.
             if self
                 .params
@@ -140,27 +303,72 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 continue;
             }
             self.revalue(leaf);
-            if let Some(c) = self.best_candidate(leaf) {
-                if c.score.value > threshold {
-                    let means =
-                        (self.params.extensions.child_q == ChildQ::SampleMean).then(|| self.side_means(leaf, &c));
-                    let (l, r) = self.tree.split(
-                        leaf,
-                        c.feature,
-                        c.threshold,
-                        c.score.value,
-                        self.params.extensions.child_q,
-                    )?;
-                    if let Some([ml, mr]) = means {
-                        self.set_row_from_means(l, &ml);
-                        self.set_row_from_means(r, &mr);
-                    }
-                    self.queued.push(false);
-                    splits += 1;
-                }
+            let Some(c) = self.chosen_candidate(leaf, threshold) else {
+                continue;
+            };
+            let means = (self.params.extensions.child_q == ChildQ::SampleMean).then(|| self.side_means(leaf, &c));
+            let (l, r) = self.tree.split(
+                leaf,
+                c.feature,
+                c.threshold,
+                c.score.value,
+                self.params.extensions.child_q,
+            )?;
+            if let Some([ml, mr]) = means {
+                self.set_row_from_means(l, &ml);
+                self.set_row_from_means(r, &mr);
             }
+            self.queued.push(false);
+            self.since.push(self.episodes);
+            self.yardsticks[leaf as usize].clear();
+            self.yardsticks.push(Vec::new());
+            splits += 1;
         }
         self.stats.splits += splits as u64;
         Ok(splits)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::permute_within_actions;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// A permutation within actions keeps each action's values (as a
+        /// multiset) and depends only on the seed and the slots.
+        #[test]
+        fn permutations_keep_every_actions_values(
+            pairs in proptest::collection::vec((0u16..3, -5.0f64..5.0), 0..60),
+            seed in any::<u64>(),
+        ) {
+            let actions: Vec<u16> = pairs.iter().map(|p| p.0).collect();
+            let values: Vec<f64> = pairs.iter().map(|p| p.1).collect();
+            let mut a = values.clone();
+            permute_within_actions(&mut a, &actions, 3, seed);
+            let mut b = values.clone();
+            permute_within_actions(&mut b, &actions, 3, seed);
+            prop_assert_eq!(&a, &b);
+            for act in 0..3u16 {
+                let sorted = |v: &[f64]| {
+                    let mut s: Vec<f64> = v.iter().zip(&actions).filter(|p| *p.1 == act).map(|p| *p.0).collect();
+                    s.sort_by(f64::total_cmp);
+                    s
+                };
+                prop_assert_eq!(sorted(&values), sorted(&a));
+            }
+        }
+    }
+
+    #[test]
+    fn permutations_move_values_and_differ_between_seeds() {
+        let actions = vec![0u16; 50];
+        let values: Vec<f64> = (0..50).map(f64::from).collect();
+        let mut a = values.clone();
+        permute_within_actions(&mut a, &actions, 1, 1);
+        let mut b = values.clone();
+        permute_within_actions(&mut b, &actions, 1, 2);
+        assert_ne!(a, values);
+        assert_ne!(a, b);
     }
 }

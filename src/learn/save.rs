@@ -180,6 +180,16 @@ pub(super) struct UTreeData<C, S> {
     dirty: Vec<crate::tree::LeafId>,
     queued: Vec<bool>,
     stats: super::ProcessStats,
+    /// Absent from files written before the reward scale: 0 (none seen).
+    #[serde(default)]
+    reward_scale: f64,
+    /// Absent from files written before patience: every leaf waits from
+    /// the file's episode count.
+    #[serde(default)]
+    since: Vec<u64>,
+    /// Absent from files written before the yardstick's cache: empty.
+    #[serde(default)]
+    yardsticks: Vec<Vec<(u32, f64, u64)>>,
 }
 
 impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
@@ -210,6 +220,27 @@ impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
         if in_queue != d.queued {
             return bad("the queue of leaves to evaluate disagrees with its flags");
         }
+        if !(d.reward_scale.is_finite() && d.reward_scale >= 0.0) {
+            return bad("the reward scale is not a finite number >= 0");
+        }
+        let since = match d.since.len() {
+            0 => vec![d.episodes; n],
+            len if len == n && d.since.iter().all(|&e| e <= d.episodes) => d.since,
+            _ => return bad("the leaves' patience counters do not fit the tree or lie past its episode count"),
+        };
+        let n_features = d.tree.spec().n_features() as u32;
+        let yardsticks = match d.yardsticks.len() {
+            0 => vec![Vec::new(); n],
+            len if len == n
+                && d.yardsticks
+                    .iter()
+                    .flatten()
+                    .all(|&(f, s, _)| f < n_features && s.is_finite()) =>
+            {
+                d.yardsticks
+            }
+            _ => return bad("the leaves' noise yardsticks do not fit the tree or its features"),
+        };
         Ok(UTree {
             params: d.params,
             criterion: d.criterion,
@@ -220,7 +251,11 @@ impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
             dirty: d.dirty,
             queued: d.queued,
             stats: d.stats,
+            reward_scale: d.reward_scale,
+            since,
+            yardsticks,
             splitter: Default::default(),
+            shuffled: Vec::new(),
             values: Vec::new(),
             traces: Default::default(),
             pending: Default::default(),

@@ -40,8 +40,20 @@ pub struct UTree<C, S> {
     /// Whether a leaf is in `dirty`.
     pub(super) queued: Vec<bool>,
     pub(super) stats: ProcessStats,
+    /// The largest absolute reward seen (0 before any non-zero reward):
+    /// the unit the criteria see the values in ([`UTree::reward_scale`]).
+    pub(super) reward_scale: f64,
+    /// Per leaf, the episode count when it was made or last evaluated
+    /// (the start of its patience, [`Extensions::patience`](super::Extensions::patience)).
+    pub(super) since: Vec<u64>,
+    /// Per leaf, the noise yardsticks computed since its last split:
+    /// `(feature, score, the leaf's visits then)`.
+    pub(super) yardsticks: Vec<Vec<(u32, f64, u64)>>,
     #[serde(skip)]
     pub(super) splitter: Splitter,
+    /// Scratch of the noise yardstick's shuffled values.
+    #[serde(skip)]
+    pub(super) shuffled: Vec<f64>,
     #[serde(skip)]
     pub(super) values: Vec<f64>,
     #[serde(skip)]
@@ -84,9 +96,13 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             episodes: 0,
             cur_leaf: 0,
             dirty: Vec::new(),
+            since: vec![0; queued.len()],
+            yardsticks: vec![Vec::new(); queued.len()],
             queued,
             stats: ProcessStats::default(),
+            reward_scale: 0.0,
             splitter: Splitter::new(),
+            shuffled: Vec::new(),
             values: Vec::new(),
             traces: Traces::default(),
             pending: Default::default(),
@@ -193,6 +209,7 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         // lookup of the next leaf.
         self.tree.prefetch_sample(leaf, action);
         let terminal = step.status == Status::Terminated;
+        self.reward_scale = self.reward_scale.max(step.reward.abs());
         let (next_q, next_node, next_action) = if terminal {
             (0.0, 0, 0)
         } else {

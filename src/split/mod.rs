@@ -89,6 +89,7 @@ pub struct Splitter {
     left_sum: Vec<f64>,
     total_sum: Vec<f64>,
     supported: Vec<bool>,
+    per_feature: Vec<Option<Candidate>>,
 }
 
 /// Per-sweep state shared by the two sweep kinds.
@@ -99,6 +100,8 @@ struct Sweep<'a> {
     next_target: usize,
     feature: usize,
     best: &'a mut Option<Candidate>,
+    /// The best candidate of this feature.
+    feature_best: &'a mut Option<Candidate>,
 }
 
 impl Sweep<'_> {
@@ -163,13 +166,17 @@ impl Splitter {
             supported,
         };
         if let Some(score) = crit.score(&stats) {
-            if score.value.is_finite() && sw.best.is_none_or(|b| score.value > b.score.value) {
-                *sw.best = Some(Candidate {
+            if score.value.is_finite() && sw.feature_best.is_none_or(|b| score.value > b.score.value) {
+                let c = Candidate {
                     feature: sw.feature,
                     threshold: threshold(),
                     score,
                     m_left,
-                });
+                };
+                *sw.feature_best = Some(c);
+                if sw.best.is_none_or(|b| score.value > b.score.value) {
+                    *sw.best = Some(c);
+                }
             }
         }
     }
@@ -185,6 +192,21 @@ impl Splitter {
         crit: &mut C,
         block: &SampleBlock,
         values: &[f64],
+    ) -> Option<Candidate> {
+        self.best_split_where(spec, coder, params, crit, block, values, |_| true)
+    }
+
+    /// [`Splitter::best_split`] over the features `f` with `keep(f)` only.
+    #[allow(clippy::too_many_arguments)]
+    pub fn best_split_where<C: Criterion + ?Sized>(
+        &mut self,
+        spec: &EnvSpec,
+        coder: &Coder,
+        params: &SplitParams,
+        crit: &mut C,
+        block: &SampleBlock,
+        values: &[f64],
+        keep: impl Fn(usize) -> bool,
     ) -> Option<Candidate> {
         let m = block.len();
         debug_assert_eq!(values.len(), m);
@@ -219,7 +241,7 @@ impl Splitter {
         for f in 0..spec.n_features() {
             self.hist_off.push(total);
             // A feature with a single declared value is never split.
-            if coder.range(f) > 1 {
+            if coder.range(f) > 1 && keep(f) {
                 self.coded.push(f);
                 total += coder.range(f) * n_actions;
             }
@@ -265,7 +287,13 @@ impl Splitter {
             self.coded.truncate(keep);
         }
         let mut best: Option<Candidate> = None;
+        let mut per_feature = std::mem::take(&mut self.per_feature);
+        per_feature.clear();
+        per_feature.resize(spec.n_features(), None);
         for (f, feat) in spec.features.iter().enumerate() {
+            if !keep(f) {
+                continue;
+            }
             let coded = coder.range(f) > 0;
             if coded && !self.coded.contains(&f) {
                 continue;
@@ -285,6 +313,7 @@ impl Splitter {
                 next_target: 1,
                 feature: f,
                 best: &mut best,
+                feature_best: &mut per_feature[f],
             };
             self.left_count.fill(0);
             self.left_sum.fill(0.0);
@@ -371,7 +400,15 @@ impl Splitter {
                 prev = v;
             }
         }
+        self.per_feature = per_feature;
         best
+    }
+
+    /// The best candidate of every feature in the last search (index =
+    /// feature; `None` where the feature had no candidate or was not
+    /// searched).
+    pub fn per_feature(&self) -> &[Option<Candidate>] {
+        &self.per_feature
     }
 
     /// Fill `order` with the sample indices sorted by coded feature `f`

@@ -58,8 +58,13 @@ pub struct RunConfig {
 }
 
 impl RunConfig {
-    /// Paper settings for `method`, `episodes`, `seed`.
+    /// The library's defaults for `method`, `episodes`, `seed`: the paper's
+    /// settings, with the exploration schedule and the leaves' patience
+    /// fitted to the budget ([`UTreeParams::for_budget`]; the paper's
+    /// exploration at 100,000 episodes).
     pub fn new(method: Method, episodes: usize, seed: u64) -> Self {
+        let eps = EpsilonSchedule::for_budget(episodes);
+        let utree = UTreeParams::for_budget(episodes);
         RunConfig {
             method,
             episodes,
@@ -67,8 +72,11 @@ impl RunConfig {
             threshold: None,
             tau: None,
             sands_advantage: false,
-            utree: UTreeParams::default(),
-            sarsa: SarsaParams::default(),
+            utree,
+            sarsa: SarsaParams {
+                epsilon: eps,
+                ..SarsaParams::default()
+            },
             igr_bins: 10,
             curve_every: 1000,
             stop_above_size: None,

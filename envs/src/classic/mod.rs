@@ -18,6 +18,7 @@
 mod acrobot;
 mod cartpole;
 mod cliff_walking;
+pub mod exact;
 mod frozen_lake;
 mod mountain_car;
 
