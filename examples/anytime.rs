@@ -8,8 +8,9 @@
 //! ```
 //!
 //! Writes `anytime.jsonl` (one line per checkpoint), `table.md` and
-//! `anytime.svg`, with the points a DQN agent reached on the same rules
-//! (measured elsewhere, on one CPU thread) drawn as a reference.
+//! `anytime.svg` (each seed thin, the median thick), with the points a DQN
+//! agent reached on the same rules (measured elsewhere, on one CPU thread)
+//! drawn as a reference. `--from anytime.jsonl` redraws from a record.
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -57,10 +58,13 @@ struct Args {
     /// No progress bar
     #[arg(long)]
     quiet: bool,
+    /// Redraw the table and the picture from a record of an earlier run
+    #[arg(long)]
+    from: Option<PathBuf>,
 }
 
 /// One checkpoint of one run.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Point {
     method: String,
     seed: u64,
@@ -88,42 +92,66 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     }
     std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let kind = args.opponents;
-    let mdp = grid_mdp(kind)?;
-    let jobs: Vec<(Method, u64)> = settings
-        .methods
-        .iter()
-        .flat_map(|&m| settings.seeds.iter().map(move |&s| (m, s)))
-        .collect();
     let chunks = args.episodes.div_ceil(args.every);
-    let pb = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new((jobs.len() * chunks) as u64)
+    let points = match &args.from {
+        Some(path) => read_points(path)?,
+        None => learn_all(&args, &settings, kind, chunks)?,
     };
-    pb.set_style(ProgressStyle::with_template(
-        "{bar:30} {pos}/{len} checkpoints ({eta})",
-    )?);
-    let runs: Vec<Result<Vec<Point>, String>> = jobs
-        .par_iter()
-        .map(|&(method, seed)| {
-            let r = one_run(&args, &mdp, kind, method, seed, &pb);
-            r.map_err(|e| format!("{method} seed {seed}: {e}"))
-        })
-        .collect();
-    pb.finish_and_clear();
-    let points: Vec<Point> = runs.into_iter().collect::<Result<Vec<_>, _>>()?.concat();
+    // A record holds its own number of checkpoints.
+    let chunks = points
+        .iter()
+        .filter(|p| p.method == points[0].method && p.seed == points[0].seed)
+        .count();
+    if chunks == 0 {
+        return Err("no checkpoint to report".into());
+    }
     let mut lines = String::new();
     for p in &points {
         lines += &serde_json::to_string(p)?;
         lines.push('\n');
     }
     std::fs::write(args.out.join("anytime.jsonl"), lines)?;
-    let table = table(&settings.methods, &points, args.every, chunks);
+    let every = points[0].episodes;
+    let table = table(&settings.methods, &points, every, chunks);
     println!("{table}");
     std::fs::write(args.out.join("table.md"), &table)?;
     plot(&args.out.join("anytime.svg"), kind, &settings.methods, &points, chunks)?;
     println!("anytime.jsonl, table.md and anytime.svg -> {}", args.out.display());
     Ok(())
+}
+
+/// The checkpoints of a record written by an earlier run.
+fn read_points(path: &std::path::Path) -> Result<Vec<Point>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| serde_json::from_str(l).map_err(|e| format!("{} line {}: {e}", path.display(), i + 1)))
+        .collect()
+}
+
+/// Every (method, seed) run, in parallel.
+fn learn_all(args: &Args, settings: &Settings, kind: Opponents, chunks: usize) -> Result<Vec<Point>, String> {
+    let mdp = grid_mdp(kind)?;
+    let jobs: Vec<(Method, u64)> = settings
+        .methods
+        .iter()
+        .flat_map(|&m| settings.seeds.iter().map(move |&s| (m, s)))
+        .collect();
+    let pb = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new((jobs.len() * chunks) as u64)
+    };
+    pb.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} checkpoints ({eta})").expect("a valid template"));
+    let runs: Vec<Result<Vec<Point>, String>> = jobs
+        .par_iter()
+        .map(|&(method, seed)| {
+            one_run(args, &mdp, kind, method, seed, &pb).map_err(|e| format!("{method} seed {seed}: {e}"))
+        })
+        .collect();
+    pb.finish_and_clear();
+    Ok(runs.into_iter().collect::<Result<Vec<_>, _>>()?.concat())
 }
 
 /// Learn in chunks of `every` episodes and evaluate the greedy policy
@@ -173,33 +201,45 @@ fn one_run(
     Ok(out)
 }
 
-/// Mean ± 95% CI of the checkpoints of every method, per checkpoint.
-fn per_checkpoint(points: &[Point], m: Method, k: usize) -> (f64, (f64, f64), f64) {
-    let at: Vec<&Point> = points.iter().filter(|p| p.method == m.name()).collect();
-    let runs: Vec<u64> = {
-        let mut s: Vec<u64> = at.iter().map(|p| p.seed).collect();
-        s.dedup();
-        s
-    };
-    let pick = |f: fn(&Point) -> f64| -> Vec<f64> {
-        runs.iter()
-            .filter_map(|&s| at.iter().filter(|p| p.seed == s).nth(k).map(|p| f(p)))
-            .collect()
-    };
-    let cpu = pick(|p| p.cpu_s);
-    let moves = pick(|p| p.greedy_moves);
-    let leaves = pick(|p| p.leaves as f64);
-    (mean_ci(&cpu).0, mean_ci(&moves), mean_ci(&leaves).0)
+/// The values of checkpoint `k` of method `m`, one per seed: CPU seconds,
+/// exact greedy moves, leaves.
+fn at_checkpoint(points: &[Point], m: Method, k: usize) -> Vec<&Point> {
+    let mut seeds: Vec<u64> = points.iter().filter(|p| p.method == m.name()).map(|p| p.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    seeds
+        .iter()
+        .filter_map(|&s| points.iter().filter(|p| p.method == m.name() && p.seed == s).nth(k))
+        .collect()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+    }
+}
+
+/// Mean CPU seconds, mean ± 95% CI and median of the greedy moves, mean
+/// leaves at checkpoint `k` of method `m`.
+fn per_checkpoint(points: &[Point], m: Method, k: usize) -> (f64, (f64, f64), f64, f64) {
+    let at = at_checkpoint(points, m, k);
+    let moves: Vec<f64> = at.iter().map(|p| p.greedy_moves).collect();
+    let cpu = mean_ci(&at.iter().map(|p| p.cpu_s).collect::<Vec<_>>()).0;
+    let leaves = mean_ci(&at.iter().map(|p| p.leaves as f64).collect::<Vec<_>>()).0;
+    (cpu, mean_ci(&moves), median(moves), leaves)
 }
 
 fn table(methods: &[Method], points: &[Point], every: usize, chunks: usize) -> String {
     let mut s =
-        String::from("| method | episodes | CPU s (mean) | exact greedy moves | leaves |\n|---|---|---|---|---|\n");
+        String::from("| method | episodes | CPU s (mean) | exact greedy moves, mean ± 95% CI | median | leaves |\n|---|---|---|---|---|---|\n");
     for &m in methods {
         for k in 0..chunks {
-            let (cpu, (mv, ci), leaves) = per_checkpoint(points, m, k);
+            let (cpu, (mv, ci), med, leaves) = per_checkpoint(points, m, k);
             s += &format!(
-                "| {m} | {} | {cpu:.2} | {mv:.3} ± {ci:.3} | {leaves:.0} |\n",
+                "| {m} | {} | {cpu:.2} | {mv:.3} ± {ci:.3} | {med:.3} | {leaves:.0} |\n",
                 (k + 1) * every
             );
         }
@@ -222,11 +262,7 @@ fn plot(
         .map(|p| p.greedy_moves)
         .fold(f64::INFINITY, f64::min)
         .min(10.8);
-    let ymax = points
-        .iter()
-        .map(|p| p.greedy_moves)
-        .fold(0.0, f64::max)
-        .clamp(12.0, 20.0);
+    let ymax = 14.0;
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!("grid football vs {kind}: greedy policy against learning time"),
@@ -244,15 +280,27 @@ fn plot(
     let colours = [BLUE, RED, GREEN, MAGENTA];
     for (i, &m) in methods.iter().enumerate() {
         let c = colours[i % colours.len()];
+        let mut seeds: Vec<u64> = points.iter().filter(|p| p.method == m.name()).map(|p| p.seed).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        for s in seeds {
+            let run: Vec<(f64, f64)> = points
+                .iter()
+                .filter(|p| p.method == m.name() && p.seed == s)
+                .map(|p| (p.cpu_s, p.greedy_moves.min(ymax)))
+                .collect();
+            chart.draw_series(LineSeries::new(run, c.mix(0.25)))?;
+        }
         let line: Vec<(f64, f64)> = (0..chunks)
             .map(|k| {
-                let (cpu, (mv, _), _) = per_checkpoint(points, m, k);
-                (cpu, mv)
+                let (cpu, _, med, _) = per_checkpoint(points, m, k);
+                (cpu, med.min(ymax))
             })
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
         chart
             .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?
-            .label(format!("{m}, mean over seeds"))
+            .label(format!("{m}: median of the seeds (thin: each seed)"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
         chart.draw_series(line.iter().map(|&p| Circle::new(p, 3, c.filled())))?;
     }
@@ -271,6 +319,7 @@ fn plot(
     }
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()?;

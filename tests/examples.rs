@@ -302,6 +302,30 @@ fn anytime_example_quick_mode() {
         assert!(v["greedy_moves"].as_f64().unwrap() >= 10.42, "{l}");
     }
     assert!(out.join("anytime.svg").exists());
+    // Redrawn from its record: the same table.
+    let again = out.join("again");
+    let redrawn = run_example(
+        "anytime",
+        &[
+            "--opponents",
+            "static",
+            "--methods",
+            "sands",
+            "--from",
+            out.join("anytime.jsonl").to_str().unwrap(),
+            "--out",
+            again.to_str().unwrap(),
+        ],
+    );
+    let table = |s: &str| s.lines().filter(|l| l.starts_with('|')).collect::<Vec<_>>().join("\n");
+    assert_eq!(table(&redrawn), table(&stdout));
+    std::fs::write(out.join("bad.jsonl"), "{not json\n").unwrap();
+    let bad = out.join("bad.jsonl");
+    assert!(example_error(
+        "anytime",
+        &["--from", bad.to_str().unwrap(), "--out", again.to_str().unwrap()]
+    )
+    .contains("line 1"));
     assert!(example_error("anytime", &["--methods", "sarsa"]).contains("tree methods"));
     assert!(example_error("anytime", &["--every", "0"]).contains("at least 1"));
     let _ = std::fs::remove_dir_all(&out);
