@@ -139,6 +139,33 @@ fn training_resumed_from_a_checkpoint_is_bit_identical() {
     assert_eq!(s_resumed.to_json().unwrap(), s_whole.to_json().unwrap());
 }
 
+/// The same with the extensions that keep per-leaf state across episodes
+/// (patience counters, the noise yardstick's cache): a resumed run is the
+/// uninterrupted one, bit for bit.
+#[test]
+fn training_resumed_with_patience_and_the_yardstick_is_bit_identical() {
+    let mut env = GridFootball::with_opponents(Opponents::Offender);
+    let make = |env: &GridFootball| {
+        let p = UTreeParams::new()
+            .patience(Some(150))
+            .noise_permutations(4)
+            .check()
+            .unwrap();
+        UTree::<_, UnbiasedStore>::new(env.spec(), p, Sands::new(0.1).unwrap()).unwrap()
+    };
+    let mut whole = make(&env);
+    let mut rngs = run_rngs(3);
+    let lengths = episodes(&mut env, &mut whole, 1600, &mut rngs);
+    assert!(whole.process_stats().noise_tests > 0, "the yardstick never ran: the test shows nothing");
+    let mut first = make(&env);
+    let mut rngs2 = run_rngs(3);
+    let mut resumed_lengths = episodes(&mut env, &mut first, 800, &mut rngs2);
+    let mut resumed: UTree<Sands, UnbiasedStore> = UTree::from_json(&first.to_json().unwrap()).unwrap();
+    resumed_lengths.extend(episodes(&mut env, &mut resumed, 800, &mut rngs2));
+    assert_eq!(resumed_lengths, lengths);
+    assert_eq!(resumed.to_json().unwrap(), whole.to_json().unwrap());
+}
+
 #[test]
 fn a_file_for_another_environment_names_the_first_difference() {
     let (env, a) = trained_grid_tree(300);
