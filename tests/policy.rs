@@ -156,7 +156,10 @@ fn training_resumed_with_patience_and_the_yardstick_is_bit_identical() {
     let mut whole = make(&env);
     let mut rngs = run_rngs(3);
     let lengths = episodes(&mut env, &mut whole, 1600, &mut rngs);
-    assert!(whole.process_stats().noise_tests > 0, "the yardstick never ran: the test shows nothing");
+    assert!(
+        whole.process_stats().noise_tests > 0,
+        "the yardstick never ran: the test shows nothing"
+    );
     let mut first = make(&env);
     let mut rngs2 = run_rngs(3);
     let mut resumed_lengths = episodes(&mut env, &mut first, 800, &mut rngs2);
