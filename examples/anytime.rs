@@ -18,7 +18,7 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use std::path::PathBuf;
 use std::time::Instant;
-use utree::learn::{EpsilonSchedule, UTree};
+use utree::learn::EpsilonSchedule;
 use utree::policy::Policy;
 use utree::prelude::{Env, Trainer};
 use utree::rng::derive_seed;
@@ -40,7 +40,7 @@ struct Args {
     /// static, offender or midfielder
     #[arg(long, default_value = "midfielder", value_parser = |s: &str| Opponents::parse(s))]
     opponents: Opponents,
-    /// Comma-separated tree methods
+    /// Comma-separated tree methods on the unbiased store (sands, smgr, uks, uigr)
     #[arg(long, default_value = "sands,smgr")]
     methods: String,
     /// Seeds: a range `1-5` or a list `1,2,7`
@@ -87,8 +87,11 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         return Err("--episodes and --every must be at least 1".into());
     }
     let settings = Settings::parse(&args.methods, &args.seeds)?;
-    if settings.methods.contains(&Method::Sarsa) {
-        return Err("--methods: the anytime curve is for tree methods (sands, smgr, ...)".into());
+    if let Some(m) = settings.methods.iter().find(|m| !m.unbiased()) {
+        return Err(format!(
+            "--methods: `{m}`: the anytime curve is for tree methods on the unbiased store (sands, smgr, uks, uigr)"
+        )
+        .into());
     }
     std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let kind = args.opponents;
@@ -166,9 +169,7 @@ fn one_run(
 ) -> Result<Vec<Point>, Box<dyn std::error::Error>> {
     let cfg = RunConfig::new(method, args.episodes, seed).epsilon(EpsilonSchedule::default());
     let mut env = GridFootball::new(GridConfig::new(kind))?;
-    let crit = cfg.criterion()?.ok_or("a tree method")?;
-    let params = cfg.utree.clone().threshold(cfg.threshold()).check()?;
-    let mut agent = UTree::<_, UnbiasedStore>::new(env.spec(), params, crit)?;
+    let mut agent = cfg.tree_learner::<UnbiasedStore>(env.spec())?;
     let (mut done, mut cpu, mut out) = (0, 0.0, Vec::new());
     for chunk in 0.. {
         let n = args.every.min(args.episodes - done);

@@ -39,18 +39,10 @@ impl EpsilonSchedule {
     pub fn for_budget(episodes: usize) -> Self {
         EpsilonSchedule {
             start: 0.2,
-            decay: 1.0 - 1.0 / episodes.max(1) as f64,
+            // A budget of one episode would decay to 0: keep it constant.
+            decay: if episodes > 1 { 1.0 - 1.0 / episodes as f64 } else { 1.0 },
             min: 0.0,
         }
-        .keep_positive()
-    }
-
-    /// A one-episode budget would decay to 0: keep the decay in `(0, 1]`.
-    fn keep_positive(mut self) -> Self {
-        if self.decay <= 0.0 {
-            self.decay = 1.0;
-        }
-        self
     }
 
     /// Check the ranges.

@@ -174,7 +174,7 @@ impl UTreeParams {
     /// The paper's rules: the defaults without the extension that is on by
     /// default (no patience).
     pub fn paper() -> Self {
-        Self::default().patience(None).noise_permutations(0)
+        Self::default().patience(None)
     }
     /// Set the split threshold (instead of the criterion's default).
     pub fn threshold(mut self, t: f64) -> Self {

@@ -133,10 +133,10 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// yardstick too ([`Self::yardstick`]); a feature that fails the
     /// yardstick gives way to the next best.
     fn chosen_candidate(&mut self, leaf: LeafId, threshold: f64) -> Option<Candidate> {
-        let best = self.best_candidate(leaf)?;
+        let best = self.best_candidate(leaf).filter(|c| c.score.value > threshold)?;
         let permutations = self.params.extensions.noise_permutations;
-        if best.score.value <= threshold || permutations == 0 {
-            return (best.score.value > threshold).then_some(best);
+        if permutations == 0 {
+            return Some(best);
         }
         // Early evaluations (a patient leaf below min_leaf_samples) test
         // every feature; full leaves only the continuous ones.

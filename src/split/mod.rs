@@ -99,9 +99,8 @@ struct Sweep<'a> {
     cap: Option<usize>,
     next_target: usize,
     feature: usize,
-    best: &'a mut Option<Candidate>,
     /// The best candidate of this feature.
-    feature_best: &'a mut Option<Candidate>,
+    best: &'a mut Option<Candidate>,
 }
 
 impl Sweep<'_> {
@@ -166,17 +165,13 @@ impl Splitter {
             supported,
         };
         if let Some(score) = crit.score(&stats) {
-            if score.value.is_finite() && sw.feature_best.is_none_or(|b| score.value > b.score.value) {
-                let c = Candidate {
+            if score.value.is_finite() && sw.best.is_none_or(|b| score.value > b.score.value) {
+                *sw.best = Some(Candidate {
                     feature: sw.feature,
                     threshold: threshold(),
                     score,
                     m_left,
-                };
-                *sw.feature_best = Some(c);
-                if sw.best.is_none_or(|b| score.value > b.score.value) {
-                    *sw.best = Some(c);
-                }
+                });
             }
         }
     }
@@ -286,7 +281,6 @@ impl Splitter {
             }
             self.coded.truncate(keep);
         }
-        let mut best: Option<Candidate> = None;
         let mut per_feature = std::mem::take(&mut self.per_feature);
         per_feature.clear();
         per_feature.resize(spec.n_features(), None);
@@ -312,8 +306,7 @@ impl Splitter {
                 cap: params.max_thresholds,
                 next_target: 1,
                 feature: f,
-                best: &mut best,
-                feature_best: &mut per_feature[f],
+                best: &mut per_feature[f],
             };
             self.left_count.fill(0);
             self.left_sum.fill(0.0);
@@ -400,6 +393,15 @@ impl Splitter {
                 prev = v;
             }
         }
+        // The best over the features; ties keep the lowest feature.
+        let best = per_feature
+            .iter()
+            .flatten()
+            .fold(None, |b: Option<&Candidate>, c| match b {
+                Some(b) if c.score.value <= b.score.value => Some(b),
+                _ => Some(c),
+            })
+            .copied();
         self.per_feature = per_feature;
         best
     }

@@ -63,7 +63,6 @@ impl RunConfig {
     /// fitted to the budget ([`UTreeParams::for_budget`]; the paper's
     /// exploration at 100,000 episodes).
     pub fn new(method: Method, episodes: usize, seed: u64) -> Self {
-        let eps = EpsilonSchedule::for_budget(episodes);
         let utree = UTreeParams::for_budget(episodes);
         RunConfig {
             method,
@@ -72,11 +71,11 @@ impl RunConfig {
             threshold: None,
             tau: None,
             sands_advantage: false,
-            utree,
             sarsa: SarsaParams {
-                epsilon: eps,
+                epsilon: utree.epsilon,
                 ..SarsaParams::default()
             },
+            utree,
             igr_bins: 10,
             curve_every: 1000,
             stop_above_size: None,
@@ -120,6 +119,16 @@ impl RunConfig {
             s.advantage = self.sands_advantage;
         }
         Ok(crit)
+    }
+    /// The U-Tree learner of a tree method with this configuration's
+    /// parameters, threshold and criterion, for `spec` (an error for SARSA).
+    /// What [`run`] trains; for a caller that drives the learning itself.
+    pub fn tree_learner<S: SampleStore>(&self, spec: &EnvSpec) -> Result<UTree<AnyCriterion, S>> {
+        let crit = self
+            .criterion()?
+            .ok_or_else(|| Error::param("method", self.method, "flat SARSA has no tree; pick a tree method"))?;
+        let params = self.utree.clone().threshold(self.threshold()).check()?;
+        UTree::new(spec, params, crit)
     }
     /// Set the discount of both learners (tree and table), so that a
     /// comparison runs them alike.
@@ -472,12 +481,7 @@ fn with_agents<T: Train>(spec: &EnvSpec, cfgs: &[RunConfig], t: T) -> Result<T::
     }
     fn trees<S: SampleStore>(spec: &EnvSpec, cfgs: &[RunConfig]) -> Result<Vec<(UTree<AnyCriterion, S>, f64)>> {
         cfgs.iter()
-            .map(|c| {
-                let crit = c.criterion()?.expect("tree method");
-                let params = c.utree.clone().threshold(c.threshold()).check()?;
-                let gamma = params.gamma;
-                Ok((UTree::new(spec, params, crit)?, gamma))
-            })
+            .map(|c| Ok((c.tree_learner(spec)?, c.utree.gamma)))
             .collect()
     }
     match cfgs[0].method {

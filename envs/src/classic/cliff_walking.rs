@@ -59,6 +59,19 @@ impl CliffWalking {
         self.pos
     }
 
+    /// The cell and the reward of `action` (0 up, 1 right, 2 down, 3 left)
+    /// from `(row, col)`: a move into the border stays put; a step into the
+    /// cliff pays -100 and lands on the start, any other step pays -1.
+    pub fn moved((row, col): (i64, i64), action: usize) -> ((i64, i64), f64) {
+        let (dr, dc) = [(-1, 0), (0, 1), (1, 0), (0, -1)][action % 4];
+        let (r, c) = ((row + dr).clamp(0, ROWS - 1), (col + dc).clamp(0, COLS - 1));
+        if r == ROWS - 1 && (1..COLS - 1).contains(&c) {
+            ((ROWS - 1, 0), -100.0)
+        } else {
+            ((r, c), -1.0)
+        }
+    }
+
     /// Place the walker (for tests).
     pub fn set_position(&mut self, row: i64, col: i64) {
         self.pos = (row.clamp(0, ROWS - 1), col.clamp(0, COLS - 1));
@@ -78,17 +91,8 @@ impl Env for CliffWalking {
     }
 
     fn step(&mut self, action: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
-        let (dr, dc) = [(-1, 0), (0, 1), (1, 0), (0, -1)][action];
-        let (r, c) = (
-            (self.pos.0 + dr).clamp(0, ROWS - 1),
-            (self.pos.1 + dc).clamp(0, COLS - 1),
-        );
-        let mut reward = -1.0;
-        self.pos = (r, c);
-        if r == ROWS - 1 && (1..COLS - 1).contains(&c) {
-            reward = -100.0;
-            self.pos = (ROWS - 1, 0);
-        }
+        let (pos, reward) = Self::moved(self.pos, action);
+        self.pos = pos;
         self.t += 1;
         obs.extend_from_slice(&[self.pos.0 as f64, self.pos.1 as f64]);
         if self.pos == (ROWS - 1, COLS - 1) {

@@ -5,7 +5,7 @@
 
 use super::cliff_walking::{COLS, ROWS};
 use super::frozen_lake::MAX_STEPS;
-use super::FrozenLake;
+use super::{CliffWalking, FrozenLake};
 use utree::exact::{Mdp, Model, Outcome};
 
 /// A cell and the steps taken so far.
@@ -27,13 +27,7 @@ impl Model for CliffModel {
         vec![((ROWS - 1, 0, 0), 1.0)]
     }
     fn outcomes(&self, &(r, c, t): &TimedCell, action: usize, out: &mut Vec<Outcome<TimedCell>>) {
-        let (dr, dc) = [(-1, 0), (0, 1), (1, 0), (0, -1)][action];
-        let (mut r2, mut c2) = ((r + dr).clamp(0, ROWS - 1), (c + dc).clamp(0, COLS - 1));
-        let mut reward = -1.0;
-        if r2 == ROWS - 1 && (1..COLS - 1).contains(&c2) {
-            reward = -100.0;
-            (r2, c2) = (ROWS - 1, 0);
-        }
+        let ((r2, c2), reward) = CliffWalking::moved((r, c), action);
         let goal = (r2, c2) == (ROWS - 1, COLS - 1);
         out.push(Outcome {
             prob: 1.0,
