@@ -378,3 +378,89 @@ fn sands_forms_sum_to_the_same_gain() {
         .sum();
     assert!(close(adv, gain, 1e-12), "{adv} vs {gain}");
 }
+
+/// A block that keeps its code histogram and one that does not (its
+/// histogram would be larger than its keys) give the same search, and the
+/// kept histogram follows replacements and splits.
+#[test]
+fn kept_and_counted_histograms_give_the_same_search() {
+    let spec = EnvSpec {
+        name: "h".into(),
+        features: vec![Feature::discrete("x", 0, 199), Feature::discrete("y", 0, 3)],
+        actions: (0..3).map(|a| a.to_string()).collect(),
+    };
+    let coder = Coder::new(&spec);
+    // 200 * 3 + 4 * 3 codes and actions: kept at capacity 400, not at 100.
+    let (mut kept, mut counted) = (SampleBlock::new(&coder, 400), SampleBlock::new(&coder, 100));
+    assert!(kept.code_counts().is_some() && counted.code_counts().is_none());
+    let mut state = 7u64;
+    let mut next = || {
+        state = utree::rng::splitmix64(state);
+        state
+    };
+    let mut values = Vec::new();
+    for i in 0..160 {
+        let (x, y, a) = ((next() % 200) as f64, (next() % 4) as f64, (next() % 3) as usize);
+        let v = (x / 200.0) * a as f64 - 0.1 * y + (next() % 100) as f64 * 0.001;
+        if i < 100 {
+            kept.push(&coder, &[x, y], a, 0.0, &[x, y], 0, 0);
+            counted.push(&coder, &[x, y], a, 0.0, &[x, y], 0, 0);
+            values.push(v);
+        } else {
+            let slot = (next() % 100) as usize;
+            kept.overwrite(&coder, slot, &[x, y], a, 0.0, &[x, y], 0, 0);
+            counted.overwrite(&coder, slot, &[x, y], a, 0.0, &[x, y], 0, 0);
+            values[slot] = v;
+        }
+    }
+    assert_eq!(kept.check_counts(&coder), Ok(()));
+    let a = best(&mut Sands::new(0.1).unwrap(), &spec, &coder, &kept, &values).unwrap();
+    let b = best(&mut Sands::new(0.1).unwrap(), &spec, &coder, &counted, &values).unwrap();
+    assert_eq!(a, b);
+    let a = best(&mut Ks::new(), &spec, &coder, &kept, &values);
+    let b = best(&mut Ks::new(), &spec, &coder, &counted, &values);
+    assert_eq!(a, b);
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+
+    /// The splitter's batch bounds never fall below the exact scores, for
+    /// both SANDS forms, over temperatures and value scales far from the
+    /// defaults; so skipping candidates by them never changes a search.
+    #[test]
+    fn sands_bounds_are_never_below_the_scores(
+        rows in proptest::collection::vec((0u32..7, 0usize..5, -1.0f64..1.0), 40..300),
+        scale in proptest::prop_oneof![proptest::strategy::Just(1.0), proptest::strategy::Just(1e-3), proptest::strategy::Just(50.0)],
+        tau in proptest::prop_oneof![proptest::strategy::Just(0.1), proptest::strategy::Just(0.003), proptest::strategy::Just(3.0)],
+        advantage in proptest::bool::ANY,
+    ) {
+        let spec = EnvSpec {
+            name: "b".into(),
+            features: vec![Feature::discrete("x", 0, 6)],
+            actions: (0..5).map(|a| a.to_string()).collect(),
+        };
+        let coder = Coder::new(&spec);
+        let mut block = SampleBlock::new(&coder, 300);
+        let mut values = Vec::new();
+        for &(x, a, v) in &rows {
+            block.push(&coder, &[f64::from(x)], a, 0.0, &[f64::from(x)], 0, 0);
+            values.push(v * scale + 0.3 * scale * a as f64 * f64::from(x) / 6.0);
+        }
+        let params = SplitParams::default();
+        let mut sands = Sands::new(tau).unwrap().with_advantage(advantage);
+        let mut sp = Splitter::new();
+        let full = sp.best_split(&spec, &coder, &params, &mut sands, &block, &values);
+        // Every threshold below the best: the pruned search finds the best.
+        if let Some(best) = full {
+            let b = best.score.value;
+            let half = if b > 0.0 { b * 0.5 } else { b * 2.0 - 1e-12 };
+            for above in [b - 1e-9 * (1.0 + b.abs()), half, f64::MIN] {
+                let pruned = sp.best_split_above(&spec, &coder, &params, &mut sands, &block, &values, above);
+                proptest::prop_assert_eq!(pruned, Some(best));
+            }
+            let none = sp.best_split_above(&spec, &coder, &params, &mut sands, &block, &values, best.score.value);
+            proptest::prop_assert_eq!(none, None);
+        }
+    }
+}

@@ -28,9 +28,21 @@ pub struct ProcessStats {
 /// Visits of a leaf after which its noise yardstick is computed again.
 pub(crate) const YARDSTICK_REFRESH: u64 = 64;
 
-/// The best candidate of `leaf`'s samples with values `values` over the
-/// features `f` with `keep(f)` (one split search; a free function so that
-/// the values may be a field of the learner).
+/// What a split search of a leaf looks at.
+#[derive(Clone, Copy)]
+enum Scope {
+    /// Every feature; only candidates scoring above this (the threshold)
+    /// are wanted.
+    Above(f64),
+    /// One feature, every candidate.
+    Feature(usize),
+    /// Every feature, every candidate.
+    All,
+}
+
+/// The best candidate of `leaf`'s samples with values `values` in `scope`
+/// (one split search; a free function so that the values may be a field of
+/// the learner).
 fn search<C: Criterion, S: SampleStore>(
     splitter: &mut Splitter,
     tree: &Tree<S>,
@@ -38,10 +50,15 @@ fn search<C: Criterion, S: SampleStore>(
     criterion: &mut C,
     leaf: LeafId,
     values: &[f64],
-    keep: impl Fn(usize) -> bool,
+    scope: Scope,
 ) -> Option<Candidate> {
     let block = &tree.leaf(leaf).samples;
-    splitter.best_split_where(tree.spec(), tree.coder(), params, criterion, block, values, keep)
+    let (spec, coder) = (tree.spec(), tree.coder());
+    match scope {
+        Scope::Above(t) => splitter.best_split_above(spec, coder, params, criterion, block, values, t),
+        Scope::Feature(f) => splitter.best_split_where(spec, coder, params, criterion, block, values, |g| g == f),
+        Scope::All => splitter.best_split(spec, coder, params, criterion, block, values),
+    }
 }
 
 /// Permute `values` among the samples of the same action (`actions[j]` is
@@ -84,7 +101,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// candidate (no split is made).
     pub fn evaluate_leaf(&mut self, leaf: LeafId) -> Option<Candidate> {
         self.revalue(leaf);
-        self.best_candidate(leaf)
+        self.best_candidate(leaf, Scope::All)
     }
 
     /// The scale the criteria see the values in: the largest absolute
@@ -112,9 +129,9 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         self.stats.values += self.values.len() as u64;
     }
 
-    /// The best candidate of `leaf` on the values just computed, over all
-    /// features (no yardstick).
-    fn best_candidate(&mut self, leaf: LeafId) -> Option<Candidate> {
+    /// The best candidate of `leaf` in `scope` on the values just computed
+    /// (no yardstick).
+    fn best_candidate(&mut self, leaf: LeafId, scope: Scope) -> Option<Candidate> {
         self.stats.evaluations += 1;
         search(
             &mut self.splitter,
@@ -123,7 +140,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             &mut self.criterion,
             leaf,
             &self.values,
-            |_| true,
+            scope,
         )
     }
 
@@ -133,7 +150,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// yardstick too ([`Self::yardstick`]); a feature that fails the
     /// yardstick gives way to the next best.
     fn chosen_candidate(&mut self, leaf: LeafId, threshold: f64) -> Option<Candidate> {
-        let best = self.best_candidate(leaf).filter(|c| c.score.value > threshold)?;
+        let best = self.best_candidate(leaf, Scope::Above(threshold))?;
         let permutations = self.params.extensions.noise_permutations;
         if permutations == 0 {
             return Some(best);
@@ -141,7 +158,8 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         // Early evaluations (a patient leaf below min_leaf_samples) test
         // every feature; full leaves only the continuous ones.
         let early = self.tree.leaf(leaf).samples.len() < self.params.min_leaf_samples;
-        // The features' best candidates, best first (ties: lower feature).
+        // The features' best candidates above the threshold, best first
+        // (ties: lower feature).
         let mut cands: Vec<Candidate> = self.splitter.per_feature().iter().flatten().copied().collect();
         cands.sort_by(|a, b| b.score.value.total_cmp(&a.score.value).then(a.feature.cmp(&b.feature)));
         for c in cands {
@@ -204,7 +222,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 &mut self.criterion,
                 leaf,
                 &shuffled,
-                |f| f == feature,
+                Scope::Feature(feature),
             ) {
                 best = best.max(c.score.value);
             }

@@ -17,7 +17,7 @@
 //! | KS / UKS | [`ks`](super::ks) | section 3.2 |
 //! | IGR / UIGR | [`igr`](super::igr) | eqs. 3-5 |
 
-use super::{Igr, Ks, Sands, Smgr};
+use super::{CandidateBatch, Igr, Ks, Sands, Smgr};
 use crate::tree::StoreKind;
 use serde::{Deserialize, Serialize};
 
@@ -126,6 +126,15 @@ pub trait Criterion: Send {
     /// The splitter only calls it when both sides hold at least `min_side`
     /// samples and at least one action is supported.
     fn score(&mut self, c: &CandidateStats) -> Option<Score>;
+    /// Upper bounds on the scores of a feature's candidates (criteria
+    /// without [`Criterion::needs_updates`] only), cheaper than scoring
+    /// them: `out[k]` for candidate `k` of `batch`. The splitter scores a
+    /// candidate only when its bound can beat what it needs, so a bound
+    /// must never be below the score; `f64::INFINITY` (the default) means
+    /// no bound.
+    fn upper_bounds(&mut self, _batch: &CandidateBatch, out: &mut [f64]) {
+        out.fill(f64::INFINITY);
+    }
 }
 
 /// The supported action with the largest `term(a)` and that term (the first
@@ -323,5 +332,8 @@ impl Criterion for AnyCriterion {
     #[inline]
     fn score(&mut self, s: &CandidateStats) -> Option<Score> {
         dispatch!(self, c => c.score(s))
+    }
+    fn upper_bounds(&mut self, batch: &CandidateBatch, out: &mut [f64]) {
+        dispatch!(self, c => c.upper_bounds(batch, out))
     }
 }

@@ -5,25 +5,39 @@
 //! Candidates are the midpoints between consecutive distinct values of the
 //! feature among the leaf's samples; for a discrete feature the threshold is
 //! `v + 0.5` with `v` the lower value (docs/rules/utree.md).
-//! Samples are ordered once per feature: a counting sort for discrete
-//! features, a sort for continuous ones; the sweep is then `O(m)`.
-
+//! A coded (small discrete) feature is swept over its codes from the leaf's
+//! code histogram, which the sample block keeps up to date; a continuous
+//! one sample by sample after a sort: `O(m)` per feature after the sort.
+//!
+//! Criteria that read only the counts and sums (SANDS, SMGR) are scored in
+//! batches: the sweep collects the leaf's valid candidates, the criterion
+//! bounds them all at once ([`Criterion::upper_bounds`]), and only those
+//! whose bound beats what the search needs (the threshold, with
+//! [`Splitter::best_split_above`], and the feature's best so far) are scored
+//! exactly. The result is the same as scoring every candidate.
 //!
 //! | file | what |
 //! |---|---|
 //! | this module | [`Splitter`], [`SplitParams`], [`Candidate`] |
 //! | `criterion.rs` | [`Criterion`], [`CandidateStats`], [`Score`], [`Method`], [`AnyCriterion`] |
+//! | `batch.rs` | [`CandidateBatch`]: a leaf's candidates side by side |
+//! | `bound.rs` | the cheap upper bounds on SANDS scores that let the splitter skip exact scores |
+//! | `histogram.rs` | what the sweep reads of a leaf: code histograms, totals, value sums, sample orders |
 //! | `sands.rs` | SANDS (eq. 16) |
 //! | `smgr.rs` | SMGR (eq. 18) |
 //! | `ks.rs` | KS (section 3.2) |
 //! | `igr.rs` | IGR (eqs. 3-5) |
 
+mod batch;
+mod bound;
 mod criterion;
+mod histogram;
 mod igr;
 mod ks;
 mod sands;
 mod smgr;
 
+pub use batch::CandidateBatch;
 pub(crate) use criterion::{best_supported, softmax_supported};
 pub use criterion::{AnyCriterion, CandidateStats, Criterion, Method, Score};
 pub use igr::Igr;
@@ -78,9 +92,9 @@ pub struct Splitter {
     counts: Vec<u32>,
     cursor: Vec<u32>,
     pairs: Vec<(f64, u32)>,
-    hist_count: Vec<u32>,
+    /// Code histogram of a block that keeps none.
+    hist_count: Vec<u16>,
     hist_sum: Vec<f64>,
-    hist_off: Vec<usize>,
     coded: Vec<usize>,
     /// `(feature, histogram offset)` of the coded features.
     coded_off: Vec<(usize, usize)>,
@@ -90,7 +104,36 @@ pub struct Splitter {
     total_sum: Vec<f64>,
     supported: Vec<bool>,
     per_feature: Vec<Option<Candidate>>,
+    /// The current feature's candidates, for criteria scored in batches.
+    batch: CandidateBatch,
+    bounds: Vec<f64>,
 }
+
+/// Score a candidate of `feature`; keep it in `best` when the score is
+/// finite, above `above` and beats the best so far.
+#[inline]
+fn keep_if_better<C: Criterion + ?Sized>(
+    best: &mut Option<Candidate>,
+    above: f64,
+    feature: usize,
+    crit: &mut C,
+    stats: &CandidateStats,
+    threshold: impl FnOnce() -> f64,
+) {
+    if let Some(score) = crit.score(stats) {
+        if score.value.is_finite() && score.value > above && best.is_none_or(|b| score.value > b.score.value) {
+            *best = Some(Candidate {
+                feature,
+                threshold: threshold(),
+                score,
+                m_left: stats.m_left,
+            });
+        }
+    }
+}
+
+/// Candidates a batch collects before they are bounded and scored.
+const FLUSH_AT: usize = 256;
 
 /// Per-sweep state shared by the two sweep kinds.
 struct Sweep<'a> {
@@ -99,6 +142,8 @@ struct Sweep<'a> {
     cap: Option<usize>,
     next_target: usize,
     feature: usize,
+    /// Scores at or below this are not wanted.
+    above: f64,
     /// The best candidate of this feature.
     best: &'a mut Option<Candidate>,
 }
@@ -128,12 +173,15 @@ impl Splitter {
         Self::default()
     }
 
-    /// Score one candidate and keep it when it beats the best so far.
+    /// Take one candidate if it is valid: score it and keep it when it beats
+    /// the best so far, or, with a `batch`, add it there to be scored by
+    /// [`Self::flush`].
     #[allow(clippy::too_many_arguments)]
     #[inline]
     fn consider<C: Criterion + ?Sized>(
         sw: &mut Sweep,
         crit: &mut C,
+        batch: Option<&mut CandidateBatch>,
         left_count: &[u32],
         total_count: &[u32],
         left_sum: &[f64],
@@ -155,6 +203,10 @@ impl Splitter {
         if !any {
             return;
         }
+        if let Some(batch) = batch {
+            batch.push(sw.feature, left_count, left_sum, supported, m_left, threshold());
+            return;
+        }
         let stats = CandidateStats {
             left_count,
             total_count,
@@ -164,15 +216,34 @@ impl Splitter {
             m: sw.m,
             supported,
         };
-        if let Some(score) = crit.score(&stats) {
-            if score.value.is_finite() && sw.best.is_none_or(|b| score.value > b.score.value) {
-                *sw.best = Some(Candidate {
-                    feature: sw.feature,
-                    threshold: threshold(),
-                    score,
-                    m_left,
-                });
+        keep_if_better(sw.best, sw.above, sw.feature, crit, &stats, threshold);
+    }
+
+    /// Score the batch in sweep order, skipping every candidate whose upper
+    /// bound ([`Criterion::upper_bounds`]) is not above both `above` and its
+    /// feature's best so far: such a candidate could not be kept.
+    fn flush<C: Criterion + ?Sized>(
+        crit: &mut C,
+        batch: &CandidateBatch,
+        bounds: &mut Vec<f64>,
+        per_feature: &mut [Option<Candidate>],
+        above: f64,
+    ) {
+        let n = batch.len();
+        bounds.clear();
+        bounds.resize(n, f64::INFINITY);
+        // A single candidate with nothing to beat is scored anyway.
+        if n > 1 || above > f64::NEG_INFINITY {
+            crit.upper_bounds(batch, bounds);
+        }
+        for (k, &bound) in bounds.iter().enumerate() {
+            let f = batch.feature(k);
+            let best = &mut per_feature[f];
+            let floor = best.map_or(above, |b| b.score.value.max(above));
+            if bound <= floor {
+                continue;
             }
+            keep_if_better(best, above, f, crit, &batch.stats(k), || batch.threshold(k));
         }
     }
 
@@ -203,88 +274,100 @@ impl Splitter {
         values: &[f64],
         keep: impl Fn(usize) -> bool,
     ) -> Option<Candidate> {
+        self.search(spec, coder, params, crit, block, values, keep, f64::NEG_INFINITY)
+    }
+
+    /// [`Splitter::best_split`] if its score is above `above`, else `None`.
+    /// Faster than the full search: a candidate whose
+    /// [`Criterion::upper_bound`] is not above `above` (or the best so far)
+    /// is not scored. [`Splitter::per_feature`] then holds the features'
+    /// best candidates above `above`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn best_split_above<C: Criterion + ?Sized>(
+        &mut self,
+        spec: &EnvSpec,
+        coder: &Coder,
+        params: &SplitParams,
+        crit: &mut C,
+        block: &SampleBlock,
+        values: &[f64],
+        above: f64,
+    ) -> Option<Candidate> {
+        self.search(spec, coder, params, crit, block, values, |_| true, above)
+    }
+
+    /// The search behind the `best_split` methods.
+    #[allow(clippy::too_many_arguments)]
+    fn search<C: Criterion + ?Sized>(
+        &mut self,
+        spec: &EnvSpec,
+        coder: &Coder,
+        params: &SplitParams,
+        crit: &mut C,
+        block: &SampleBlock,
+        values: &[f64],
+        keep: impl Fn(usize) -> bool,
+        above: f64,
+    ) -> Option<Candidate> {
         let m = block.len();
         debug_assert_eq!(values.len(), m);
-        let n_actions = spec.n_actions();
         let min_side = params.min_side.max(1) as u32;
+        self.per_feature.clear();
+        self.per_feature.resize(spec.n_features(), None);
         if m < 2 * min_side as usize {
             return None;
         }
-        let actions = block.actions();
-        self.total_count.clear();
-        self.total_count.resize(n_actions, 0);
-        self.total_sum.clear();
-        self.total_sum.resize(n_actions, 0.0);
-        for (&a, &v) in actions.iter().zip(values) {
-            self.total_count[a as usize] += 1;
-            self.total_sum[a as usize] += v;
-        }
+        let mut scratch = std::mem::take(&mut self.hist_count);
+        let counts = Self::code_counts(coder, block, &keep, &mut scratch);
+        self.count_actions(coder, block, counts);
         // No action can be supported: nothing to do.
-        if !self.total_count.iter().any(|&c| c >= 2 * min_side) {
-            return None;
-        }
+        let best = if self.total_count.iter().any(|&c| c >= 2 * min_side) {
+            self.sum_values(spec, coder, block, values, counts, &keep);
+            self.sweep_features(spec, coder, params, crit, block, values, counts, &keep, above)
+        } else {
+            None
+        };
+        self.hist_count = scratch;
+        best
+    }
+
+    /// Sweep every feature `keep` selects and return the best candidate:
+    /// coded features over their codes (from the histograms), the others
+    /// sample by sample in sorted order.
+    #[allow(clippy::too_many_arguments)]
+    fn sweep_features<C: Criterion + ?Sized>(
+        &mut self,
+        spec: &EnvSpec,
+        coder: &Coder,
+        params: &SplitParams,
+        crit: &mut C,
+        block: &SampleBlock,
+        values: &[f64],
+        counts: &[u16],
+        keep: &impl Fn(usize) -> bool,
+        above: f64,
+    ) -> Option<Candidate> {
+        let m = block.len();
+        let n_actions = coder.n_actions();
+        let min_side = params.min_side.max(1) as u32;
+        let actions = block.actions();
         self.left_count.resize(n_actions, 0);
         self.left_sum.resize(n_actions, 0.0);
         self.supported.resize(n_actions, false);
         let per_sample = crit.needs_updates();
         crit.init(n_actions, actions, values);
-        // The (feature, code, action) histograms of all coded features:
-        // counts from the block, value sums in one pass per feature.
-        self.coded.clear();
-        self.hist_off.clear();
-        let mut total = 0;
-        for f in 0..spec.n_features() {
-            self.hist_off.push(total);
-            // A feature with a single declared value is never split.
-            if coder.range(f) > 1 && keep(f) {
-                self.coded.push(f);
-                total += coder.range(f) * n_actions;
-            }
-        }
-        if !self.coded.is_empty() {
-            self.hist_count.clear();
-            self.hist_count.resize(total, 0);
-            self.hist_sum.clear();
-            self.hist_sum.resize(total, 0.0);
-            // Counts: one pass over the samples' key rows for all coded
-            // features at once (their histograms are independent, so the
-            // increments do not queue behind each other).
-            let d = coder.dim();
-            self.coded_off.clear();
-            self.coded_off.extend(self.coded.iter().map(|&f| (f, self.hist_off[f])));
-            let cnt = &mut self.hist_count[..];
-            for row in block.key_rows().chunks_exact(d) {
-                for &(f, off) in &self.coded_off {
-                    cnt[off + row[f] as usize] += 1;
-                }
-            }
-            // Value sums, for the features with two codes or more in the
-            // leaf (the others are dropped).
-            let mut keep = 0;
-            for i in 0..self.coded.len() {
-                let f = self.coded[i];
-                let off = self.hist_off[f];
-                let len = coder.range(f) * n_actions;
-                let present = self.hist_count[off..off + len]
-                    .chunks_exact(n_actions)
-                    .filter(|row| row.iter().any(|&n| n > 0))
-                    .count();
-                if present < 2 {
-                    continue;
-                }
-                self.coded[keep] = f;
-                keep += 1;
-                let sum = &mut self.hist_sum[off..off + len];
-                for (k, &v) in block.keys(f).zip(values) {
-                    sum[k as usize] += v;
-                }
-            }
-            self.coded.truncate(keep);
-        }
         let mut per_feature = std::mem::take(&mut self.per_feature);
-        per_feature.clear();
-        per_feature.resize(spec.n_features(), None);
+        // Criteria that read only the counts and sums are scored in batches
+        // (see `flush`).
+        let batched = !per_sample;
+        if batched {
+            self.batch.start(&self.total_count, &self.total_sum, m as u32);
+        }
         for (f, feat) in spec.features.iter().enumerate() {
+            if batched && self.batch.len() >= FLUSH_AT {
+                Self::flush(crit, &self.batch, &mut self.bounds, &mut per_feature, above);
+                self.batch.clear();
+            }
             if !keep(f) {
                 continue;
             }
@@ -306,6 +389,7 @@ impl Splitter {
                 cap: params.max_thresholds,
                 next_target: 1,
                 feature: f,
+                above,
                 best: &mut per_feature[f],
             };
             self.left_count.fill(0);
@@ -314,15 +398,15 @@ impl Splitter {
                 // Histogram sweep over the feature's codes; criteria that
                 // need samples get each code's samples from a counting sort.
                 let r = coder.range(f);
+                let base = coder.hist_offset(f);
                 if per_sample {
-                    self.bucket_by_feature(block, f, r, n_actions);
+                    self.bucket_by_feature(block, f, &counts[base..], r, n_actions);
                     crit.reset();
                 }
-                let base = self.hist_off[f];
                 let mut m_left = 0u32;
                 for c in 0..r - 1 {
                     let row = base + c * n_actions..base + (c + 1) * n_actions;
-                    let n_c: u32 = self.hist_count[row.clone()].iter().sum();
+                    let n_c: u32 = counts[row.clone()].iter().map(|&n| u32::from(n)).sum();
                     if n_c == 0 {
                         continue;
                     }
@@ -335,7 +419,7 @@ impl Splitter {
                         }
                     }
                     for a in 0..n_actions {
-                        self.left_count[a] += self.hist_count[row.start + a];
+                        self.left_count[a] += u32::from(counts[row.start + a]);
                         self.left_sum[a] += self.hist_sum[row.start + a];
                     }
                     m_left += n_c;
@@ -343,6 +427,7 @@ impl Splitter {
                     Self::consider(
                         &mut sw,
                         crit,
+                        batched.then_some(&mut self.batch),
                         &self.left_count,
                         &self.total_count,
                         &self.left_sum,
@@ -366,6 +451,7 @@ impl Splitter {
                     Self::consider(
                         &mut sw,
                         crit,
+                        batched.then_some(&mut self.batch),
                         &self.left_count,
                         &self.total_count,
                         &self.left_sum,
@@ -393,6 +479,9 @@ impl Splitter {
                 prev = v;
             }
         }
+        if batched {
+            Self::flush(crit, &self.batch, &mut self.bounds, &mut per_feature, above);
+        }
         // The best over the features; ties keep the lowest feature.
         let best = per_feature
             .iter()
@@ -411,50 +500,5 @@ impl Splitter {
     /// searched).
     pub fn per_feature(&self) -> &[Option<Candidate>] {
         &self.per_feature
-    }
-
-    /// Fill `order` with the sample indices sorted by coded feature `f`
-    /// with `r` codes (counting sort); `counts[c]..counts[c + 1]` is then
-    /// the slice of `order` holding code `c`.
-    fn bucket_by_feature(&mut self, block: &SampleBlock, f: usize, r: usize, n_actions: usize) {
-        let m = block.len();
-        let keys = block.keys(f);
-        // Bucket sizes come from the histogram counts.
-        let base = self.hist_off[f];
-        self.counts.clear();
-        self.counts.push(0);
-        for c in 0..r {
-            let n: u32 = self.hist_count[base + c * n_actions..base + (c + 1) * n_actions]
-                .iter()
-                .sum();
-            self.counts.push(self.counts[c] + n);
-        }
-        // Place by key (code * n_actions + action): one cursor per key, so
-        // a bucket holds its samples grouped by action.
-        self.cursor.clear();
-        let mut start = 0;
-        for k in 0..r * n_actions {
-            self.cursor.push(start);
-            start += self.hist_count[base + k];
-        }
-        self.order.clear();
-        self.order.resize(m, 0);
-        for (j, k) in keys.enumerate() {
-            let c = &mut self.cursor[k as usize];
-            self.order[*c as usize] = j as u32;
-            *c += 1;
-        }
-    }
-
-    /// Fill `order` with the sample indices sorted by feature `f`.
-    fn sort_by_feature(&mut self, coder: &Coder, block: &SampleBlock, f: usize) {
-        let m = block.len();
-        self.pairs.clear();
-        self.pairs
-            .extend((0..m).map(|j| (block.feature(coder, j, f), j as u32)));
-        self.pairs
-            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        self.order.clear();
-        self.order.extend(self.pairs.iter().map(|p| p.1));
     }
 }

@@ -19,7 +19,8 @@
 //! where it is largest. The advantage form is invariant to a shift of all
 //! values (docs/rules/utree.md defines both forms).
 
-use super::{best_supported, softmax_supported, CandidateStats, Criterion, Score};
+use super::bound::{sands_upper_bounds, MAX_ACTIONS};
+use super::{softmax_supported, CandidateBatch, CandidateStats, Criterion, Score};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -51,6 +52,17 @@ pub(crate) struct Buf {
     /// Supported set `pi` was computed for (the parent's softmax only
     /// changes with it within one leaf evaluation).
     parent_for: Vec<bool>,
+    /// `pi` in `f32` (the first [`MAX_ACTIONS`] actions), for the bounds.
+    pi32: [f32; MAX_ACTIONS],
+}
+
+impl Buf {
+    /// [`Buf::parent`] in `f32`, for the bounds.
+    #[inline]
+    pub fn parent_f32(&mut self, c: &CandidateStats, tau: f64) -> [f32; MAX_ACTIONS] {
+        self.parent(c, tau);
+        self.pi32
+    }
 }
 
 impl Buf {
@@ -59,39 +71,92 @@ impl Buf {
         self.parent_for.clear();
     }
 
+    /// The parent's means and softmax over the candidate's supported actions
+    /// (cached: within one leaf evaluation they change only with that set).
+    #[inline]
+    pub fn parent(&mut self, c: &CandidateStats, tau: f64) -> &[f64] {
+        let n = c.n_actions();
+        if self.pi.len() != n {
+            self.q = vec![0.0; n];
+            self.pi = vec![0.0; n];
+            self.parent_for.clear();
+        }
+        let sup = &c.supported[..n];
+        // A short loop: this runs once per candidate.
+        let same = self.parent_for.len() == n && self.parent_for.iter().zip(sup).all(|(a, b)| a == b);
+        if !same {
+            for a in 0..n {
+                self.q[a] = c.q_parent(a);
+            }
+            softmax_supported(&self.q, sup, tau, &mut self.pi);
+            self.parent_for.clear();
+            self.parent_for.extend_from_slice(sup);
+            for (o, &p) in self.pi32.iter_mut().zip(&self.pi) {
+                *o = p as f32;
+            }
+        }
+        &self.pi
+    }
+
     /// Fill the side means and the three softmaxes of a candidate.
     #[inline]
     pub fn fill(&mut self, c: &CandidateStats, tau: f64) {
         let n = c.n_actions();
-        if self.pi.len() != n {
-            for v in [
-                &mut self.q,
-                &mut self.q1,
-                &mut self.q2,
-                &mut self.pi,
-                &mut self.pi1,
-                &mut self.pi2,
-            ] {
+        if self.q1.len() != n {
+            for v in [&mut self.q1, &mut self.q2, &mut self.pi1, &mut self.pi2] {
                 *v = vec![0.0; n];
             }
-            self.parent_for.clear();
         }
+        // Slices of the one length, so that the loops check no bounds.
+        let sup = &c.supported[..n];
+        let (lc, tc) = (&c.left_count[..n], &c.total_count[..n]);
+        let (ls, ts) = (&c.left_sum[..n], &c.total_sum[..n]);
+        let (q1, q2) = (&mut self.q1[..n], &mut self.q2[..n]);
         for a in 0..n {
-            if c.supported[a] {
-                self.q1[a] = c.q_left(a);
-                self.q2[a] = c.q_right(a);
+            if sup[a] {
+                q1[a] = ls[a] / lc[a] as f64;
+                q2[a] = (ts[a] - ls[a]) / (tc[a] - lc[a]) as f64;
             }
         }
-        if self.parent_for != c.supported {
-            for a in 0..n {
-                self.q[a] = c.q_parent(a);
+        self.parent(c, tau);
+        softmax_pair(&self.q1, &self.q2, sup, tau, &mut self.pi1, &mut self.pi2);
+    }
+}
+
+/// [`softmax_supported`] of `q1` into `out1` and of `q2` into `out2`, the
+/// two interleaved (the same numbers, computed side by side).
+#[inline]
+fn softmax_pair(q1: &[f64], q2: &[f64], sup: &[bool], tau: f64, out1: &mut [f64], out2: &mut [f64]) {
+    let n = sup.len();
+    let (q1, q2, out1, out2) = (&q1[..n], &q2[..n], &mut out1[..n], &mut out2[..n]);
+    let (mut m1, mut m2) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for a in 0..n {
+        if sup[a] {
+            if q1[a] > m1 {
+                m1 = q1[a];
             }
-            softmax_supported(&self.q, c.supported, tau, &mut self.pi);
-            self.parent_for.clear();
-            self.parent_for.extend_from_slice(c.supported);
+            if q2[a] > m2 {
+                m2 = q2[a];
+            }
         }
-        softmax_supported(&self.q1, c.supported, tau, &mut self.pi1);
-        softmax_supported(&self.q2, c.supported, tau, &mut self.pi2);
+    }
+    let inv_tau = 1.0 / tau;
+    let (mut z1, mut z2) = (0.0, 0.0);
+    for a in 0..n {
+        let (e1, e2) = if sup[a] {
+            (((q1[a] - m1) * inv_tau).exp(), ((q2[a] - m2) * inv_tau).exp())
+        } else {
+            (0.0, 0.0)
+        };
+        out1[a] = e1;
+        out2[a] = e2;
+        z1 += e1;
+        z2 += e2;
+    }
+    let (i1, i2) = (1.0 / z1, 1.0 / z2);
+    for a in 0..n {
+        out1[a] *= i1;
+        out2[a] *= i2;
     }
 }
 
@@ -195,11 +260,33 @@ impl Criterion for Sands {
 
     fn score(&mut self, c: &CandidateStats) -> Option<Score> {
         self.buf.fill(c, self.tau);
-        let v = self.baselines(c);
-        best_supported(c, |a| self.term(c, a, v)).map(|(v, a)| Score {
+        let (v1, v2) = self.baselines(c);
+        // best_supported over `term`, written out over slices of one length.
+        let n = c.n_actions();
+        let b = &self.buf;
+        let (sup, lc, tc) = (&c.supported[..n], &c.left_count[..n], &c.total_count[..n]);
+        let (pi, pi1, pi2, q1, q2) = (&b.pi[..n], &b.pi1[..n], &b.pi2[..n], &b.q1[..n], &b.q2[..n]);
+        let mut best: Option<(f64, usize)> = None;
+        for a in 0..n {
+            if sup[a] {
+                let r1 = lc[a] as f64 / tc[a] as f64;
+                let t = r1 * (pi1[a] - pi[a]) * (q1[a] - v1) + (1.0 - r1) * (pi2[a] - pi[a]) * (q2[a] - v2);
+                if best.is_none_or(|(v, _)| t > v) {
+                    best = Some((t, a));
+                }
+            }
+        }
+        best.map(|(v, a)| Score {
             value: v,
             action: Some(a),
             statistic: v,
         })
+    }
+
+    /// The `f32` approximations of the scores plus their error margin
+    /// ([`bound`](super::bound)).
+    fn upper_bounds(&mut self, batch: &CandidateBatch, out: &mut [f64]) {
+        let (buf, tau) = (&mut self.buf, self.tau);
+        sands_upper_bounds(batch, |c| buf.parent_f32(c, tau), tau, self.advantage, out);
     }
 }

@@ -10,8 +10,8 @@ impl<S: SampleStore> Tree<S> {
     /// cycle or a shared child is an error, not a hang), leaf records that
     /// point at their nodes and depths, finite Q-values and a fresh cached
     /// max, stores of the tree's capacity, sample blocks whose columns,
-    /// codes and node hints fit, and every sample inside the region of the
-    /// leaf that holds it.
+    /// codes and node hints fit and whose code histograms count their keys,
+    /// and every sample inside the region of the leaf that holds it.
     pub fn check_invariants(&self) -> std::result::Result<(), String> {
         self.spec.validate().map_err(|e| e.to_string())?;
         if self.coder != Coder::new(&self.spec) {
@@ -50,6 +50,9 @@ impl<S: SampleStore> Tree<S> {
             }
             l.samples
                 .check(&self.coder, self.capacity, n_nodes)
+                .map_err(|e| format!("leaf {li}: {e}"))?;
+            l.samples
+                .check_counts(&self.coder)
                 .map_err(|e| format!("leaf {li}: {e}"))?;
             l.store
                 .check(l.samples.actions())

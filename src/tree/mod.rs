@@ -143,6 +143,9 @@ impl<S: SampleStore> TryFrom<TreeData<S>> for Tree<S> {
         t.links = t.links_from_nodes()?;
         t.check_invariants()
             .map_err(|e| Error::Load(format!("corrupt tree: {e}")))?;
+        for l in &mut t.leaves {
+            l.samples.recount(&t.coder);
+        }
         Ok(t)
     }
 }
@@ -385,8 +388,11 @@ impl<S: SampleStore> Tree<S> {
             let v = if steps == 0 {
                 r
             } else {
-                let node = descend_links(links, block.hint(i), |f| block.next_feature(coder, i, f));
-                block.set_hint(i, node);
+                let hint = block.hint(i);
+                let node = descend_links(links, hint, |f| block.next_feature(coder, i, f));
+                if node != hint {
+                    block.set_hint(i, node);
+                }
                 let l = links[node as usize].left as usize;
                 let g = if steps == 1 { gamma } else { discount(gamma, steps) };
                 r + g * vmax[l]
@@ -424,9 +430,9 @@ impl<S: SampleStore> Tree<S> {
         let mut rb = SampleBlock::new(&self.coder, cap);
         for i in 0..parent.len() {
             if parent.feature(&self.coder, i, feature) <= threshold {
-                lb.push_from(&parent, i)
+                lb.push_from(&self.coder, &parent, i)
             } else {
-                rb.push_from(&parent, i)
+                rb.push_from(&self.coder, &parent, i)
             }
         }
         let ls = self.leaves[leaf as usize].store.rebuilt(lb.actions());

@@ -14,7 +14,12 @@ pub const MAX_CODED_RANGE: i64 = 4096;
 /// per coded feature the histogram key `code * n_actions + action`.
 /// Continuous features (and discrete ones with more than
 /// [`MAX_CODED_RANGE`] values, or too many for a 16-bit key) have no code.
+///
+/// A leaf's *code histogram* counts its samples per coded feature, code and
+/// action, feature after feature: feature `f`'s counts start at
+/// [`hist_offset(f)`](Self::hist_offset), indexed by the sample's key.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "CoderData")]
 pub struct Coder {
     base: Vec<f64>,
     range: Vec<u16>,
@@ -24,6 +29,29 @@ pub struct Coder {
     cont_col: Vec<u32>,
     /// Number of uncoded features.
     n_cont: usize,
+    /// Start of each feature's counts in the code histogram (derived, not
+    /// saved).
+    #[serde(skip)]
+    hist_off: Vec<u32>,
+    /// Length of the code histogram.
+    #[serde(skip)]
+    hist_len: usize,
+}
+
+/// A saved coder as it is read, before its histogram layout is derived.
+#[derive(Deserialize)]
+struct CoderData {
+    base: Vec<f64>,
+    range: Vec<u16>,
+    n_actions: usize,
+    cont_col: Vec<u32>,
+    n_cont: usize,
+}
+
+impl From<CoderData> for Coder {
+    fn from(d: CoderData) -> Self {
+        Coder::with_layout(d.base, d.range, d.n_actions, d.cont_col, d.n_cont)
+    }
 }
 
 impl Coder {
@@ -56,13 +84,40 @@ impl Coder {
                 cont_col.push(u32::MAX);
             }
         }
+        Coder::with_layout(base, range, n_actions, cont_col, n_cont)
+    }
+
+    /// A coder from its saved parts, with the histogram layout derived.
+    fn with_layout(base: Vec<f64>, range: Vec<u16>, n_actions: usize, cont_col: Vec<u32>, n_cont: usize) -> Self {
+        let mut hist_off = Vec::with_capacity(range.len());
+        let mut hist_len = 0usize;
+        for &r in &range {
+            hist_off.push(u32::try_from(hist_len).unwrap_or(u32::MAX));
+            hist_len = hist_len.saturating_add(r as usize * n_actions);
+        }
         Coder {
             base,
             range,
             n_actions,
             cont_col,
             n_cont,
+            hist_off,
+            hist_len,
         }
+    }
+
+    /// Start of feature `f`'s counts in a leaf's code histogram (see the
+    /// type's doc).
+    #[inline]
+    pub fn hist_offset(&self, f: usize) -> usize {
+        self.hist_off[f] as usize
+    }
+
+    /// Length of a leaf's code histogram: codes times actions, summed over
+    /// the coded features.
+    #[inline]
+    pub fn hist_len(&self) -> usize {
+        self.hist_len
     }
 
     /// Number of features stored as `f64` (those without a code).
@@ -131,6 +186,11 @@ struct Meta {
 /// Besides the transition each sample keeps `hint`, the deepest node known
 /// to lie on the path from the root to the leaf of `s'`. Trees only grow, so
 /// the lookup of `leaf(s')` for `V(T)` resumes from there instead of the root.
+///
+/// A block whose code histogram (see [`Coder`]) is no larger than its key
+/// column at full capacity keeps that histogram up to date as samples come
+/// and go ([`code_counts`](Self::code_counts)), so that a split search does
+/// not count the samples again.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SampleBlock {
     dim: usize,
@@ -151,6 +211,10 @@ pub struct SampleBlock {
     /// Reward, bootstrap exponent and node hint of each slot, side by side
     /// (an insertion touches one line for the three).
     meta: Vec<Meta>,
+    /// The code histogram of the samples, when the block keeps one (empty
+    /// otherwise; derived, not saved: [`recount`](Self::recount) rebuilds it).
+    #[serde(skip)]
+    counts: Vec<u16>,
 }
 
 impl SampleBlock {
@@ -171,6 +235,52 @@ impl SampleBlock {
             next_cont: Vec::new(),
             action: Vec::new(),
             meta: Vec::new(),
+            counts: if Self::keeps_counts(coder, cap) {
+                vec![0; coder.hist_len()]
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    /// Whether a block of capacity `cap` keeps its code histogram: there is
+    /// one (a coded feature), it is no larger than the key column at full
+    /// capacity, and a count fits 16 bits.
+    fn keeps_counts(coder: &Coder, cap: usize) -> bool {
+        let len = coder.hist_len();
+        len > 0 && len <= cap.saturating_mul(coder.dim()) && cap <= u16::MAX as usize
+    }
+
+    /// The code histogram of the samples (see [`Coder`]), when the block
+    /// keeps one.
+    #[inline]
+    pub fn code_counts(&self) -> Option<&[u16]> {
+        (!self.counts.is_empty()).then_some(&self.counts[..])
+    }
+
+    /// Count slot `i`'s keys into the histogram.
+    #[inline]
+    fn tally(&mut self, coder: &Coder, i: usize) {
+        if self.counts.is_empty() {
+            return;
+        }
+        let d = self.dim;
+        for f in 0..d {
+            if coder.range[f] > 0 {
+                self.counts[coder.hist_off[f] as usize + self.keys[i * d + f] as usize] += 1;
+            }
+        }
+    }
+
+    /// Rebuild the code histogram from the keys (a block read from a file,
+    /// once [`check`](Self::check) has passed).
+    pub fn recount(&mut self, coder: &Coder) {
+        self.counts.clear();
+        if Self::keeps_counts(coder, self.cap) {
+            self.counts.resize(coder.hist_len(), 0);
+            for i in 0..self.len() {
+                self.tally(coder, i);
+            }
         }
     }
 
@@ -201,19 +311,27 @@ impl SampleBlock {
 
     /// Write slot `i` (which must exist).
     #[inline]
-    fn write(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize, next_obs: &[f64]) {
+    fn write(&mut self, coder: &Coder, i: usize, obs: &[f64], action: usize, next_obs: &[f64], replace: bool) {
         let (d, c) = (self.dim, self.ncont);
         let keys = &mut self.keys[i * d..(i + 1) * d];
         let next = &mut self.next_codes[i * d..(i + 1) * d];
+        let counting = !self.counts.is_empty();
         for f in 0..d {
             let code = coder.code(f, obs[f]);
             let k = code * coder.n_actions as u16 + action as u16;
-            keys[f] = k;
+            let old = std::mem::replace(&mut keys[f], k);
             next[f] = coder.code(f, next_obs[f]);
             if coder.range[f] == 0 {
                 let col = coder.cont_col[f] as usize;
                 self.cont[i * c + col] = obs[f];
                 self.next_cont[i * c + col] = next_obs[f];
+            } else if counting && !(replace && old == k) {
+                // The code histogram follows: the old key out, the new in.
+                let off = coder.hist_off[f] as usize;
+                if replace {
+                    self.counts[off + old as usize] -= 1;
+                }
+                self.counts[off + k as usize] += 1;
             }
         }
     }
@@ -258,7 +376,7 @@ impl SampleBlock {
         self.next_codes.resize((i + 1) * d, 0);
         self.cont.resize((i + 1) * c, 0.0);
         self.next_cont.resize((i + 1) * c, 0.0);
-        self.write(coder, i, obs, action, next_obs);
+        self.write(coder, i, obs, action, next_obs, false);
         self.action.push(action as u16);
         self.meta.push(Meta { reward, hint, steps });
     }
@@ -290,13 +408,14 @@ impl SampleBlock {
         steps: u8,
         hint: u32,
     ) {
-        self.write(coder, i, obs, action, next_obs);
+        self.write(coder, i, obs, action, next_obs, true);
         self.action[i] = action as u16;
         self.meta[i] = Meta { reward, hint, steps };
     }
 
-    /// Copy slot `i` of `other` (coded by the same coder) to the end of this block.
-    pub fn push_from(&mut self, other: &SampleBlock, i: usize) {
+    /// Copy slot `i` of `other` (coded by `coder`, as this block is) to the
+    /// end of this block.
+    pub fn push_from(&mut self, coder: &Coder, other: &SampleBlock, i: usize) {
         let (d, c) = (self.dim, self.ncont);
         assert!(self.len() < self.cap, "sample block is full ({} samples)", self.cap);
         debug_assert_eq!((self.dim, self.ncont), (other.dim, other.ncont));
@@ -307,6 +426,7 @@ impl SampleBlock {
         self.next_cont.extend_from_slice(&other.next_cont[i * c..(i + 1) * c]);
         self.action.push(other.action[i]);
         self.meta.push(other.meta[i]);
+        self.tally(coder, self.len() - 1);
     }
 
     /// Feature `f` of the observation `s` of slot `i`.
@@ -446,6 +566,21 @@ impl SampleBlock {
         }
         if let Some(v) = self.cont.iter().chain(&self.next_cont).find(|v| !v.is_finite()) {
             return Err(format!("a sample holds the value {v}"));
+        }
+        Ok(())
+    }
+
+    /// Check that a block's code histogram, when it keeps one, counts its
+    /// keys (a block read from a file keeps none until
+    /// [`recount`](Self::recount)). Run after [`check`](Self::check).
+    pub fn check_counts(&self, coder: &Coder) -> Result<(), String> {
+        if self.counts.is_empty() {
+            return Ok(());
+        }
+        let mut fresh = self.clone();
+        fresh.recount(coder);
+        if fresh.counts != self.counts {
+            return Err("the code histogram does not count the samples' keys".into());
         }
         Ok(())
     }
