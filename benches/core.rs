@@ -142,6 +142,11 @@ fn bench_tree(c: &mut Criterion) {
     g.bench_function("split_search_sands", |b| {
         b.iter(|| black_box(s.best_split(&spec, &coder, &p, &mut sands, &block, &values)))
     });
+    // What a learner's processing phase asks: the best split above the
+    // threshold (most candidates are then bounded, not scored).
+    g.bench_function("split_search_sands_above_threshold", |b| {
+        b.iter(|| black_box(s.best_split_above(&spec, &coder, &p, &mut sands, &block, &values, 0.01)))
+    });
     let mut smgr = Smgr::new(0.03).unwrap();
     g.bench_function("split_search_smgr", |b| {
         b.iter(|| black_box(s.best_split(&spec, &coder, &p, &mut smgr, &block, &values)))
