@@ -279,7 +279,7 @@ impl Splitter {
 
     /// [`Splitter::best_split`] if its score is above `above`, else `None`.
     /// Faster than the full search: a candidate whose
-    /// [`Criterion::upper_bound`] is not above `above` (or the best so far)
+    /// [`Criterion::upper_bounds`] bound is not above `above` (or the best so far)
     /// is not scored. [`Splitter::per_feature`] then holds the features'
     /// best candidates above `above`.
     #[allow(clippy::too_many_arguments)]

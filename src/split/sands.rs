@@ -284,7 +284,7 @@ impl Criterion for Sands {
     }
 
     /// The `f32` approximations of the scores plus their error margin
-    /// ([`bound`](super::bound)).
+    /// (see `split/bound.rs` for the margin).
     fn upper_bounds(&mut self, batch: &CandidateBatch, out: &mut [f64]) {
         let (buf, tau) = (&mut self.buf, self.tau);
         sands_upper_bounds(batch, |c| buf.parent_f32(c, tau), tau, self.advantage, out);
