@@ -21,7 +21,7 @@
 //! | this module | [`Splitter`], [`SplitParams`], [`Candidate`] |
 //! | `criterion.rs` | [`Criterion`], [`CandidateStats`], [`Score`], [`Method`], [`AnyCriterion`] |
 //! | `batch.rs` | [`CandidateBatch`]: a leaf's candidates side by side |
-//! | `bound.rs` | the cheap upper bounds on SANDS scores that let the splitter skip exact scores |
+//! | `bound.rs` | the cheap upper bounds on SANDS and SMGR scores that let the splitter skip exact scores |
 //! | `histogram.rs` | what the sweep reads of a leaf: code histograms, totals, value sums, sample orders |
 //! | `sands.rs` | SANDS (eq. 16) |
 //! | `smgr.rs` | SMGR (eq. 18) |

@@ -11,8 +11,9 @@
 //! `(1/tau) sum_a SANDS_a + log sum_a prod_i pi_i(a)^rho_i`
 //! (both checked numerically in the tests).
 
+use super::bound::smgr_upper_bounds;
 use super::sands::{check_tau, Buf};
-use super::{best_supported, CandidateStats, Criterion, Score};
+use super::{best_supported, CandidateBatch, CandidateStats, Criterion, Score};
 use crate::error::Result;
 use serde::{Deserialize, Serialize};
 
@@ -108,5 +109,10 @@ impl Criterion for Smgr {
             action: Some(a),
             statistic: v,
         })
+    }
+
+    fn upper_bounds(&mut self, batch: &CandidateBatch, out: &mut [f64]) {
+        let (buf, tau) = (&mut self.buf, self.tau);
+        smgr_upper_bounds(batch, |c| buf.parent_f32(c, tau), tau, out);
     }
 }
