@@ -166,17 +166,23 @@ fn prob_error(q: f64, tau: f64, n: usize) -> f64 {
     2.0 * EXP_REL_ERR + 16.0 * U * q / tau + (n as f64 + 2.0) * U
 }
 
-/// The softmax chunks of `batch` (see [`Chunk`]): `each(k0, width, chunk)`
-/// for the candidates `k0..k0 + width`. `parent(c)` is the parent's softmax
-/// over candidate `c`'s supported actions (the exact one the score uses).
-/// Needs at most [`MAX_ACTIONS`] actions.
+/// The softmax chunks of `batch` (see [`Chunk`]): `each(k0, chunk, out)`
+/// for the candidates `k0..k0 + out.len()`, whose bounds go to `out`.
+/// `parent(c)` is the parent's softmax over candidate `c`'s supported
+/// actions (the exact one the score uses). With more than [`MAX_ACTIONS`]
+/// actions there is no bound: every `out` is `f64::INFINITY`.
 fn softmax_chunks(
     batch: &CandidateBatch,
     mut parent: impl FnMut(&CandidateStats) -> [f32; MAX_ACTIONS],
     tau: f64,
-    mut each: impl FnMut(usize, usize, &Chunk),
+    out: &mut [f64],
+    mut each: impl FnMut(usize, &Chunk, &mut [f64]),
 ) {
     let n = batch.n_actions();
+    if n > MAX_ACTIONS {
+        out.fill(f64::INFINITY);
+        return;
+    }
     let inv_tau = (1.0 / tau) as f32;
     let zero = [[0.0f32; LANES]; MAX_ACTIONS];
     let mut c = Chunk {
@@ -244,7 +250,7 @@ fn softmax_chunks(
             c.pi1[a] = mul(&l[a], &i1);
             c.pi2[a] = mul(&t[a], &i2);
         }
-        each(k0, width, &c);
+        each(k0, &c, &mut out[k0..k0 + width]);
     }
 }
 
@@ -262,11 +268,7 @@ pub(crate) fn sands_upper_bounds(
     out: &mut [f64],
 ) {
     let n = batch.n_actions();
-    if n > MAX_ACTIONS {
-        out.fill(f64::INFINITY);
-        return;
-    }
-    softmax_chunks(batch, parent, tau, |k0, width, c| {
+    softmax_chunks(batch, parent, tau, out, |_, c, out| {
         let (mut v1, mut v2) = ([0.0f32; LANES], [0.0f32; LANES]);
         if advantage {
             for a in 0..n {
@@ -279,9 +281,9 @@ pub(crate) fn sands_upper_bounds(
             let term = sands_terms(&c.q1[a], &c.q2[a], &c.r1[a], &c.p[a], &c.pi1[a], &c.pi2[a], (&v1, &v2));
             masked_max(&mut best, &term, &c.mask[a]);
         }
-        for j in 0..width {
+        for (j, out) in out.iter_mut().enumerate() {
             let q = f64::from(c.big[j]);
-            out[k0 + j] = if q.is_finite() && best[j].is_finite() {
+            *out = if q.is_finite() && best[j].is_finite() {
                 let eta = prob_error(q, tau, n);
                 let err = 2.0 * q * (eta + U) + (n as f64 + 14.0) * U * q;
                 f64::from(best[j]) + 2.0 * err + 1e-300
@@ -358,11 +360,7 @@ pub(crate) fn smgr_upper_bounds(
     out: &mut [f64],
 ) {
     let n = batch.n_actions();
-    if n > MAX_ACTIONS {
-        out.fill(f64::INFINITY);
-        return;
-    }
-    softmax_chunks(batch, parent, tau, |k0, width, c| {
+    softmax_chunks(batch, parent, tau, out, |k0, c, out| {
         let mut best = [f32::NEG_INFINITY; LANES];
         for a in 0..n {
             let (g, g1, g2) = (plogp_lanes(&c.p[a]), plogp_lanes(&c.pi1[a]), plogp_lanes(&c.pi2[a]));
@@ -370,11 +368,10 @@ pub(crate) fn smgr_upper_bounds(
             let num: Lane = std::array::from_fn(|j| -g[j] + r1[j] * g1[j] + (1.0 - r1[j]) * g2[j]);
             masked_max(&mut best, &num, &c.mask[a]);
         }
-        for j in 0..width {
-            let stats = batch.stats(k0 + j);
-            let si = super::Smgr::split_info(&stats);
+        for (j, out) in out.iter_mut().enumerate() {
+            let si = super::Smgr::split_info(&batch.stats(k0 + j));
             let q = f64::from(c.big[j]);
-            out[k0 + j] = if si <= 0.0 {
+            *out = if si <= 0.0 {
                 // No split: the score is None, which is never kept.
                 f64::NEG_INFINITY
             } else if q.is_finite() && best[j].is_finite() {

@@ -10,28 +10,13 @@ use crate::tree::{Coder, SampleBlock};
 impl Splitter {
     /// The block's code histogram, counted into `scratch` when the block
     /// keeps none (see [`SampleBlock::code_counts`]).
-    pub(super) fn code_counts<'a>(
-        coder: &Coder,
-        block: &'a SampleBlock,
-        keep: &impl Fn(usize) -> bool,
-        scratch: &'a mut Vec<u16>,
-    ) -> &'a [u16] {
+    pub(super) fn code_counts<'a>(coder: &Coder, block: &'a SampleBlock, scratch: &'a mut Vec<u16>) -> &'a [u16] {
         if let Some(c) = block.code_counts() {
             return c;
         }
         scratch.clear();
         scratch.resize(coder.hist_len(), 0);
-        let d = coder.dim();
-        // The first coded feature is counted whatever `keep` says: the
-        // action counts are read from it.
-        let first = (0..d).find(|&f| coder.range(f) > 0);
-        for row in block.key_rows().chunks_exact(d) {
-            for (f, &k) in row.iter().enumerate() {
-                if coder.range(f) > 0 && (Some(f) == first || keep(f)) {
-                    scratch[coder.hist_offset(f) + k as usize] += 1;
-                }
-            }
-        }
+        block.count_codes(coder, scratch);
         scratch
     }
 
@@ -56,7 +41,7 @@ impl Splitter {
     }
 
     /// `total_sum` and the value sums of the code histogram, for the coded
-    /// features (`keep`, two codes or more in the leaf) listed in `coded`.
+    /// features worth sweeping (`keep`, two codes or more in the leaf), listed in `coded_off`.
     /// One pass over the rows: consecutive additions go to different bins,
     /// so they do not wait for each other, and each bin sums its samples in
     /// slot order.
@@ -70,7 +55,6 @@ impl Splitter {
         keep: &impl Fn(usize) -> bool,
     ) {
         let n_actions = coder.n_actions();
-        self.coded.clear();
         self.coded_off.clear();
         for f in 0..spec.n_features() {
             // A feature with a single declared value is never split.
@@ -84,7 +68,6 @@ impl Splitter {
                 .filter(|row| row.iter().any(|&n| n > 0))
                 .count();
             if present >= 2 {
-                self.coded.push(f);
                 self.coded_off.push((f, off));
             }
         }

@@ -95,8 +95,7 @@ pub struct Splitter {
     /// Code histogram of a block that keeps none.
     hist_count: Vec<u16>,
     hist_sum: Vec<f64>,
-    coded: Vec<usize>,
-    /// `(feature, histogram offset)` of the coded features.
+    /// `(feature, histogram offset)` of the coded features worth sweeping.
     coded_off: Vec<(usize, usize)>,
     left_count: Vec<u32>,
     total_count: Vec<u32>,
@@ -318,7 +317,7 @@ impl Splitter {
             return None;
         }
         let mut scratch = std::mem::take(&mut self.hist_count);
-        let counts = Self::code_counts(coder, block, &keep, &mut scratch);
+        let counts = Self::code_counts(coder, block, &mut scratch);
         self.count_actions(coder, block, counts);
         // No action can be supported: nothing to do.
         let best = if self.total_count.iter().any(|&c| c >= 2 * min_side) {
@@ -372,7 +371,7 @@ impl Splitter {
                 continue;
             }
             let coded = coder.range(f) > 0;
-            if coded && !self.coded.contains(&f) {
+            if coded && !self.coded_off.iter().any(|&(g, _)| g == f) {
                 continue;
             }
             if !coded {

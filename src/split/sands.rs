@@ -20,7 +20,7 @@
 //! values (docs/rules/utree.md defines both forms).
 
 use super::bound::{sands_upper_bounds, MAX_ACTIONS};
-use super::{softmax_supported, CandidateBatch, CandidateStats, Criterion, Score};
+use super::{best_supported, softmax_supported, CandidateBatch, CandidateStats, Criterion, Score};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -63,9 +63,7 @@ impl Buf {
         self.parent(c, tau);
         self.pi32
     }
-}
 
-impl Buf {
     /// Forget the cached parent softmax (new leaf).
     pub fn invalidate(&mut self) {
         self.parent_for.clear();
@@ -107,56 +105,15 @@ impl Buf {
                 *v = vec![0.0; n];
             }
         }
-        // Slices of the one length, so that the loops check no bounds.
-        let sup = &c.supported[..n];
-        let (lc, tc) = (&c.left_count[..n], &c.total_count[..n]);
-        let (ls, ts) = (&c.left_sum[..n], &c.total_sum[..n]);
-        let (q1, q2) = (&mut self.q1[..n], &mut self.q2[..n]);
         for a in 0..n {
-            if sup[a] {
-                q1[a] = ls[a] / lc[a] as f64;
-                q2[a] = (ts[a] - ls[a]) / (tc[a] - lc[a]) as f64;
+            if c.supported[a] {
+                self.q1[a] = c.q_left(a);
+                self.q2[a] = c.q_right(a);
             }
         }
         self.parent(c, tau);
-        softmax_pair(&self.q1, &self.q2, sup, tau, &mut self.pi1, &mut self.pi2);
-    }
-}
-
-/// [`softmax_supported`] of `q1` into `out1` and of `q2` into `out2`, the
-/// two interleaved (the same numbers, computed side by side).
-#[inline]
-fn softmax_pair(q1: &[f64], q2: &[f64], sup: &[bool], tau: f64, out1: &mut [f64], out2: &mut [f64]) {
-    let n = sup.len();
-    let (q1, q2, out1, out2) = (&q1[..n], &q2[..n], &mut out1[..n], &mut out2[..n]);
-    let (mut m1, mut m2) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
-    for a in 0..n {
-        if sup[a] {
-            if q1[a] > m1 {
-                m1 = q1[a];
-            }
-            if q2[a] > m2 {
-                m2 = q2[a];
-            }
-        }
-    }
-    let inv_tau = 1.0 / tau;
-    let (mut z1, mut z2) = (0.0, 0.0);
-    for a in 0..n {
-        let (e1, e2) = if sup[a] {
-            (((q1[a] - m1) * inv_tau).exp(), ((q2[a] - m2) * inv_tau).exp())
-        } else {
-            (0.0, 0.0)
-        };
-        out1[a] = e1;
-        out2[a] = e2;
-        z1 += e1;
-        z2 += e2;
-    }
-    let (i1, i2) = (1.0 / z1, 1.0 / z2);
-    for a in 0..n {
-        out1[a] *= i1;
-        out2[a] *= i2;
+        softmax_supported(&self.q1, c.supported, tau, &mut self.pi1);
+        softmax_supported(&self.q2, c.supported, tau, &mut self.pi2);
     }
 }
 
@@ -260,23 +217,8 @@ impl Criterion for Sands {
 
     fn score(&mut self, c: &CandidateStats) -> Option<Score> {
         self.buf.fill(c, self.tau);
-        let (v1, v2) = self.baselines(c);
-        // best_supported over `term`, written out over slices of one length.
-        let n = c.n_actions();
-        let b = &self.buf;
-        let (sup, lc, tc) = (&c.supported[..n], &c.left_count[..n], &c.total_count[..n]);
-        let (pi, pi1, pi2, q1, q2) = (&b.pi[..n], &b.pi1[..n], &b.pi2[..n], &b.q1[..n], &b.q2[..n]);
-        let mut best: Option<(f64, usize)> = None;
-        for a in 0..n {
-            if sup[a] {
-                let r1 = lc[a] as f64 / tc[a] as f64;
-                let t = r1 * (pi1[a] - pi[a]) * (q1[a] - v1) + (1.0 - r1) * (pi2[a] - pi[a]) * (q2[a] - v2);
-                if best.is_none_or(|(v, _)| t > v) {
-                    best = Some((t, a));
-                }
-            }
-        }
-        best.map(|(v, a)| Score {
+        let v = self.baselines(c);
+        best_supported(c, |a| self.term(c, a, v)).map(|(v, a)| Score {
             value: v,
             action: Some(a),
             statistic: v,

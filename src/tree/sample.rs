@@ -258,30 +258,40 @@ impl SampleBlock {
         (!self.counts.is_empty()).then_some(&self.counts[..])
     }
 
-    /// Count slot `i`'s keys into the histogram.
-    #[inline]
-    fn tally(&mut self, coder: &Coder, i: usize) {
-        if self.counts.is_empty() {
-            return;
-        }
-        let d = self.dim;
-        for f in 0..d {
-            if coder.range[f] > 0 {
-                self.counts[coder.hist_off[f] as usize + self.keys[i * d + f] as usize] += 1;
+    /// Count the key rows `keys` (`dim` keys per slot) into `counts`, a
+    /// code histogram.
+    fn count_keys(coder: &Coder, keys: &[u16], counts: &mut [u16]) {
+        for row in keys.chunks_exact(coder.dim()) {
+            for (f, &k) in row.iter().enumerate() {
+                if coder.range[f] > 0 {
+                    counts[coder.hist_off[f] as usize + k as usize] += 1;
+                }
             }
         }
+    }
+
+    /// Add the samples' keys to `counts`, a code histogram of
+    /// [`Coder::hist_len`] entries (how a search counts a block that keeps
+    /// none).
+    pub fn count_codes(&self, coder: &Coder, counts: &mut [u16]) {
+        Self::count_keys(coder, self.key_rows(), counts);
+    }
+
+    /// The code histogram of the keys, counted afresh.
+    fn counted(&self, coder: &Coder) -> Vec<u16> {
+        let mut counts = vec![0; coder.hist_len()];
+        self.count_codes(coder, &mut counts);
+        counts
     }
 
     /// Rebuild the code histogram from the keys (a block read from a file,
     /// once [`check`](Self::check) has passed).
     pub fn recount(&mut self, coder: &Coder) {
-        self.counts.clear();
-        if Self::keeps_counts(coder, self.cap) {
-            self.counts.resize(coder.hist_len(), 0);
-            for i in 0..self.len() {
-                self.tally(coder, i);
-            }
-        }
+        self.counts = if Self::keeps_counts(coder, self.cap) {
+            self.counted(coder)
+        } else {
+            Vec::new()
+        };
     }
 
     /// Make room for one more sample: capacity doubles (from 8), capped at
@@ -426,7 +436,9 @@ impl SampleBlock {
         self.next_cont.extend_from_slice(&other.next_cont[i * c..(i + 1) * c]);
         self.action.push(other.action[i]);
         self.meta.push(other.meta[i]);
-        self.tally(coder, self.len() - 1);
+        if !self.counts.is_empty() {
+            Self::count_keys(coder, &self.keys[(self.len() - 1) * d..], &mut self.counts);
+        }
     }
 
     /// Feature `f` of the observation `s` of slot `i`.
@@ -577,9 +589,7 @@ impl SampleBlock {
         if self.counts.is_empty() {
             return Ok(());
         }
-        let mut fresh = self.clone();
-        fresh.recount(coder);
-        if fresh.counts != self.counts {
+        if self.counted(coder) != self.counts {
             return Err("the code histogram does not count the samples' keys".into());
         }
         Ok(())
