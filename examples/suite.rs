@@ -204,8 +204,13 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                     &settings,
                     |_| PhysicsFootball::new(cfg).map_err(|e| e.to_string()),
                     |m, seed| {
-                        let mut rc = apply(&RunConfig::new(m, episodes, seed), sets)?.gamma(job.learn.gamma);
-                        rc.sarsa.bins = job.learn.bins;
+                        let mut rc = apply(&RunConfig::new(m, episodes, seed), sets)?;
+                        if let Some(g) = job.learn.gamma {
+                            rc = rc.gamma(g);
+                        }
+                        if let Some(b) = job.learn.bins {
+                            rc.sarsa.bins = b;
+                        }
                         rc.potential = potential.clone();
                         Ok(rc)
                     },

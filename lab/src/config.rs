@@ -24,6 +24,7 @@ use crate::api::{ChildQ, EpsilonSchedule, Method, Potential, RunConfig};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
+use utree::learn::UTreeParams;
 
 use utree_envs::grid::Opponents;
 use utree_envs::physics::{approach_potential, physics_spec, ObsGroups, PhysicsConfig};
@@ -42,7 +43,9 @@ pub struct PhysicsJob {
     pub seed: u64,
     /// The environment.
     pub env: EnvSettings,
-    /// The learners.
+    /// The learners: the keys a TOML file leaves out take the library's
+    /// defaults; with no file, the default job's.
+    #[serde(default)]
     pub learn: LearnSettings,
     /// The frozen evaluation and the tree files.
     pub eval: EvalSettings,
@@ -88,62 +91,141 @@ pub struct Shaping {
     pub goal: f64,
 }
 
-/// Settings of every learner.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Settings of every learner. A key left out takes the library's default
+/// for the job's budget ([`RunConfig::new`]; `docs/rules/utree.md`), so a
+/// job states only what it changes, and every key it sets is one its rules
+/// justify (`docs/rules/physics-football.md`, "The default job").
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LearnSettings {
     /// Learning rate of every method's SARSA update.
-    pub alpha: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha: Option<f64>,
     /// Discount per 0.1 s control step.
-    pub gamma: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gamma: Option<f64>,
     /// Trace decay of SARSA(lambda) (0 = one-step SARSA).
-    pub lambda: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lambda: Option<f64>,
     /// Bins per continuous feature of the flat SARSA table.
-    pub bins: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bins: Option<usize>,
     /// Split thresholds per method (absent: the method's default).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub thresholds: BTreeMap<Method, f64>,
     /// Softmax temperatures of SANDS and SMGR (absent: the default).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub tau: BTreeMap<Method, f64>,
     /// Samples per leaf.
-    pub capacity: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capacity: Option<usize>,
     /// Samples a leaf needs before it is evaluated (absent: two thirds of
     /// the capacity).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub min_leaf_samples: Option<usize>,
     /// Samples of an action a candidate split needs on each side.
-    pub min_side: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_side: Option<usize>,
     /// Thresholds scored per continuous feature, at evenly spaced
     /// quantiles (0 = every midpoint).
-    pub max_thresholds: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_thresholds: Option<usize>,
     /// Stop splitting a tree at this many leaves (absent: no limit).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub max_leaves: Option<usize>,
     /// Re-evaluate a full leaf only after this many new samples.
-    pub reevaluate_after: u32,
-    /// Permutations of the noise yardstick of continuous splits (0 = off,
-    /// the library's default; see `Extensions::noise_permutations`).
-    pub noise_permutations: u8,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reevaluate_after: Option<u32>,
+    /// Permutations of the noise yardstick of continuous splits (0 = off;
+    /// see `Extensions::noise_permutations`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_permutations: Option<u8>,
     /// Steps per tree sample (k-step returns).
-    pub sample_steps: u8,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_steps: Option<u8>,
     /// Q-values of a split's children: `copy`, `zero` or `mean`.
-    pub child_q: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub child_q: Option<String>,
     /// Start each tree from the flat table's grid with this many bins per
     /// feature (0 = one leaf).
-    pub initial_bins: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_bins: Option<usize>,
     /// SANDS in its advantage form.
-    pub sands_advantage: bool,
-    /// Exploration schedule.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sands_advantage: Option<bool>,
+    /// Exploration schedule (each key left out: the library's schedule for
+    /// the budget, [`EpsilonSchedule::for_budget`]).
+    #[serde(skip_serializing_if = "Epsilon::is_empty")]
     pub epsilon: Epsilon,
+    /// Flat SARSA's exploration, where it differs from the trees': each
+    /// key left out is `epsilon`'s.
+    #[serde(skip_serializing_if = "Epsilon::is_empty")]
+    pub sarsa_epsilon: Epsilon,
 }
 
-/// Decaying epsilon-greedy exploration.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+impl LearnSettings {
+    /// The default job's learner keys (`lab/presets/learn.toml`): the
+    /// task's discount and the flat table's 3 bins, and the keys its rules
+    /// justify by a measurement.
+    pub fn default_job() -> Self {
+        LearnSettings {
+            gamma: Some(0.999),
+            bins: Some(3),
+            thresholds: BTreeMap::from([(Method::Sands, 0.001)]),
+            max_thresholds: Some(24),
+            reevaluate_after: Some(8),
+            sample_steps: Some(10),
+            initial_bins: Some(3),
+            sarsa_epsilon: Epsilon {
+                start: Some(1.0),
+                decay: Some(0.99975),
+                min: Some(0.005),
+            },
+            ..Self::default()
+        }
+    }
+}
+
+/// Decaying epsilon-greedy exploration; a key left out takes the library's
+/// schedule for the budget.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Epsilon {
     /// Rate of the first episode.
-    pub start: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start: Option<f64>,
     /// Decay per episode.
-    pub decay: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decay: Option<f64>,
     /// Floor.
-    pub min: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
+}
+
+impl Epsilon {
+    /// No key set: the library's schedule.
+    pub fn is_empty(&self) -> bool {
+        *self == Epsilon::default()
+    }
+    /// These keys over `base`'s: each key left out here is `base`'s.
+    pub fn over(&self, base: &Epsilon) -> Epsilon {
+        Epsilon {
+            start: self.start.or(base.start),
+            decay: self.decay.or(base.decay),
+            min: self.min.or(base.min),
+        }
+    }
+    /// The schedule for a budget of `episodes`: the keys set over the
+    /// library's [`EpsilonSchedule::for_budget`].
+    pub fn schedule(&self, episodes: usize) -> EpsilonSchedule {
+        let lib = EpsilonSchedule::for_budget(episodes);
+        let start = self.start.unwrap_or(lib.start);
+        EpsilonSchedule {
+            start,
+            decay: self.decay.unwrap_or(lib.decay),
+            min: self.min.unwrap_or(lib.min).min(start),
+        }
+    }
 }
 
 /// Frozen evaluation and tree files.
@@ -173,7 +255,7 @@ impl Default for PhysicsJob {
             episodes: 20_000,
             seed: 1,
             env: EnvSettings::default(),
-            learn: LearnSettings::default(),
+            learn: LearnSettings::default_job(),
             eval: EvalSettings::default(),
         }
     }
@@ -186,41 +268,6 @@ impl Default for EnvSettings {
             odometry: Odometry::Wheels,
             accel: 2.0,
             shaping: Some(Shaping { ball: 3.0, goal: 3.0 }),
-        }
-    }
-}
-
-impl Default for LearnSettings {
-    fn default() -> Self {
-        LearnSettings {
-            alpha: 0.1,
-            gamma: 0.999,
-            lambda: 0.0,
-            bins: 3,
-            thresholds: BTreeMap::from([(Method::Sands, 0.001)]),
-            tau: BTreeMap::new(),
-            capacity: 360,
-            min_leaf_samples: None,
-            min_side: 3,
-            max_thresholds: 24,
-            max_leaves: None,
-            reevaluate_after: 8,
-            noise_permutations: 0,
-            sample_steps: 10,
-            child_q: "copy".into(),
-            initial_bins: 3,
-            sands_advantage: false,
-            epsilon: Epsilon::default(),
-        }
-    }
-}
-
-impl Default for Epsilon {
-    fn default() -> Self {
-        Epsilon {
-            start: 1.0,
-            decay: 0.99975,
-            min: 0.005,
         }
     }
 }
@@ -314,12 +361,17 @@ impl PhysicsJob {
                 return Err(bad("env.shaping", format!("{s:?}"), "weights must be finite numbers"));
             }
         }
-        unit("learn.alpha", l.alpha, true)?;
-        unit("learn.gamma", l.gamma, true)?;
-        unit("learn.lambda", l.lambda, false)?;
-        unit("learn.epsilon.start", e.start, false)?;
-        unit("learn.epsilon.decay", e.decay, true)?;
-        unit("learn.epsilon.min", e.min, false)?;
+        let opt = |key: &str, v: Option<f64>, open_low: bool| v.map_or(Ok(()), |v| unit(key, v, open_low));
+        opt("learn.alpha", l.alpha, true)?;
+        opt("learn.gamma", l.gamma, true)?;
+        opt("learn.lambda", l.lambda, false)?;
+        opt("learn.epsilon.start", e.start, false)?;
+        opt("learn.epsilon.decay", e.decay, true)?;
+        opt("learn.epsilon.min", e.min, false)?;
+        let s = &l.sarsa_epsilon;
+        opt("learn.sarsa_epsilon.start", s.start, false)?;
+        opt("learn.sarsa_epsilon.decay", s.decay, true)?;
+        opt("learn.sarsa_epsilon.min", s.min, false)?;
         unit("eval.eps", self.eval.eps, false)?;
         if self.eval.render_starts > MAX_RENDER_STARTS {
             return Err(bad(
@@ -332,24 +384,25 @@ impl PhysicsJob {
             ("learn.bins", l.bins),
             ("learn.capacity", l.capacity),
             ("learn.min_side", l.min_side),
-            ("learn.sample_steps", l.sample_steps as usize),
-            ("learn.reevaluate_after", l.reevaluate_after as usize),
+            ("learn.sample_steps", l.sample_steps.map(usize::from)),
+            ("learn.reevaluate_after", l.reevaluate_after.map(|n| n as usize)),
         ] {
-            if v == 0 {
+            if v == Some(0) {
                 return Err(bad(key, 0, "must be at least 1"));
             }
         }
-        if l.min_leaf_samples.is_some_and(|n| n == 0 || n > l.capacity) {
+        let capacity = l.capacity.unwrap_or(UTreeParams::default().capacity);
+        if l.min_leaf_samples.is_some_and(|n| n == 0 || n > capacity) {
             return Err(bad(
                 "learn.min_leaf_samples",
                 l.min_leaf_samples.unwrap_or(0),
-                "must be in 1..=learn.capacity",
+                &format!("must be in 1..={capacity} (learn.capacity)"),
             ));
         }
         if l.max_leaves == Some(0) {
             return Err(bad("learn.max_leaves", 0, "must be at least 1 (absent: no limit)"));
         }
-        if l.initial_bins == 1 {
+        if l.initial_bins == Some(1) {
             return Err(bad("learn.initial_bins", 1, "use 0 (one leaf) or at least 2 bins"));
         }
         for (key, map) in [("learn.thresholds", &l.thresholds), ("learn.tau", &l.tau)] {
@@ -366,12 +419,14 @@ impl PhysicsJob {
         Ok(())
     }
 
-    /// The child rule.
+    /// The child rule (absent: the library's).
     pub fn child_q(&self) -> Result<ChildQ, String> {
-        self.learn
-            .child_q
-            .parse()
-            .map_err(|_| bad("learn.child_q", &self.learn.child_q, "use `copy`, `zero` or `mean`"))
+        match &self.learn.child_q {
+            None => Ok(ChildQ::default()),
+            Some(s) => s
+                .parse()
+                .map_err(|_| bad("learn.child_q", s, "use `copy`, `zero` or `mean`")),
+        }
     }
 
     /// The environment's configuration.
@@ -396,35 +451,51 @@ impl PhysicsJob {
             .transpose()
     }
 
-    /// The run configuration of one method (without the shaping potential).
+    /// The run configuration of one method (without the shaping
+    /// potential): the library's defaults for the job's budget
+    /// ([`RunConfig::new`]) with the keys the job sets.
     pub fn run_config(&self, method: Method, seed: u64) -> Result<RunConfig, String> {
         let l = &self.learn;
-        let eps = EpsilonSchedule {
-            start: l.epsilon.start,
-            decay: l.epsilon.decay,
-            min: l.epsilon.min.min(l.epsilon.start),
-        };
-        let mut cfg = RunConfig::new(method, self.episodes, seed)
-            .gamma(l.gamma)
-            .alpha(l.alpha)
-            .lambda(l.lambda)
-            .epsilon(eps);
+        let mut cfg = RunConfig::new(method, self.episodes, seed).epsilon(l.epsilon.schedule(self.episodes));
+        cfg.sarsa.epsilon = l.sarsa_epsilon.over(&l.epsilon).schedule(self.episodes);
+        if let Some(g) = l.gamma {
+            cfg = cfg.gamma(g);
+        }
+        if let Some(a) = l.alpha {
+            cfg = cfg.alpha(a);
+        }
+        if let Some(x) = l.lambda {
+            cfg = cfg.lambda(x);
+        }
         cfg.threshold = l.thresholds.get(&method).copied();
         cfg.tau = l.tau.get(&method).copied();
-        cfg.sarsa.bins = l.bins;
-        cfg.utree.extensions.reevaluate_after = l.reevaluate_after;
-        cfg.utree.extensions.noise_permutations = l.noise_permutations;
-        cfg.utree.extensions.initial_bins = l.initial_bins;
-        cfg.sands_advantage = l.sands_advantage;
-        cfg.utree.extensions.child_q = self.child_q()?;
-        cfg.utree.capacity = l.capacity;
-        cfg.utree.extensions.sample_steps = l.sample_steps;
-        cfg.utree.min_leaf_samples = l.min_leaf_samples.unwrap_or(l.capacity * 2 / 3);
-        cfg.utree.extensions.max_leaves = l.max_leaves;
-        cfg.utree.split.min_side = l.min_side;
+        set(&mut cfg.sarsa.bins, l.bins);
+        set(&mut cfg.sands_advantage, l.sands_advantage);
+        let u = &mut cfg.utree;
+        set(&mut u.extensions.reevaluate_after, l.reevaluate_after);
+        set(&mut u.extensions.noise_permutations, l.noise_permutations);
+        set(&mut u.extensions.initial_bins, l.initial_bins);
+        set(&mut u.extensions.sample_steps, l.sample_steps);
+        u.extensions.child_q = self.child_q()?;
+        u.extensions.max_leaves = l.max_leaves;
+        if let Some(c) = l.capacity {
+            u.capacity = c;
+            u.min_leaf_samples = c * 2 / 3;
+        }
+        set(&mut u.min_leaf_samples, l.min_leaf_samples);
+        set(&mut u.split.min_side, l.min_side);
         // Continuous features: score quantile thresholds only (0: no cap).
-        cfg.utree.split.max_thresholds = (l.max_thresholds > 0).then_some(l.max_thresholds);
+        if let Some(n) = l.max_thresholds {
+            u.split.max_thresholds = (n > 0).then_some(n);
+        }
         cfg.curve_every = (self.episodes / 50).max(1);
         Ok(cfg)
+    }
+}
+
+/// Overwrite `slot` with `v` when the job sets it.
+fn set<T>(slot: &mut T, v: Option<T>) {
+    if let Some(v) = v {
+        *slot = v;
     }
 }

@@ -133,8 +133,11 @@ fn the_saved_policies_record_their_best_act_mode() {
     use utree_lab::api::{ActMode, Frozen, FrozenTree, Policy};
     let out = std::env::temp_dir().join(format!("utree-lab-modes-{}", std::process::id()));
     std::fs::create_dir_all(&out).unwrap();
+    // The default job's learners, every one exploring as its flat SARSA.
     let text = "opponents = \"midfielder\"\nmethods = [\"sarsa\", \"sands\"]\nepisodes = 4\n[eval]\nepisodes = 3\n\
-                render_starts = 0\n";
+                render_starts = 0\n[learn]\ngamma = 0.999\nbins = 3\ninitial_bins = 3\nsample_steps = 10\n\
+                reevaluate_after = 8\nmax_thresholds = 24\nthresholds = { sands = 0.001 }\n\
+                [learn.epsilon]\nstart = 1.0\ndecay = 0.99975\nmin = 0.005\n";
     let job = PhysicsJob::from_toml(text, "modes").unwrap();
     let res = run_job(&job, true).unwrap();
     let v = res.json(&[]).unwrap();
