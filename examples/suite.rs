@@ -3,7 +3,8 @@
 //! configuration), 5 seeds per task, one table per task. The harness of the
 //! measurements in docs/growth.md: an idea is tried on every task at
 //! once. `physics` is the default job's task and discount with the
-//! library's learner defaults (the tree from one leaf).
+//! library's learner defaults (the tree from one leaf). Each task's table,
+//! curves and size-against-return picture go to `out/suite/LABEL/TASK/`.
 //!
 //! ```text
 //! cargo run --release --example suite -- --tasks cartpole,mountaincar,acrobot,cliffwalking,frozenlake,navigation,grid,physics \
@@ -224,6 +225,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             }
             other => return Err(format!("unknown task `{other}`").into()),
         };
+        // Each task's table, curves and size-against-return picture.
+        cmp.write(&out.join(task))?;
         let s = summary(task, &cmp);
         println!("{s}");
         report.push_str(&s);

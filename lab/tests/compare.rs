@@ -252,13 +252,27 @@ fn committed_comparisons_load_and_draw_their_size() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/classic");
     let dir = std::env::temp_dir().join(format!("utree-lab-committed-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for task in ["cartpole", "cliffwalking"] {
+    for task in [
+        "cartpole",
+        "mountaincar",
+        "acrobot",
+        "cliffwalking",
+        "frozenlake",
+        "navigation",
+    ] {
         let text = std::fs::read_to_string(root.join(task).join("runs.jsonl")).unwrap();
         let c = Comparison::from_runs(&text).unwrap();
-        assert!(c.runs.iter().all(|r| r.fingerprint.is_none() && r.greedy.is_some()));
+        assert!(
+            c.runs.iter().all(|r| r.fingerprint.is_some() && r.greedy.is_some()),
+            "{task}"
+        );
         let path = dir.join(format!("{task}.svg"));
         c.plot_size_return(&path, &[], GreedyFigure::Return).unwrap();
         assert!(std::fs::read_to_string(&path).unwrap().contains("SANDS"));
     }
+    // Records of an older version, before fingerprints, load too.
+    let text = std::fs::read_to_string(root.join("distractors-cartpole/k0/runs.jsonl")).unwrap();
+    let c = Comparison::from_runs(&text).unwrap();
+    assert!(!c.runs.is_empty() && c.runs.iter().all(|r| r.fingerprint.is_none() && r.greedy.is_some()));
     let _ = std::fs::remove_dir_all(&dir);
 }
