@@ -183,8 +183,9 @@ fn the_modes_table_and_summary_report_every_mode() {
 }
 
 /// A comparison's runs file, as written by the version before the modes
-/// (no `frozen_leaves`, `modes` or `best_mode`).
-const OLD_RUNS: &str = include_str!("../../docs/classic/cliffwalking/runs.jsonl");
+/// (no `frozen_leaves`, `modes` or `best_mode`): the classic suite's
+/// CliffWalking runs as they were committed then.
+const OLD_RUNS: &str = include_str!("data/cliffwalking-before-modes.jsonl");
 
 #[test]
 fn records_written_before_the_modes_load() {
