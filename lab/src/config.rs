@@ -456,7 +456,8 @@ impl PhysicsJob {
     /// ([`RunConfig::new`]) with the keys the job sets.
     pub fn run_config(&self, method: Method, seed: u64) -> Result<RunConfig, String> {
         let l = &self.learn;
-        let mut cfg = RunConfig::new(method, self.episodes, seed).epsilon(l.epsilon.schedule(self.episodes));
+        let mut cfg = RunConfig::new(method, self.episodes, seed);
+        cfg.utree.epsilon = l.epsilon.schedule(self.episodes);
         cfg.sarsa.epsilon = l.sarsa_epsilon.over(&l.epsilon).schedule(self.episodes);
         if let Some(g) = l.gamma {
             cfg = cfg.gamma(g);
@@ -476,8 +477,12 @@ impl PhysicsJob {
         set(&mut u.extensions.noise_permutations, l.noise_permutations);
         set(&mut u.extensions.initial_bins, l.initial_bins);
         set(&mut u.extensions.sample_steps, l.sample_steps);
-        u.extensions.child_q = self.child_q()?;
-        u.extensions.max_leaves = l.max_leaves;
+        if l.child_q.is_some() {
+            u.extensions.child_q = self.child_q()?;
+        }
+        if l.max_leaves.is_some() {
+            u.extensions.max_leaves = l.max_leaves;
+        }
         if let Some(c) = l.capacity {
             u.capacity = c;
             u.min_leaf_samples = c * 2 / 3;
