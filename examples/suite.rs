@@ -26,6 +26,7 @@ use utree_envs::navigation::Navigation;
 use utree_envs::physics::PhysicsFootball;
 use utree_lab::compare::{compare, Comparison, Settings};
 use utree_lab::config::PhysicsJob;
+use utree_lab::overrides;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -86,31 +87,13 @@ fn budget(task: &str) -> usize {
     }
 }
 
-/// Apply `path=value` to the JSON of a configuration.
+/// Apply `path=value` overrides to a configuration.
 fn apply(cfg: &RunConfig, sets: &[String]) -> Result<RunConfig, String> {
-    let mut v = serde_json::to_value(cfg).map_err(|e| e.to_string())?;
-    for s in sets {
-        let (path, value) = s
-            .split_once('=')
-            .ok_or_else(|| format!("--set `{s}`: use path=value"))?;
-        let value: serde_json::Value =
-            serde_json::from_str(value).unwrap_or_else(|_| serde_json::Value::String(value.to_string()));
-        let mut node = &mut v;
-        let parts: Vec<&str> = path.split('.').collect();
-        for (i, p) in parts.iter().enumerate() {
-            let obj = node
-                .as_object_mut()
-                .ok_or_else(|| format!("--set `{s}`: `{p}` is not inside an object"))?;
-            if i + 1 == parts.len() {
-                obj.insert(p.to_string(), value.clone());
-                break;
-            }
-            node = obj.get_mut(*p).ok_or_else(|| format!("--set `{s}`: no field `{p}`"))?;
-        }
-    }
-    let mut out: RunConfig = serde_json::from_value(v).map_err(|e| format!("--set: {e}"))?;
-    out.potential = cfg.potential.clone();
-    Ok(out)
+    let sets = sets
+        .iter()
+        .map(|s| overrides::parse(s))
+        .collect::<Result<Vec<_>, _>>()?;
+    overrides::apply(cfg, &sets).map_err(|e| format!("--set: {e}"))
 }
 
 fn run<E: Env + Send>(

@@ -84,3 +84,53 @@ fn a_control_loop_refuses_misuse() {
     assert!(s.end(Step::running(0.0), &obs).is_err());
     s.end(Step::truncated(0.0), &obs).unwrap();
 }
+
+#[test]
+fn an_owned_control_loop_of_a_built_learner_learns_what_run_learns() {
+    use utree::train::{run, RunConfig, Trained};
+    let mut env = GridFootball::with_opponents(Opponents::Offender);
+    let cfg = RunConfig::new(Method::Sands, 300, 5);
+    let (result, by_run) = run(&mut env, &cfg, |_, _| {}).unwrap();
+    let spec = env.spec().clone();
+    let mut s = ControlLoop::new(Trained::new(&spec, &cfg).unwrap(), &spec, 5).unwrap();
+    let mut env_rng = run_rngs(5).0;
+    let mut obs = Vec::new();
+    let mut lengths = Vec::new();
+    for _ in 0..300 {
+        obs.clear();
+        env.reset(&mut env_rng, &mut obs);
+        let mut a = s.begin(&obs).unwrap();
+        loop {
+            obs.clear();
+            let step = env.step(a, &mut env_rng, &mut obs);
+            if step.status.is_done() {
+                lengths.push(s.end(step, &obs).unwrap().length as f64);
+                break;
+            }
+            a = s.step(step.reward, &obs).unwrap();
+        }
+    }
+    assert_eq!(s.agent().size(), result.leaves);
+    assert_eq!(s.into_agent().to_json().unwrap(), by_run.to_json().unwrap());
+    let n = lengths.len();
+    let last: f64 = lengths[n - 30..].iter().sum::<f64>() / 30.0;
+    assert_eq!(last, result.mean_length_last);
+}
+
+#[test]
+fn an_abandoned_episode_keeps_what_it_learned_and_the_next_begins_afresh() {
+    let env = GridFootball::with_opponents(Opponents::Static);
+    let spec = env.spec().clone();
+    let mut s = ControlLoop::new(sands_agent(&env, 0.01), &spec, 2).unwrap();
+    let mut obs = Vec::new();
+    env.clone().reset(&mut rng_from_seed(2), &mut obs);
+    s.begin(&obs).unwrap();
+    s.step(-1.0, &obs).unwrap();
+    assert!(s.is_running());
+    s.abandon();
+    assert!(!s.is_running());
+    assert!(s.step(0.0, &obs).unwrap_err().to_string().contains("begin"));
+    s.begin(&obs).unwrap();
+    let st = s.end(Step::truncated(0.0), &obs).unwrap();
+    assert_eq!(st.length, 1);
+}

@@ -6,12 +6,14 @@
 //! utree dot FILE [--depth D]         Graphviz DOT of the tree (its top D levels)
 //! utree export --lang rust|c FILE    the tree as one standalone Rust or C function
 //! utree slice FILE --x F --y G       the greedy action over a 2-D slice, as SVG
+//! utree act FILE OBS                 the greedy action of every observation (one per line) of OBS
 //! ```
 //!
 //! Every file kind is read: frozen trees and tables, and checkpoints (their
 //! learner's greedy policy). A file that is not what it claims ends the
 //! command with a one-line error and exit code 1.
 
+mod act;
 mod slice;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -97,6 +99,14 @@ enum Command {
         /// Output SVG.
         #[arg(long, short, default_value = "slice.svg")]
         out: PathBuf,
+    },
+    /// The greedy action of every observation of a text file, one per line (features in the policy's order,
+    /// separated by commas or spaces; `-` reads standard input).
+    Act {
+        /// A saved policy or checkpoint.
+        file: PathBuf,
+        /// The observations: a text file, or `-` for standard input.
+        obs: PathBuf,
     },
 }
 
@@ -231,6 +241,7 @@ fn run(cli: Cli) -> Result<String, String> {
                 None => Ok(code),
             }
         }
+        Command::Act { file, obs } => act::act(&load(&file)?, &obs),
         Command::Slice {
             file,
             x,

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use utree::env::{EnvSpec, Feature};
 use utree::learn::{Sarsa, SarsaParams};
-use utree::policy::{ActMode, FrozenTree};
+use utree::policy::{ActMode, FrozenTree, Policy};
 use utree::tree::{BiasedStore, ChildQ, Tree};
 
 /// A scratch folder of its own for each test (they run in parallel).
@@ -213,4 +213,28 @@ fn mutated_files_never_crash_the_command() {
         }
     }
     eprintln!("{runs} runs of the command on mutated files");
+}
+
+#[test]
+fn act_answers_every_observation_line_as_the_policy_does() {
+    let d = dir("act");
+    let p = saved_tree(&d);
+    let tree = toy_tree();
+    let mut text = String::from("# x, cell\n");
+    let mut want = String::new();
+    for i in 0..50 {
+        let obs = [i as f64 / 49.0, (i % 5) as f64];
+        text += &format!("{}, {}\n", obs[0], obs[1]);
+        want += &format!("{}\n", tree.act(&obs).unwrap());
+    }
+    let obs = d.join("obs.csv");
+    std::fs::write(&obs, &text).unwrap();
+    assert_eq!(ok(&["act", p.to_str().unwrap(), obs.to_str().unwrap()]), want);
+    std::fs::write(&obs, "0.5 7\n").unwrap();
+    fails(&["act", p.to_str().unwrap(), obs.to_str().unwrap()], "line 1:");
+    std::fs::write(&obs, "0.5\n").unwrap();
+    fails(
+        &["act", p.to_str().unwrap(), obs.to_str().unwrap()],
+        "line 1: 1 values, but the policy observes 2 features (x, cell)",
+    );
 }

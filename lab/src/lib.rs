@@ -16,6 +16,8 @@
 //!   (learning curves, frozen greedy score against size).
 //! - [`modes`]: the act modes a run's final policy is evaluated in, and
 //!   the softmax temperature of a run in units of its Q-values.
+//! - [`overrides`]: a run configuration changed by dotted paths
+//!   (`utree.alpha=0.2`).
 //! - [`config`], [`physics`]: the physics football job, its TOML
 //!   configuration and presets (`docs/rules/physics-football.md`).
 //!
@@ -27,6 +29,7 @@ pub mod compare;
 pub mod config;
 pub mod grid;
 pub mod modes;
+pub mod overrides;
 pub mod physics;
 pub mod plot;
 pub mod record;

@@ -1,6 +1,8 @@
 //! [`ControlLoop`]: learning inside a control loop that is not an [`Env`]
 //! (crate::env::Env): the robot's code pushes each observation and reward,
-//! the loop returns the action to take.
+//! the loop returns the action to take. The loop owns its agent (or holds
+//! `&mut` to it: `&mut A` is an [`Agent`] too), so a robot's node can keep
+//! it as a field.
 
 use super::{Agent, EpisodeStats};
 use crate::env::{EnvSpec, ObsCheck, Status, Step};
@@ -10,7 +12,7 @@ use crate::rng::{run_rngs, Rng};
 /// A learning agent driven from outside, one control step at a time:
 ///
 /// ```text
-/// let mut s = ControlLoop::new(&mut agent, &spec, seed)?;
+/// let mut s = ControlLoop::new(&mut agent, &spec, seed)?; // or the agent itself
 /// loop {                                  // episodes
 ///     let mut a = s.begin(&robot.observe())?;
 ///     loop {                              // control steps
@@ -26,8 +28,8 @@ use crate::rng::{run_rngs, Rng};
 /// finite. With the agent's stream of [`run_rngs`]`(seed)`, a control loop fed an
 /// environment's outputs learns exactly what [`train`](super::train) learns
 /// on that environment with the same seed.
-pub struct ControlLoop<'a, A: Agent + ?Sized> {
-    agent: &'a mut A,
+pub struct ControlLoop<A: Agent> {
+    agent: A,
     spec: EnvSpec,
     check: ObsCheck,
     rng: Rng,
@@ -38,15 +40,23 @@ pub struct ControlLoop<'a, A: Agent + ?Sized> {
     running: bool,
 }
 
-impl<'a, A: Agent + ?Sized> ControlLoop<'a, A> {
-    /// A control loop of `agent`, which learns on `spec`, from `seed`.
-    pub fn new(agent: &'a mut A, spec: &EnvSpec, seed: u64) -> Result<Self> {
+impl<A: Agent> ControlLoop<A> {
+    /// A control loop of `agent` (owned, or `&mut` to it), which learns on
+    /// `spec`, from `seed`.
+    pub fn new(agent: A, spec: &EnvSpec, seed: u64) -> Result<Self> {
+        Self::with_rng(agent, spec, run_rngs(seed).1)
+    }
+
+    /// A control loop of `agent` that draws its exploration from `rng`
+    /// (the agent's stream of a run, continued: [`into_parts`](Self::into_parts)
+    /// gives it back).
+    pub fn with_rng(agent: A, spec: &EnvSpec, rng: Rng) -> Result<Self> {
         spec.validate()?;
         Ok(ControlLoop {
             agent,
             check: ObsCheck::new(spec),
             spec: spec.clone(),
-            rng: run_rngs(seed).1,
+            rng,
             obs: Vec::with_capacity(spec.n_features()),
             action: 0,
             length: 0,
@@ -126,8 +136,45 @@ impl<'a, A: Agent + ?Sized> ControlLoop<'a, A> {
         Ok(next)
     }
 
+    /// Drop the running episode without closing it, after the robot's
+    /// loop failed inside it: what the agent learned from the episode's
+    /// transitions stays, no end-of-episode work runs (a U-Tree's
+    /// processing phase, the exploration decay), and the next
+    /// [`begin`](Self::begin) starts afresh. Does nothing between episodes.
+    pub fn abandon(&mut self) {
+        self.running = false;
+    }
+
+    /// Whether an episode is running (begun and not yet ended or abandoned).
+    pub fn is_running(&self) -> bool {
+        self.running
+    }
+
+    /// The spec the loop checks observations against.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
     /// The agent.
     pub fn agent(&self) -> &A {
+        &self.agent
+    }
+
+    /// The agent, to change it between episodes (a parameter, a loaded
+    /// checkpoint). Changing it inside an episode breaks the episode's
+    /// learning; [`abandon`](Self::abandon) the episode first.
+    pub fn agent_mut(&mut self) -> &mut A {
+        &mut self.agent
+    }
+
+    /// The agent, the loop closed.
+    pub fn into_agent(self) -> A {
         self.agent
+    }
+
+    /// The agent and the loop's random stream where it stands, the loop
+    /// closed: [`with_rng`](Self::with_rng) of both continues the stream.
+    pub fn into_parts(self) -> (A, Rng) {
+        (self.agent, self.rng)
     }
 }

@@ -92,6 +92,46 @@ pub enum Trained {
 }
 
 impl Trained {
+    /// The untrained learner of `cfg` (its method, parameters and
+    /// threshold; the discount of [`RunConfig::for_env`] is the caller's to
+    /// apply) for `spec`: what [`run`] trains, for a caller that drives the
+    /// learning itself (an [`Env`] of its own loop, a
+    /// [`ControlLoop`](super::ControlLoop)). Shaping ([`RunConfig::potential`])
+    /// is left out: it wraps the learner, see [`Shaped`].
+    pub fn new(spec: &EnvSpec, cfg: &RunConfig) -> Result<Trained> {
+        struct Build;
+        impl Train for Build {
+            type Out = Trained;
+            fn train<A: Finish>(self, agents: Vec<(A, f64)>) -> Result<Trained> {
+                let (agent, _) = agents.into_iter().next().expect("one configuration");
+                Ok(agent.into_trained())
+            }
+        }
+        spec.validate()?;
+        with_agents(spec, std::slice::from_ref(cfg), Build)
+    }
+
+    /// As a dynamic agent, to learn.
+    pub fn agent_mut(&mut self) -> &mut dyn Agent {
+        match self {
+            Trained::Sarsa(a) => a,
+            Trained::Biased(a) => a,
+            Trained::Unbiased(a) => a,
+            Trained::Cqi(a) => a,
+        }
+    }
+
+    /// The learner's tree as it is now (every leaf, nothing compacted), for
+    /// a tree method; `None` for flat SARSA.
+    pub fn tree(&self) -> Option<&dyn crate::tree::TreeView> {
+        match self {
+            Trained::Sarsa(_) => None,
+            Trained::Biased(a) => Some(a.tree()),
+            Trained::Unbiased(a) => Some(a.tree()),
+            Trained::Cqi(a) => Some(a.tree()),
+        }
+    }
+
     /// As a dynamic agent.
     pub fn agent(&self) -> &dyn Agent {
         match self {
@@ -120,6 +160,38 @@ impl Trained {
             Trained::Unbiased(a) => a.to_json(),
             Trained::Cqi(a) => a.to_json(),
         }
+    }
+}
+
+/// A trained agent learns on as its learner does.
+impl Agent for Trained {
+    fn begin_episode(&mut self, obs: &[f64], rng: &mut crate::rng::Rng) -> usize {
+        self.agent_mut().begin_episode(obs, rng)
+    }
+    fn observe(
+        &mut self,
+        obs: &[f64],
+        action: usize,
+        step: crate::env::Step,
+        next_obs: &[f64],
+        rng: &mut crate::rng::Rng,
+    ) -> usize {
+        self.agent_mut().observe(obs, action, step, next_obs, rng)
+    }
+    fn end_episode(&mut self, rng: &mut crate::rng::Rng) -> Result<()> {
+        self.agent_mut().end_episode(rng)
+    }
+    fn greedy_action(&self, obs: &[f64]) -> usize {
+        self.agent().greedy_action(obs)
+    }
+    fn size(&self) -> usize {
+        self.agent().size()
+    }
+    fn epsilon(&self) -> f64 {
+        self.agent().epsilon()
+    }
+    fn prefetch(&self, next_obs: &[f64]) {
+        self.agent().prefetch(next_obs)
     }
 }
 

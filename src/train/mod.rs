@@ -60,6 +60,32 @@ pub trait Agent {
     fn prefetch(&self, _next_obs: &[f64]) {}
 }
 
+/// A learner borrowed mutably learns as the learner does (a
+/// [`ControlLoop`] of `&mut agent`).
+impl<A: Agent + ?Sized> Agent for &mut A {
+    fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
+        (**self).begin_episode(obs, rng)
+    }
+    fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
+        (**self).observe(obs, action, step, next_obs, rng)
+    }
+    fn end_episode(&mut self, rng: &mut Rng) -> Result<()> {
+        (**self).end_episode(rng)
+    }
+    fn greedy_action(&self, obs: &[f64]) -> usize {
+        (**self).greedy_action(obs)
+    }
+    fn size(&self) -> usize {
+        (**self).size()
+    }
+    fn epsilon(&self) -> f64 {
+        (**self).epsilon()
+    }
+    fn prefetch(&self, next_obs: &[f64]) {
+        (**self).prefetch(next_obs)
+    }
+}
+
 /// What one episode did.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeStats {

@@ -1,0 +1,89 @@
+//! `utree act`: a saved policy's greedy action for every observation of a
+//! text file, one observation per line.
+//!
+//! A line holds the features in the policy's order, separated by commas
+//! and/or white space (CSV without a header, or `numpy.savetxt`'s output).
+//! Blank lines and lines starting with `#` are skipped. The output has one
+//! action index per observation line, in order, so that another program
+//! (a Python test, a replay) can compare its own actions line by line.
+
+use std::io::Read;
+use std::path::Path;
+use utree::policy::{Frozen, Policy};
+
+/// The observations of `text`, one per non-blank, non-comment line, each
+/// checked to hold `n` numbers. Errors name the line (1-based).
+pub fn parse(text: &str, n: usize, names: &[String]) -> Result<Vec<(usize, Vec<f64>)>, String> {
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let row = line
+            .split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|v| !v.is_empty())
+            .map(|v| {
+                v.parse::<f64>()
+                    .map_err(|_| format!("line {}: `{v}` is not a number", i + 1))
+            })
+            .collect::<Result<Vec<f64>, String>>()?;
+        if row.len() != n {
+            return Err(format!(
+                "line {}: {} values, but the policy observes {n} features ({}), in that order",
+                i + 1,
+                row.len(),
+                names.join(", ")
+            ));
+        }
+        rows.push((i + 1, row));
+    }
+    Ok(rows)
+}
+
+/// The actions of `policy` for the observations in `obs` (a file, or
+/// standard input for `-`), one per line.
+pub fn act(policy: &Frozen, obs: &Path) -> Result<String, String> {
+    let text = if obs.as_os_str() == "-" {
+        let mut s = String::new();
+        std::io::stdin()
+            .read_to_string(&mut s)
+            .map_err(|e| format!("cannot read standard input: {e}"))?;
+        s
+    } else {
+        std::fs::read_to_string(obs).map_err(|e| format!("cannot read {}: {e}", obs.display()))?
+    };
+    let spec = policy.spec();
+    let names: Vec<String> = spec.features.iter().map(|f| f.name.clone()).collect();
+    let mut out = String::new();
+    for (line, row) in parse(&text, spec.n_features(), &names)? {
+        let a = policy.act(&row).map_err(|e| format!("line {line}: {e}"))?;
+        out += &format!("{a}\n");
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse;
+
+    #[test]
+    fn lines_are_commas_or_spaces_and_comments_are_skipped() {
+        let names = vec!["a".to_string(), "b".to_string()];
+        let rows = parse("# a b\n1,2\n\n 3.5  -4e-1 \n5, 6\n", 2, &names).unwrap();
+        let got: Vec<(usize, Vec<f64>)> = vec![(2, vec![1.0, 2.0]), (4, vec![3.5, -0.4]), (5, vec![5.0, 6.0])];
+        assert_eq!(rows, got);
+    }
+
+    #[test]
+    fn a_bad_line_is_named() {
+        let names = vec!["a".to_string(), "b".to_string()];
+        let e = parse("1,2\n1,x\n", 2, &names).unwrap_err();
+        assert_eq!(e, "line 2: `x` is not a number");
+        let e = parse("1,2,3\n", 2, &names).unwrap_err();
+        assert!(
+            e.starts_with("line 1: 3 values, but the policy observes 2 features (a, b)"),
+            "{e}"
+        );
+    }
+}
