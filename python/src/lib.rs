@@ -10,6 +10,7 @@
 //! | `learner.rs` | `Learner`: learning, predicting, the push-style control loop |
 //! | `policy.rs` | `FrozenPolicy`: a saved policy, loaded, predicted, saved |
 //! | `compare.rs` | `compare`: the benchmark against flat SARSA |
+//! | `ports.rs` | `Port`: the Rust ports of the classic tasks, stepped from Python |
 
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
@@ -19,6 +20,7 @@ mod compare;
 mod convert;
 mod learner;
 mod policy;
+mod ports;
 mod pyenv;
 
 create_exception!(
@@ -51,6 +53,7 @@ pub(crate) fn spec_from_json(spec: &str) -> PyResult<utree::env::EnvSpec> {
 fn _utree(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<learner::Learner>()?;
     m.add_class::<policy::FrozenPolicy>()?;
+    m.add_class::<ports::Port>()?;
     m.add_class::<compare::ComparisonResult>()?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_function(wrap_pyfunction!(learner::methods, m)?)?;

@@ -199,3 +199,24 @@ def test_compare_against_sarsa():
     assert len(cmp.runs) == 4
     with pytest.raises(ValueError, match="greedy_retrun"):
         cmp.mean_ci("smgr", "greedy_retrun")
+
+
+def test_named_parameters_and_config_paths_reach_the_run_configuration():
+    env = gym.make("Acrobot-v1")
+    agent = utree.UTree(
+        env.observation_space,
+        env.action_space,
+        gamma=0.99,
+        alpha=0.2,
+        epsilon=(0.3, 0.999, 0.01),
+        max_leaves=50,
+        config={"utree.split.min_side": 20, "utree.child_q": "SampleMean"},
+    )
+    agent.learn(env, 2)
+    c = agent.config()
+    u = c["utree"]
+    assert (u["gamma"], u["alpha"], u["max_leaves"], u["child_q"]) == (0.99, 0.2, 50, "SampleMean")
+    assert u["epsilon"] == {"start": 0.3, "decay": 0.999, "min": 0.01}
+    assert u["split"]["min_side"] == 20 and c["method"] == "sands"
+    table = utree.Sarsa(env.observation_space, env.action_space, bins=4, gamma=0.9).learn(env, 1).config()
+    assert (table["sarsa"]["bins"], table["sarsa"]["gamma"]) == (4, 0.9)

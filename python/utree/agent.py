@@ -218,7 +218,7 @@ class UTree(_Agent):
     ) -> None:
         m = _tree_method(method, store)
         sets = []
-        for key, value in (("utree.gamma", gamma), ("utree.alpha", alpha), ("threshold", threshold), ("utree.extensions.max_leaves", max_leaves)):
+        for key, value in (("utree.gamma", gamma), ("utree.alpha", alpha), ("threshold", threshold), ("utree.max_leaves", max_leaves)):
             if value is not None:
                 sets.append((key, value))
         sets += [("utree." + k, v) for k, v in _epsilon(epsilon).items()]

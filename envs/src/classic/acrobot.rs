@@ -107,13 +107,16 @@ impl Acrobot {
         self.s
     }
 
-    /// Set the state (for tests and replays).
+    /// Set the state (for tests and replays); the episode's step count
+    /// starts over.
     pub fn set_state(&mut self, s: [f64; 4]) {
         self.s = s;
         self.t = 0;
     }
 
-    fn push_obs(&self, obs: &mut Vec<f64>) {
+    /// Write the observation of the current state (what `reset` and
+    /// `step` write): the cosines and sines of both angles, both velocities.
+    pub fn observe(&self, obs: &mut Vec<f64>) {
         let [t1, t2, d1, d2] = self.s;
         obs.extend_from_slice(&[t1.cos(), t1.sin(), t2.cos(), t2.sin(), d1, d2]);
     }
@@ -129,7 +132,7 @@ impl Env for Acrobot {
             *v = rng.random_range(-0.1..0.1);
         }
         self.t = 0;
-        self.push_obs(obs);
+        self.observe(obs);
     }
 
     fn step(&mut self, action: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
@@ -142,7 +145,7 @@ impl Env for Acrobot {
             n[3].clamp(-MAX_VEL_2, MAX_VEL_2),
         ];
         self.t += 1;
-        self.push_obs(obs);
+        self.observe(obs);
         let [t1, t2, ..] = self.s;
         if -t1.cos() - (t2 + t1).cos() > 1.0 {
             Step::success(0.0)

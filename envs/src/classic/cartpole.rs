@@ -70,10 +70,17 @@ impl CartPole {
         self.s
     }
 
-    /// Set the state (for tests and replays).
+    /// Set the state (for tests and replays); the episode's step count
+    /// starts over.
     pub fn set_state(&mut self, s: [f64; 4]) {
         self.s = s;
         self.t = 0;
+    }
+
+    /// Write the observation of the current state (what `reset` and
+    /// `step` write): the state itself.
+    pub fn observe(&self, obs: &mut Vec<f64>) {
+        obs.extend_from_slice(&self.s);
     }
 }
 
@@ -87,7 +94,7 @@ impl Env for CartPole {
             *v = rng.random_range(-0.05..0.05);
         }
         self.t = 0;
-        obs.extend_from_slice(&self.s);
+        self.observe(obs);
     }
 
     fn step(&mut self, action: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
@@ -104,7 +111,7 @@ impl Env for CartPole {
             theta_dot + TAU * theta_acc,
         ];
         self.t += 1;
-        obs.extend_from_slice(&self.s);
+        self.observe(obs);
         let [x, _, theta, _] = self.s;
         if !(-X_LIMIT..=X_LIMIT).contains(&x) || !(-THETA_LIMIT..=THETA_LIMIT).contains(&theta) {
             Step::terminated(1.0)

@@ -72,7 +72,14 @@ impl CliffWalking {
         }
     }
 
-    /// Place the walker (for tests).
+    /// Write the observation of the current cell (what `reset` and `step`
+    /// write): row, column.
+    pub fn observe(&self, obs: &mut Vec<f64>) {
+        obs.extend_from_slice(&[self.pos.0 as f64, self.pos.1 as f64]);
+    }
+
+    /// Place the walker (for tests and replays); the episode's step count
+    /// starts over.
     pub fn set_position(&mut self, row: i64, col: i64) {
         self.pos = (row.clamp(0, ROWS - 1), col.clamp(0, COLS - 1));
         self.t = 0;
@@ -87,14 +94,14 @@ impl Env for CliffWalking {
     fn reset(&mut self, _rng: &mut Rng, obs: &mut Vec<f64>) {
         self.pos = (ROWS - 1, 0);
         self.t = 0;
-        obs.extend_from_slice(&[self.pos.0 as f64, self.pos.1 as f64]);
+        self.observe(obs);
     }
 
     fn step(&mut self, action: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
         let (pos, reward) = Self::moved(self.pos, action);
         self.pos = pos;
         self.t += 1;
-        obs.extend_from_slice(&[self.pos.0 as f64, self.pos.1 as f64]);
+        self.observe(obs);
         if self.pos == (ROWS - 1, COLS - 1) {
             Step::success(reward)
         } else if self.t >= self.max_steps {

@@ -70,7 +70,14 @@ impl FrozenLake {
         ((row + dr).clamp(0, 7), (col + dc).clamp(0, 7))
     }
 
-    /// Place the walker (for tests).
+    /// Write the observation of the current cell (what `reset` and `step`
+    /// write): row, column.
+    pub fn observe(&self, obs: &mut Vec<f64>) {
+        obs.extend_from_slice(&[self.pos.0 as f64, self.pos.1 as f64]);
+    }
+
+    /// Place the walker (for tests and replays); the episode's step count
+    /// starts over.
     pub fn set_position(&mut self, row: i64, col: i64) {
         self.pos = (row.clamp(0, 7), col.clamp(0, 7));
         self.t = 0;
@@ -85,7 +92,7 @@ impl Env for FrozenLake {
     fn reset(&mut self, _rng: &mut Rng, obs: &mut Vec<f64>) {
         self.pos = (0, 0);
         self.t = 0;
-        obs.extend_from_slice(&[0.0, 0.0]);
+        self.observe(obs);
     }
 
     fn step(&mut self, action: usize, rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
@@ -97,7 +104,7 @@ impl Env for FrozenLake {
         };
         self.pos = Self::moved(self.pos.0, self.pos.1, d);
         self.t += 1;
-        obs.extend_from_slice(&[self.pos.0 as f64, self.pos.1 as f64]);
+        self.observe(obs);
         match self.tile(self.pos.0, self.pos.1) {
             b'G' => Step::success(1.0),
             b'H' => Step::terminated(0.0),

@@ -54,9 +54,21 @@ impl MountainCar {
         }
     }
 
-    /// Set the state (for tests and replays).
+    /// Set the state (for tests and replays); the episode's step count
+    /// starts over.
     pub fn set_state(&mut self, position: f64, velocity: f64) {
         (self.position, self.velocity, self.t) = (position, velocity, 0);
+    }
+
+    /// The state `(position, velocity)`.
+    pub fn state(&self) -> (f64, f64) {
+        (self.position, self.velocity)
+    }
+
+    /// Write the observation of the current state (what `reset` and
+    /// `step` write): position, velocity.
+    pub fn observe(&self, obs: &mut Vec<f64>) {
+        obs.extend_from_slice(&[self.position, self.velocity]);
     }
 }
 
@@ -69,7 +81,7 @@ impl Env for MountainCar {
         self.position = rng.random_range(-0.6..-0.4);
         self.velocity = 0.0;
         self.t = 0;
-        obs.extend_from_slice(&[self.position, self.velocity]);
+        self.observe(obs);
     }
 
     fn step(&mut self, action: usize, _rng: &mut Rng, obs: &mut Vec<f64>) -> Step {
@@ -80,7 +92,7 @@ impl Env for MountainCar {
             self.velocity = 0.0;
         }
         self.t += 1;
-        obs.extend_from_slice(&[self.position, self.velocity]);
+        self.observe(obs);
         if self.position >= GOAL_POSITION && self.velocity >= 0.0 {
             Step::success(-1.0)
         } else if self.t >= MAX_STEPS {
