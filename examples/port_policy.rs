@@ -1,16 +1,21 @@
 //! Learn one policy on a classic port with the library's defaults and save
-//! it frozen: the Rust side of the Python package's round trips (a policy
-//! learned here, loaded and played in Gymnasium's own env).
+//! it frozen, or load one made elsewhere for the port's spec
+//! (`FrozenTree::load_for` / `FrozenTable::load_for`) and play it: the Rust
+//! side of the Python package's round trips (a policy learned here played
+//! in Gymnasium's own env, and one learned in Python played here).
 //!
 //! ```text
 //! cargo run --release --example port_policy -- --env cartpole --method sands --seed 1 --episodes 2000 --out policy.json
+//! cargo run --release --example port_policy -- --env cartpole --load policy.json   # mean greedy return, 100 episodes
 //! ```
 
 use clap::Parser;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use utree::env::Env;
+use utree::policy::{peek, FileKind, Frozen, FrozenTable, FrozenTree};
+use utree::rng::run_rngs;
 use utree::split::Method;
-use utree::train::{run, RunConfig};
+use utree::train::{evaluate, run, RunConfig};
 use utree_envs::classic::{Acrobot, CartPole, CliffWalking, FrozenLake, MountainCar};
 
 #[derive(Parser, Debug)]
@@ -30,16 +35,37 @@ struct Args {
     #[arg(long)]
     episodes: Option<usize>,
     /// Where to write the frozen policy (JSON)
-    #[arg(long)]
-    out: PathBuf,
+    #[arg(long, required_unless_present = "load")]
+    out: Option<PathBuf>,
+    /// Load this policy for the port's spec instead of learning one, and
+    /// print its mean greedy return over 100 episodes (starts from --seed)
+    #[arg(long, conflicts_with = "out")]
+    load: Option<PathBuf>,
+}
+
+/// Load `path` for `env`'s spec and play it greedily.
+fn play(env: &mut dyn Env, path: &Path, seed: u64) -> Result<(), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let policy = match peek(&text).map_err(|e| e.to_string())?.kind {
+        FileKind::FrozenTable => Frozen::Table(FrozenTable::load_for(&text, env.spec()).map_err(|e| e.to_string())?),
+        _ => Frozen::Tree(FrozenTree::load_for(&text, env.spec()).map_err(|e| e.to_string())?),
+    };
+    let (mut env_rng, mut act_rng) = run_rngs(seed);
+    let e = evaluate(env, &policy, 100, 0.0, &mut env_rng, &mut act_rng, 10_000).map_err(|e| e.to_string())?;
+    println!("{}", e.mean_return());
+    Ok(())
 }
 
 fn learn(env: &mut dyn Env, args: &Args, budget: usize) -> Result<(), String> {
+    if let Some(path) = &args.load {
+        return play(env, path, args.seed);
+    }
+    let out = args.out.as_ref().ok_or("give --out FILE (or --load FILE)")?;
     let method = Method::parse(&args.method).map_err(|e| e.to_string())?;
     let cfg = RunConfig::new(method, args.episodes.unwrap_or(budget), args.seed);
     let (result, trained) = run(env, &cfg, |_, _| {}).map_err(|e| e.to_string())?;
     let json = trained.freeze().to_json().map_err(|e| e.to_string())?;
-    std::fs::write(&args.out, json).map_err(|e| format!("cannot write {}: {e}", args.out.display()))?;
+    std::fs::write(out, json).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     println!(
         "{} {} seed {}: {} episodes, {} leaves -> {}",
         args.env,
@@ -47,7 +73,7 @@ fn learn(env: &mut dyn Env, args: &Args, budget: usize) -> Result<(), String> {
         args.seed,
         result.episodes,
         result.leaves,
-        args.out.display()
+        out.display()
     );
     Ok(())
 }

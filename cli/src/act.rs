@@ -75,6 +75,28 @@ mod tests {
         assert_eq!(rows, got);
     }
 
+    proptest::proptest! {
+        /// Any text, numbers or not: rows of exactly `n` values, or an
+        /// error naming a line; never a panic.
+        #[test]
+        fn any_text_parses_or_names_its_line(text in "[0-9eE+.,# \t\n-]{0,200}|\\PC{0,100}", n in 1usize..5) {
+            let names: Vec<String> = (0..n).map(|i| format!("f{i}")).collect();
+            match parse(&text, n, &names) {
+                Ok(rows) => proptest::prop_assert!(rows.iter().all(|(line, r)| r.len() == n && *line >= 1)),
+                Err(e) => proptest::prop_assert!(e.starts_with("line "), "{}", e),
+            }
+        }
+
+        /// Numbers written one row per line read back exactly.
+        #[test]
+        fn rows_round_trip(rows in proptest::collection::vec(proptest::collection::vec(-1e300f64..1e300, 3), 0..20)) {
+            let text: String = rows.iter().map(|r| format!("{:?}, {:?} {:?}\n", r[0], r[1], r[2])).collect();
+            let names = vec!["a".to_string(), "b".to_string(), "c".to_string()];
+            let got: Vec<Vec<f64>> = parse(&text, 3, &names).unwrap().into_iter().map(|(_, r)| r).collect();
+            proptest::prop_assert_eq!(got, rows);
+        }
+    }
+
     #[test]
     fn a_bad_line_is_named() {
         let names = vec!["a".to_string(), "b".to_string()];

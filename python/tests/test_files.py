@@ -5,6 +5,7 @@ against the file's spec."""
 
 from __future__ import annotations
 
+import subprocess
 from pathlib import Path
 
 import gymnasium as gym
@@ -12,7 +13,7 @@ import numpy as np
 import pytest
 
 import utree
-from conftest import run
+from conftest import evaluate, run
 
 BOUNDS = utree.conversions.CARTPOLE_BOUNDS
 N = 10_000
@@ -101,3 +102,21 @@ def test_a_file_that_is_not_a_policy_is_a_clear_error(tmp_path):
         utree.load(p)
     with pytest.raises(FileNotFoundError):
         utree.load(tmp_path / "missing.json")
+
+
+def test_python_to_rust_load_for_the_ports_spec(port_policy_bin, tmp_path):
+    # Learned on Gymnasium's CartPole-v1 with the port's whole spec (names,
+    # units, bounds, actions), the file loads with FrozenTree::load_for for
+    # the Rust port and plays it.
+    env = gym.make("CartPole-v1")
+    agent = utree.UTree(env.observation_space, env.action_space, **utree.conversions.CARTPOLE_PORT).learn(env, 300)
+    path = tmp_path / "gym.json"
+    agent.save(path)
+    on_port = float(run([port_policy_bin, "--env", "cartpole", "--load", path]))
+    in_gym = evaluate(agent.freeze(), env, episodes=100)
+    assert on_port > 60 and in_gym > 60, (on_port, in_gym)
+    # Without the port's names and units, load_for names the difference.
+    bare = utree.UTree(env.observation_space, env.action_space, bounds=BOUNDS).learn(env, 5)
+    bare.save(path)
+    out = subprocess.run([str(port_policy_bin), "--env", "cartpole", "--load", str(path)], capture_output=True, text=True)
+    assert out.returncode != 0 and "feature 0 is `x` in the file but" not in out.stderr and "`obs[0]`" in out.stderr, out.stderr

@@ -166,12 +166,19 @@ def layout(
     bounds: Optional[Bounds] = None,
     feature_names: Optional[Sequence[str]] = None,
     action_names: Optional[Sequence[str]] = None,
+    feature_units: Optional[Sequence[str]] = None,
     name: str = "gymnasium",
 ) -> Layout:
     """The spec of a pair of spaces."""
     if not isinstance(observation_space, spaces.Space) or not isinstance(action_space, spaces.Space):
         raise TypeError("pass gymnasium spaces: UTree(env.observation_space, env.action_space)")
     features, shape = observation_features(observation_space, bounds, feature_names)
+    if feature_units is not None:
+        units = [str(u) for u in feature_units]
+        if len(units) != len(features):
+            raise ValueError(f"feature_units has {len(units)} units but the observation space has {len(features)} features")
+        for f, u in zip(features, units):
+            f["unit"] = u
     n, start = action_count(action_space)
     if action_names is None:
         actions = [str(start + i) for i in range(n)]

@@ -58,6 +58,7 @@ class _Agent:
         bounds: Optional[Bounds],
         feature_names: Optional[Sequence[str]],
         action_names: Optional[Sequence[str]],
+        feature_units: Optional[Sequence[str]],
         sets: Sequence[Tuple[str, Any]],
     ) -> None:
         if not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -66,7 +67,7 @@ class _Agent:
             raise ValueError(f"invalid parameter `budget` = {budget!r}: use an int >= 1 (episodes)")
         self.observation_space = observation_space
         self.action_space = action_space
-        self._layout = layout(observation_space, action_space, bounds, feature_names, action_names)
+        self._layout = layout(observation_space, action_space, bounds, feature_names, action_names, feature_units)
         self._inner = _utree.Learner(
             self._layout.spec_json,
             method,
@@ -209,6 +210,7 @@ class UTree(_Agent):
         bounds: Optional[Bounds] = None,
         feature_names: Optional[Sequence[str]] = None,
         action_names: Optional[Sequence[str]] = None,
+        feature_units: Optional[Sequence[str]] = None,
         gamma: Optional[float] = None,
         alpha: Optional[float] = None,
         epsilon: Union[float, Tuple[float, float, float], None] = None,
@@ -223,7 +225,7 @@ class UTree(_Agent):
                 sets.append((key, value))
         sets += [("utree." + k, v) for k, v in _epsilon(epsilon).items()]
         sets += list((config or {}).items())
-        super().__init__(m, observation_space, action_space, seed, budget, bounds, feature_names, action_names, sets)
+        super().__init__(m, observation_space, action_space, seed, budget, bounds, feature_names, action_names, feature_units, sets)
 
 
 class Sarsa(_Agent):
@@ -241,6 +243,7 @@ class Sarsa(_Agent):
         bounds: Optional[Bounds] = None,
         feature_names: Optional[Sequence[str]] = None,
         action_names: Optional[Sequence[str]] = None,
+        feature_units: Optional[Sequence[str]] = None,
         gamma: Optional[float] = None,
         alpha: Optional[float] = None,
         epsilon: Union[float, Tuple[float, float, float], None] = None,
@@ -253,4 +256,4 @@ class Sarsa(_Agent):
                 sets.append((key, value))
         sets += [("sarsa." + k, v) for k, v in _epsilon(epsilon).items()]
         sets += list((config or {}).items())
-        super().__init__("sarsa", observation_space, action_space, seed, budget, bounds, feature_names, action_names, sets)
+        super().__init__("sarsa", observation_space, action_space, seed, budget, bounds, feature_names, action_names, feature_units, sets)

@@ -58,3 +58,13 @@ CARTPOLE_BOUNDS: List[Tuple[float, float]] = [(-2.4, 2.4), (-3.0, 3.0), (-_THETA
 
 CARTPOLE_NAMES: List[str] = ["x", "x_dot", "theta", "theta_dot"]
 """The port's CartPole feature names."""
+
+CARTPOLE_PORT = dict(
+    bounds=CARTPOLE_BOUNDS,
+    feature_names=CARTPOLE_NAMES,
+    feature_units=["m", "m/s", "rad", "rad/s"],
+    action_names=["push_left", "push_right"],
+)
+"""The port's whole CartPole spec: ``utree.UTree(env.observation_space,
+env.action_space, **CARTPOLE_PORT)`` learns on Gymnasium's CartPole-v1 a
+policy whose file ``FrozenTree::load_for`` accepts for the Rust port."""
