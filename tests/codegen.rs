@@ -155,6 +155,11 @@ fn cc() -> Option<String> {
     match Command::new(&cc).arg("--version").output() {
         Ok(o) if o.status.success() => Some(cc),
         _ => {
+            // CI sets UTREE_REQUIRE_CC: there a missing compiler is a failure.
+            assert!(
+                std::env::var_os("UTREE_REQUIRE_CC").is_none(),
+                "UTREE_REQUIRE_CC is set but the C compiler `{cc}` does not run"
+            );
             eprintln!("C export check skipped: no C compiler (`{cc}`) on this machine");
             None
         }

@@ -259,14 +259,14 @@ fn files_without_the_new_fields_still_load() {
     // The body as files before compaction and modes wrote it.
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     v["header"].as_object_mut().unwrap().remove("checksum");
-    let body = v["body"].as_object_mut().unwrap();
+    let body = v["body"]["data"].as_object_mut().unwrap();
     body.remove("learned_leaves");
     body.remove("mode");
     let old = FrozenTree::from_json(&v.to_string()).unwrap();
     assert_eq!(old.learned_leaves(), old.n_leaves());
     assert_eq!(old.mode(), ActMode::Greedy);
     // A count of learned leaves below the tree's is refused.
-    v["body"]["learned_leaves"] = serde_json::json!(1);
+    v["body"]["data"]["learned_leaves"] = serde_json::json!(1);
     let e = FrozenTree::from_json(&v.to_string()).unwrap_err().to_string();
     assert!(e.contains("learned with 1 leaves but holds 2"), "{e}");
 }

@@ -87,7 +87,7 @@ fn a_corrupt_checkpoint_is_refused() {
     let corrupt = |edit: &dyn Fn(&mut serde_json::Value)| {
         let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
         v["header"].as_object_mut().unwrap().remove("checksum");
-        edit(&mut v["body"]);
+        edit(&mut v["body"]["data"]);
         Cqi::from_json(&v.to_string()).unwrap_err().to_string()
     };
     let e = corrupt(&|b| b["bar"] = serde_json::json!(-1.0));

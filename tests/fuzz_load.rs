@@ -261,7 +261,7 @@ fn removed_and_emptied_fields_are_refused_or_harmless() {
 /// past the arena: refused, not a hang or an abort.
 #[test]
 fn cyclic_and_dangling_trees_are_refused() {
-    for (file, nodes) in [(0, "/body/tree/nodes"), (1, "/body/nodes")] {
+    for (file, nodes) in [(0, "/body/data/tree/nodes"), (1, "/body/data/nodes")] {
         for (left, right) in [(0u64, 1u64), (1, 2), (u32::MAX as u64 - 1, u32::MAX as u64)] {
             let mut v: Value = serde_json::from_str(&files()[file]).unwrap();
             v["header"].as_object_mut().unwrap().remove("checksum");
@@ -286,13 +286,13 @@ fn cyclic_and_dangling_trees_are_refused() {
 #[test]
 fn huge_claimed_counts_are_refused_before_allocating() {
     for path in [
-        "/body/tree/leaves/0/store/n_actions",
-        "/body/tree/leaves/0/store/per_action",
-        "/body/tree/leaves/0/samples/dim",
-        "/body/tree/leaves/0/samples/cap",
-        "/body/tree/leaves/0/samples/ncont",
-        "/body/tree/capacity",
-        "/body/params/capacity",
+        "/body/data/tree/leaves/0/store/n_actions",
+        "/body/data/tree/leaves/0/store/per_action",
+        "/body/data/tree/leaves/0/samples/dim",
+        "/body/data/tree/leaves/0/samples/cap",
+        "/body/data/tree/leaves/0/samples/ncont",
+        "/body/data/tree/capacity",
+        "/body/data/params/capacity",
     ] {
         let mut v: Value = serde_json::from_str(&files()[0]).unwrap();
         v["header"].as_object_mut().unwrap().remove("checksum");

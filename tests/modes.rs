@@ -191,18 +191,18 @@ fn modes_are_saved_with_both_frozen_kinds() {
     // A table file written before the modes loads as greedy.
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     v["header"].as_object_mut().unwrap().remove("checksum");
-    v["body"].as_object_mut().unwrap().remove("mode");
+    v["body"]["data"].as_object_mut().unwrap().remove("mode");
     assert_eq!(FrozenTable::from_json(&v.to_string()).unwrap().mode(), ActMode::Greedy);
     // A bad mode in a file is refused, and says so.
-    v["body"]["mode"] = serde_json::json!({"kind": "softmax", "tau": -1.0});
+    v["body"]["data"]["mode"] = serde_json::json!({"kind": "softmax", "tau": -1.0});
     let e = FrozenTable::from_json(&v.to_string()).unwrap_err().to_string();
     assert!(e.contains("recommended mode") && e.contains("tau"), "{e}");
     let mut v: serde_json::Value = serde_json::from_str(&t.to_json().unwrap()).unwrap();
     v["header"].as_object_mut().unwrap().remove("checksum");
-    v["body"]["mode"] = serde_json::json!({"kind": "epsilon-soft", "epsilon": 2.0});
+    v["body"]["data"]["mode"] = serde_json::json!({"kind": "epsilon-soft", "epsilon": 2.0});
     let e = FrozenTree::from_json(&v.to_string()).unwrap_err().to_string();
     assert!(e.contains("recommended mode") && e.contains("epsilon"), "{e}");
-    v["body"]["mode"] = serde_json::json!({"kind": "boltzmann"});
+    v["body"]["data"]["mode"] = serde_json::json!({"kind": "boltzmann"});
     assert!(FrozenTree::from_json(&v.to_string()).is_err());
 }
 

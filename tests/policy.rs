@@ -258,7 +258,7 @@ fn a_damaged_file_is_refused_by_its_checksum() {
     // edit left still fits together: here a visit count.
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     v["header"].as_object_mut().unwrap().remove("checksum");
-    v["body"]["visits"][0] = serde_json::json!(12345);
+    v["body"]["data"]["visits"][0] = serde_json::json!(12345);
     let edited = FrozenTree::from_json(&v.to_string()).unwrap();
     assert_eq!(edited.visits(0), 12345);
 }

@@ -51,7 +51,7 @@ fn tree_survives_save_and_load() {
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     // (Re-serialised, the body's bytes change: drop the checksum.)
     v["header"].as_object_mut().unwrap().remove("checksum");
-    let root = &mut v["body"]["tree"]["nodes"][0]["Split"];
+    let root = &mut v["body"]["data"]["tree"]["nodes"][0]["Split"];
     root["right"] = root["left"].clone();
     let e = UTree::<Sands, UnbiasedStore>::from_json(&v.to_string()).unwrap_err();
     assert!(e.to_string().contains("not adjacent"), "{e}");

@@ -4,7 +4,7 @@
 //! utree inspect FILE                 what the file is: kind, method, spec, size, act mode, splits per feature
 //! utree rules FILE [--top N|--all]   the most visited leaves as readable rules
 //! utree dot FILE [--depth D]         Graphviz DOT of the tree (its top D levels)
-//! utree export --lang rust|c FILE    the tree as one standalone Rust or C function
+//! utree export --lang rust|c FILE    the policy (tree or table) as standalone Rust or C
 //! utree slice FILE --x F --y G       the greedy action over a 2-D slice, as SVG
 //! utree act FILE OBS                 the greedy action of every observation (one per line) of OBS
 //! ```
@@ -19,7 +19,7 @@ mod slice;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use utree::policy::{peek, to_c, to_rust, FileKind, Frozen, FrozenTree};
+use utree::policy::{peek, table_to_c, table_to_rust, to_c, to_rust, FileKind, Frozen, FrozenTree};
 use utree::tree::export::{to_dot, to_dot_top, to_rules_top};
 use utree::tree::TreeView;
 
@@ -66,12 +66,13 @@ enum Command {
         #[arg(long)]
         depth: Option<u32>,
     },
-    /// The tree as one standalone function (no dependencies).
+    /// The policy as standalone code (no dependencies): a tree, or a flat table with its discretiser;
+    /// C as a header-only library (include guard, extern "C", static inline), Rust as no_std source.
     Export {
         /// Target language.
         #[arg(long, value_enum)]
         lang: Lang,
-        /// A saved tree policy or checkpoint.
+        /// A saved policy (tree or table) or checkpoint.
         file: PathBuf,
         /// Name of the generated function.
         #[arg(long, default_value = "act")]
@@ -227,10 +228,11 @@ fn run(cli: Cli) -> Result<String, String> {
             })
         }
         Command::Export { lang, file, name, out } => {
-            let t = load_tree(&file)?;
-            let code = match lang {
-                Lang::Rust => to_rust(&t, &name),
-                Lang::C => to_c(&t, &name),
+            let code = match (load(&file)?, lang) {
+                (Frozen::Tree(t), Lang::Rust) => to_rust(&t, &name),
+                (Frozen::Tree(t), Lang::C) => to_c(&t, &name),
+                (Frozen::Table(t), Lang::Rust) => table_to_rust(&t, &name),
+                (Frozen::Table(t), Lang::C) => table_to_c(&t, &name),
             }
             .map_err(|e| e.to_string())?;
             match out {

@@ -162,7 +162,7 @@ fn bad_files_and_arguments_end_in_one_line_errors() {
     fails(&["rules", cut.to_str().unwrap()], "cannot load");
     // A file that claims another layout version.
     let old = d.join("old.json");
-    std::fs::write(&old, text.replace("\"format\":6", "\"format\":2")).unwrap();
+    std::fs::write(&old, text.replace("\"format\":7", "\"format\":2")).unwrap();
     fails(&["inspect", old.to_str().unwrap()], "layout version 2");
     fails(
         &["slice", f, "--x", "x", "--y", "nope"],
@@ -237,4 +237,29 @@ fn act_answers_every_observation_line_as_the_policy_does() {
         &["act", p.to_str().unwrap(), obs.to_str().unwrap()],
         "line 1: 1 values, but the policy observes 2 features (x, cell)",
     );
+}
+
+/// A flat table exports too, its discretiser included, and a file of the
+/// older layout 6 still reads.
+#[test]
+fn tables_export_and_layout_6_files_read() {
+    let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures");
+    for layout in ["v6", "v7"] {
+        let table = format!("{fixtures}/{layout}/frozen-table.json");
+        let c = ok(&["export", "--lang", "c", &table, "--name", "lake"]);
+        assert!(
+            c.contains("static inline uint64_t lake_cell(") && c.contains("#ifndef LAKE_POLICY_H"),
+            "{c}"
+        );
+        let rust = ok(&["export", "--lang", "rust", &table, "--name", "lake"]);
+        assert!(
+            rust.contains("pub fn lake_visited(obs: &[f64; N_FEATURES]) -> bool"),
+            "{rust}"
+        );
+        let inspect = ok(&["inspect", &format!("{fixtures}/{layout}/tree-checkpoint.json")]);
+        assert!(
+            inspect.contains(&format!("layout version {}", &layout[1..])),
+            "{inspect}"
+        );
+    }
 }

@@ -58,3 +58,35 @@ def run(cmd: List[Any]) -> str:
     out = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
     assert out.returncode == 0, f"{cmd} failed: {out.stderr}"
     return out.stdout
+
+
+SCHEMA = ROOT / "docs" / "format.schema.json"
+VALIDATED: List[str] = []
+
+
+def validate_file(text: str, name: str) -> None:
+    """Check a utree file against docs/format.schema.json (jsonschema)."""
+    import json
+
+    import jsonschema
+
+    validator = jsonschema.Draft202012Validator(json.loads(SCHEMA.read_text()))
+    errors = sorted(validator.iter_errors(json.loads(text)), key=lambda e: list(e.path))
+    assert not errors, f"{name}: " + "; ".join(f"{list(e.path)}: {e.message[:200]}" for e in errors[:3])
+    VALIDATED.append(name)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def every_saved_policy_is_checked_against_the_schema():
+    """Every file a test saves through ``Policy.save`` is validated."""
+    import utree.policy
+
+    original = utree.policy.Policy.save
+
+    def save(self, path):
+        original(self, path)
+        validate_file(Path(path).read_text(), str(path))
+
+    utree.policy.Policy.save = save
+    yield
+    utree.policy.Policy.save = original

@@ -120,3 +120,26 @@ def test_python_to_rust_load_for_the_ports_spec(port_policy_bin, tmp_path):
     bare.save(path)
     out = subprocess.run([str(port_policy_bin), "--env", "cartpole", "--load", str(path)], capture_output=True, text=True)
     assert out.returncode != 0 and "feature 0 is `x` in the file but" not in out.stderr and "`obs[0]`" in out.stderr, out.stderr
+
+
+def test_a_file_rewritten_by_pythons_json_still_loads(utree_bin, tmp_path):
+    # The checksum is over the file's canonical form: json.load then
+    # json.dump (other spacing, Python's float spelling) keeps it valid.
+    import json
+
+    env = gym.make("CartPole-v1")
+    agent = utree.UTree(env.observation_space, env.action_space, bounds=BOUNDS).learn(env, 100)
+    path, rewritten = tmp_path / "policy.json", tmp_path / "rewritten.json"
+    agent.save(path)
+    rewritten.write_text(json.dumps(json.loads(path.read_text()), indent=2))
+    assert rewritten.read_text() != path.read_text()
+    obs = cartpole_observations(np.random.default_rng(9))[:500]
+    ours, _ = utree.load(rewritten, env, bounds=BOUNDS).predict(obs)
+    assert (ours == agent.predict(obs)[0]).all()
+    assert (utree_act(utree_bin, rewritten, obs, tmp_path) == ours).all()
+    # An edit is still refused.
+    data = json.loads(path.read_text())
+    data["header"]["spec"]["features"][0]["kind"]["Continuous"]["high"] = 9.0
+    rewritten.write_text(json.dumps(data))
+    with pytest.raises(ValueError, match="checksum"):
+        utree.load(rewritten)

@@ -62,6 +62,21 @@ impl Discretizer {
         Ok(Discretizer { axes, strides, cells })
     }
 
+    /// Feature `f`'s axis as exported code computes it: `(discrete, low,
+    /// width, n)`: a discrete axis's `low` is its smallest value (width 1),
+    /// a continuous one's its lower bound and bin width; `n` cells.
+    pub(crate) fn axis(&self, f: usize) -> (bool, f64, f64, u64) {
+        match self.axes[f] {
+            Axis::Discrete { min, n } => (true, min as f64, 1.0, n),
+            Axis::Continuous { low, width, n } => (false, low, width, n),
+        }
+    }
+
+    /// Place value of each feature's cell in the index.
+    pub(crate) fn strides(&self) -> &[u64] {
+        &self.strides
+    }
+
     /// Number of cells (the flat table's state count).
     pub fn cells(&self) -> u64 {
         self.cells

@@ -1,11 +1,20 @@
 //! The saved format of frozen policies and learner checkpoints: one JSON
-//! object `{"header": .., "body": ..}`. The [`Header`] says what the file
-//! is (its [`FileKind`] and layout version), which utree wrote it, the
-//! method and parameters, and the [`EnvSpec`] it was learned on; the body
-//! is the policy or learner. Floats round-trip exactly: saving a loaded
-//! file gives the same bytes. The header holds a CRC-32 of the body's
-//! bytes, so a flipped bit or an edit is refused; remove `checksum` from a
-//! header to load a file edited on purpose.
+//! object `{"header": .., "body": ..}` (every field: `docs/format.md`). The
+//! [`Header`] says what the file is (its [`FileKind`] and layout version),
+//! which utree wrote it, the method and parameters, and the [`EnvSpec`] it
+//! was learned on; the body names its kind, method and store again (a body
+//! under another header is refused) and holds the policy or learner in
+//! `data`. Floats round-trip exactly: saving a loaded file gives the same
+//! bytes.
+//!
+//! The header's `checksum` is a CRC-32 of the file's canonical form: the
+//! header without its checksum and the body, each as this library writes
+//! them (compact, its own spelling of every number). A file another JSON
+//! library read and wrote back unchanged (other spacing, `1e-07` for
+//! `1e-7`) keeps its checksum; a flipped bit or an edit anywhere is
+//! refused. Remove `checksum` from the header to load a file edited on
+//! purpose. Layout 6 files (checksum over the body's bytes as written, no
+//! identity in the body) still load.
 
 use crate::env::{EnvSpec, FeatureKind};
 use crate::error::{Error, Result};
@@ -13,8 +22,12 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 
-/// Layout version of every file kind this utree writes and reads.
-pub const FORMAT: u32 = 6;
+/// Layout version of every file kind this utree writes.
+pub const FORMAT: u32 = 7;
+
+/// The oldest layout version this utree reads (layout 6: the checksum over
+/// the body's bytes, no identity in the body).
+pub const OLDEST_FORMAT: u32 = 6;
 
 /// What a saved file holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -60,7 +73,8 @@ pub struct Header {
     pub params: serde_json::Value,
     /// The features and actions the policy was learned on.
     pub spec: EnvSpec,
-    /// CRC-32 of the body's bytes, as written (not checked when absent).
+    /// CRC-32 of the file's canonical form (layout 7; of the body's bytes
+    /// in layout 6); not checked when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checksum: Option<u32>,
 }
@@ -88,30 +102,90 @@ struct FileIn<'a> {
     body: &'a RawValue,
 }
 
+/// A body as layout 7 writes it: what it is, then the data.
+#[derive(Serialize)]
+struct BodyOut<'a, T> {
+    kind: FileKind,
+    method: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    store: Option<&'a str>,
+    data: &'a T,
+}
+
+#[derive(Deserialize)]
+struct BodyIn<'a> {
+    kind: FileKind,
+    method: String,
+    #[serde(default)]
+    store: Option<String>,
+    #[serde(borrow)]
+    data: &'a RawValue,
+}
+
 fn not_a_file(e: serde_json::Error) -> Error {
     Error::Load(format!(
         "not a utree file ({e}); utree files are JSON objects with a `header` and a `body`"
     ))
 }
 
-/// Write a file: the header (with the body's checksum), then the body.
+/// A [`std::io::Write`] that only hashes what it is given.
+struct Crc(crc32fast::Hasher);
+
+impl std::io::Write for Crc {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.update(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The layout 7 checksum: CRC-32 of the header without its checksum, as
+/// this library writes it, then of `body` re-written by this library
+/// (whatever its spacing and number spelling: a JSON value streamed
+/// through, never built in memory).
+fn checksum(header: &Header, body: &str) -> Result<u32> {
+    let mut h = header.clone();
+    h.checksum = None;
+    let mut crc = Crc(crc32fast::Hasher::new());
+    let err = |e: serde_json::Error| Error::Load(format!("cannot compute the checksum: {e}"));
+    serde_json::to_writer(&mut crc, &h).map_err(err)?;
+    let mut de = serde_json::Deserializer::from_str(body);
+    serde_transcode::transcode(&mut de, &mut serde_json::Serializer::new(&mut crc)).map_err(err)?;
+    Ok(crc.0.finalize())
+}
+
+/// Write a file: the header (with the file's checksum), then the body.
 pub(crate) fn write<T: Serialize>(header: &Header, body: &T) -> Result<String> {
     let err = |e: serde_json::Error| Error::Load(format!("cannot save: {e}"));
-    let body = serde_json::to_string(body).map_err(err)?;
+    let body = serde_json::to_string(&BodyOut {
+        kind: header.kind,
+        method: &header.method,
+        store: header.store.as_deref(),
+        data: body,
+    })
+    .map_err(err)?;
     let mut header = header.clone();
-    header.checksum = Some(crc32fast::hash(body.as_bytes()));
+    header.format = FORMAT;
+    header.checksum = None;
+    // The body is already in canonical form: hash the two texts.
+    let mut crc = crc32fast::Hasher::new();
+    crc.update(serde_json::to_string(&header).map_err(err)?.as_bytes());
+    crc.update(body.as_bytes());
+    header.checksum = Some(crc.finalize());
     let header = serde_json::to_string(&header).map_err(err)?;
     Ok(format!("{{\"header\":{header},\"body\":{body}}}"))
 }
 
-/// Split a file into its checked header (layout version, checksum) and
-/// its body's text.
+/// Split a file into its checked header (layout version, checksum, the
+/// body's identity) and its body's data as text.
 pub(crate) fn split(s: &str) -> Result<(Header, &str)> {
     let f: FileIn = serde_json::from_str(s).map_err(not_a_file)?;
     let h = f.header;
-    if h.format != FORMAT {
+    if !(OLDEST_FORMAT..=FORMAT).contains(&h.format) {
         return Err(Error::Load(format!(
-            "the file has layout version {} but this utree (version {}) reads version {FORMAT}; \
+            "the file has layout version {} but this utree (version {}) reads versions {OLDEST_FORMAT} to {FORMAT}; \
              load it with utree {} and save it again",
             h.format,
             env!("CARGO_PKG_VERSION"),
@@ -119,16 +193,52 @@ pub(crate) fn split(s: &str) -> Result<(Header, &str)> {
         )));
     }
     let body = f.body.get();
+    let damaged = |actual: u32, c: u32, what: &str| {
+        Error::Load(format!(
+            "the {what} checksum is {actual:08x}, not the {c:08x} the header holds: the file is damaged \
+             (or was edited; remove `checksum` from the header to load it anyway)"
+        ))
+    };
+    if h.format == 6 {
+        if let Some(c) = h.checksum {
+            let actual = crc32fast::hash(body.as_bytes());
+            if actual != c {
+                return Err(damaged(actual, c, "body's"));
+            }
+        }
+        return Ok((h, body));
+    }
     if let Some(c) = h.checksum {
-        let actual = crc32fast::hash(body.as_bytes());
+        let actual = checksum(&h, body)?;
         if actual != c {
-            return Err(Error::Load(format!(
-                "the body's checksum is {actual:08x}, not the {c:08x} the header holds: the file is damaged \
-                 (or was edited; remove `checksum` from the header to load it anyway)"
-            )));
+            return Err(damaged(actual, c, "file's"));
         }
     }
-    Ok((h, body))
+    let b: BodyIn = serde_json::from_str(body).map_err(|e| {
+        Error::Load(format!(
+            "{} whose body is not `{{\"kind\", \"method\", \"store\", \"data\"}}` ({e})",
+            h.kind.describe()
+        ))
+    })?;
+    if b.kind != h.kind || b.method != h.method || b.store != h.store {
+        return Err(Error::Load(format!(
+            "the body holds {} of method `{}`{} but the header says {} of method `{}`{}: \
+             the file was put together from two files",
+            b.kind.describe(),
+            b.method,
+            b.store
+                .as_deref()
+                .map(|s| format!(" on the {s} store"))
+                .unwrap_or_default(),
+            h.kind.describe(),
+            h.method,
+            h.store
+                .as_deref()
+                .map(|s| format!(" on the {s} store"))
+                .unwrap_or_default(),
+        )));
+    }
+    Ok((h, b.data.get()))
 }
 
 /// Read the header of a saved file without building its body: what a tool

@@ -26,9 +26,9 @@ mod mode;
 mod table;
 mod tree;
 
-pub use codegen::{to_c, to_rust};
+pub use codegen::{table_to_c, table_to_rust, to_c, to_rust};
 pub(crate) use file::{check_fits, read_body, split as file_split, write as file_write};
-pub use file::{peek, spec_difference, FileKind, Header, FORMAT};
+pub use file::{peek, spec_difference, FileKind, Header, FORMAT, OLDEST_FORMAT};
 pub use mode::{exp_nonpositive, softmax_action, uniform_action, ActMode, EXP_CUTOFF};
 pub use table::FrozenTable;
 pub use tree::FrozenTree;

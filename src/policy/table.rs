@@ -103,6 +103,27 @@ impl FrozenTable {
     pub fn n_cells(&self) -> usize {
         self.cells.len()
     }
+    /// The visited cells' indices, increasing ([`Discretizer`] cells).
+    pub fn cells(&self) -> &[u64] {
+        &self.cells
+    }
+    /// The visited cells' Q-values, cells x actions, row-major.
+    pub fn q_values(&self) -> &[f64] {
+        &self.q
+    }
+    /// The cell index of `obs` (whether visited or not; checked).
+    pub fn cell(&self, obs: &[f64]) -> Result<u64> {
+        self.spec.check_observation(obs)?;
+        Ok(self.disc.index(obs))
+    }
+    /// Whether `obs` lands in a cell the learner visited (checked): an
+    /// unvisited cell's values are all 0 and its greedy action is 0.
+    pub fn visited(&self, obs: &[f64]) -> Result<bool> {
+        Ok(self.cells.binary_search(&self.cell(obs)?).is_ok())
+    }
+    pub(crate) fn discretizer(&self) -> &Discretizer {
+        &self.disc
+    }
     /// Bins per continuous feature.
     pub fn bins(&self) -> usize {
         self.bins

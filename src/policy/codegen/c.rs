@@ -16,6 +16,9 @@ use std::fmt::Write;
 ///   ([`Policy::act`](crate::policy::Policy::act));
 /// - `{name}_leaf(const double obs[])`: the leaf, an index into the rows
 ///   of `{name}_q`;
+/// - `{name}_values(const double obs[])`: the leaf's Q-values, and
+///   `{name}_leaf_visits(const double obs[])`: the steps it was visited
+///   while learning (the array `{name}_visits`; 0: no evidence of its own);
 /// - `{name}_in_mode(const double obs[], double u1, double u2)`: the
 ///   action of the tree's recorded [`ActMode`] for the caller's uniform
 ///   draws in `[0, 1)`, as [`Policy::act_with_uniforms`](crate::policy::Policy::act_with_uniforms)
@@ -66,6 +69,12 @@ pub fn to_c(tree: &FrozenTree, name: &str) -> Result<String> {
          static const double {name}_q[{upper}_N_LEAVES * {upper}_N_ACTIONS] = {{\n{}\n}};",
         list(&a.q, |v| float_literal(*v))
     );
+    let _ = writeln!(
+        out,
+        "/* Steps each leaf was visited while learning (0: a leaf with no evidence of its own). */\n\
+         static const uint64_t {name}_visits[{upper}_N_LEAVES] = {{\n{}\n}};",
+        list(&a.visits, |v| format!("{v}ULL"))
+    );
     let _ = write!(
         out,
         "
@@ -85,6 +94,16 @@ static inline uint32_t {name}_leaf(const double obs[{upper}_N_FEATURES]) {{
 /* The learned policy's greedy action for obs. */
 static inline {ret} {name}(const double obs[{upper}_N_FEATURES]) {{
     return {name}_greedy[{name}_leaf(obs)];
+}}
+
+/* The {upper}_N_ACTIONS Q-values of obs's leaf. */
+static inline const double *{name}_values(const double obs[{upper}_N_FEATURES]) {{
+    return {name}_q + (uint64_t){name}_leaf(obs) * {upper}_N_ACTIONS;
+}}
+
+/* Steps obs's leaf was visited while learning (0: no evidence of its own). */
+static inline uint64_t {name}_leaf_visits(const double obs[{upper}_N_FEATURES]) {{
+    return {name}_visits[{name}_leaf(obs)];
 }}
 "
     );

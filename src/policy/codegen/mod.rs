@@ -22,12 +22,15 @@
 //! | this module | the arrays, literals, names and the comment heading both languages |
 //! | `rust.rs` | [`to_rust`] |
 //! | `c.rs` | [`to_c`] |
+//! | `table.rs` | [`table_to_c`], [`table_to_rust`]: a flat table, its discretiser included |
 
 mod c;
 mod rust;
+mod table;
 
 pub use c::to_c;
 pub use rust::to_rust;
+pub use table::{table_to_c, table_to_rust};
 
 use super::{ActMode, FrozenTree};
 use crate::error::{Error, Result};
@@ -46,6 +49,8 @@ struct Arrays {
     greedy: Vec<usize>,
     /// Q-values of each leaf, row-major.
     q: Vec<f64>,
+    /// Steps each leaf was visited while learning (0: no evidence of its own).
+    visits: Vec<u64>,
 }
 
 /// The arrays of `tree`; an error when the tree is too wide for the
@@ -83,6 +88,7 @@ fn arrays(tree: &FrozenTree) -> Result<Arrays> {
         q: (0..tree.n_leaves() as u32)
             .flat_map(|l| TreeView::q(tree, l).to_vec())
             .collect(),
+        visits: (0..tree.n_leaves() as u32).map(|l| TreeView::visits(tree, l)).collect(),
     };
     for n in nodes {
         match *n {

@@ -15,6 +15,8 @@ use std::fmt::Write;
 ///   ([`Policy::act`](crate::policy::Policy::act));
 /// - `pub fn {name}_leaf(obs: &[f64; N_FEATURES]) -> usize`: the leaf, an
 ///   index into the rows of `Q_VALUES`;
+/// - `{name}_values(obs)`: the leaf's Q-values; `{name}_visits(obs)`: the
+///   steps the leaf was visited while learning (`VISITS`);
 /// - `pub fn {name}_in_mode(obs: &[f64; N_FEATURES], u1: f64, u2: f64) -> u8`:
 ///   the action of the tree's recorded [`ActMode`] for the caller's uniform
 ///   draws in `[0, 1)`, as [`Policy::act_with_uniforms`](crate::policy::Policy::act_with_uniforms)
@@ -79,6 +81,11 @@ pub fn to_rust(tree: &FrozenTree, name: &str) -> Result<String> {
         "/// Q-values of each leaf (in the units of the returns), `N_ACTIONS` per leaf.\npub static Q_VALUES: [f64; N_LEAVES * N_ACTIONS] = [\n{}\n];",
         list(&a.q, |v| float_literal(*v))
     );
+    let _ = writeln!(
+        out,
+        "/// Steps each leaf was visited while learning (0: a leaf with no evidence of its own).\npub static VISITS: [u64; N_LEAVES] = [\n{}\n];",
+        list(&a.visits, |v| v.to_string())
+    );
     let _ = write!(
         out,
         "
@@ -99,6 +106,16 @@ pub fn {name}_leaf(obs: &[f64; N_FEATURES]) -> usize {{
 /// The learned policy's greedy action for `obs`.
 pub fn {name}(obs: &[f64; N_FEATURES]) -> {ret} {{
     GREEDY[{name}_leaf(obs)]
+}}
+
+/// The `N_ACTIONS` Q-values of `obs`'s leaf.
+pub fn {name}_values(obs: &[f64; N_FEATURES]) -> &'static [f64] {{
+    &Q_VALUES[{name}_leaf(obs) * N_ACTIONS..][..N_ACTIONS]
+}}
+
+/// Steps `obs`'s leaf was visited while learning (0: no evidence of its own).
+pub fn {name}_visits(obs: &[f64; N_FEATURES]) -> u64 {{
+    VISITS[{name}_leaf(obs)]
 }}
 "
     );
