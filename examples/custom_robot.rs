@@ -114,7 +114,7 @@ impl Env for Docking {
         let front = (self.x + r * self.heading.cos(), self.y + r * self.heading.sin());
         let docked = (front.0 - DOCK.0).hypot(front.1 - DOCK.1) < 0.12 && wrap(PI - self.heading).abs() < PI / 6.0;
         if docked {
-            Step::terminated(1.0)
+            Step::success(1.0) // a terminal step that reached the goal: counted as a success
         } else {
             Step::running(if bumped { -0.1 } else { -0.01 })
         }
@@ -180,11 +180,7 @@ fn real_main() -> utree::Result<()> {
     let log_t = Trainer::new(args.episodes).seed(args.seed).run(&mut env, &mut tree)?;
     let t_t = t0.elapsed().as_secs_f64();
 
-    let docked = |log: &TrainLog| {
-        let n = log.status.len();
-        let k = (n / 10).max(1);
-        log.status[n - k..].iter().filter(|s| **s == Status::Terminated).count() as f64 / k as f64
-    };
+    let docked = |log: &TrainLog| log.success_rate_last(0.1);
     println!(
         "docking robot, {} episodes per method, seed {}\n",
         args.episodes, args.seed

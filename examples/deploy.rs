@@ -1,10 +1,14 @@
-//! Deploy a learned policy: train a tree (SANDS by default) briefly on the physics football
-//! (the default job's settings), freeze it, save the frozen policy and the
-//! learner's checkpoint, load the frozen file back against the robot's own
-//! spec, and drive the robot in its control loop with the loaded policy
-//! alone. Every action the loaded policy takes is checked against the
-//! learner's greedy action. With `--load FILE` it drives a policy saved
-//! elsewhere (the default job writes `out/rapier_football/sands_policy.json`).
+//! Deploy a learned policy: load one against the robot's own spec and drive
+//! the physics robot in its control loop with the loaded policy alone,
+//! printing the goal rate it drove. By default it drives the default job's
+//! SANDS policy (`out/rapier_football/sands_policy.json`, written by
+//! `cargo run --release --example rapier_football`) when that file exists;
+//! `--load FILE` drives another. Without a saved policy, or with `--train`,
+//! it trains a tree (SANDS by default) on the default job's settings,
+//! freezes it, saves the frozen policy and the learner's checkpoint, loads
+//! the frozen file back and drives with it, checking every action against
+//! the learner's greedy action (a short run scores few goals: the default
+//! job's 20,000 episodes are what score).
 //!
 //! ```sh
 //! cargo run --release --example deploy
@@ -43,9 +47,13 @@ struct Args {
     #[arg(long, default_value_t = 50)]
     drive: usize,
     /// Drive this saved policy instead of learning one (frozen policy or
-    /// checkpoint, made for the default job's observation).
-    #[arg(long)]
+    /// checkpoint, made for the default job's observation; default: the
+    /// default job's SANDS policy when it exists).
+    #[arg(long, conflicts_with = "train")]
     load: Option<PathBuf>,
+    /// Train a policy even when the default job's saved policy exists.
+    #[arg(long)]
+    train: bool,
     /// Output folder (policy.json, checkpoint.json).
     #[arg(long, default_value = "out/deploy")]
     out: PathBuf,
@@ -80,7 +88,16 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let cfg = job.physics()?;
     let mut robot = PhysicsFootball::new(cfg)?;
-    let (learned, policy) = match &args.load {
+    let main_job_policy = PathBuf::from("out/rapier_football/sands_policy.json");
+    let load_path = match &args.load {
+        Some(p) => Some(p.clone()),
+        None if !args.train && main_job_policy.exists() => {
+            println!("driving the default job's saved policy {}", main_job_policy.display());
+            Some(main_job_policy)
+        }
+        None => None,
+    };
+    let (learned, policy) = match &load_path {
         // A policy saved elsewhere: load it against the robot's spec.
         Some(path) => (None, load(path, robot.spec())?),
         None => {
@@ -134,8 +151,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let agree = learned.as_ref().map(|_| agree as f64 / observations.max(1) as f64);
     println!(
-        "drove {} episodes with the loaded policy: {goals} goals, {observations} observations{}",
+        "drove {} episodes with the loaded policy: {goals} goals (goal rate {:.3}), {observations} observations{}",
         args.drive,
+        goals as f64 / args.drive.max(1) as f64,
         agree.map_or(String::new(), |a| format!(
             ", the learner's greedy action agreed on {:.1}% of them",
             100.0 * a

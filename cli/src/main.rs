@@ -152,7 +152,7 @@ fn inspect(path: &PathBuf) -> Result<String, String> {
     );
     let splits = match &frozen {
         Frozen::Tree(t) => {
-            let visits: u64 = (0..t.n_leaves() as u32).map(|l| t.visits(l)).sum();
+            let visits: u64 = (0..t.n_leaves() as u32).fold(0u64, |s, l| s.saturating_add(t.visits(l)));
             out += &format!(
                 "tree: {} leaves, {} nodes, depth {}, {} visits counted\n",
                 t.n_leaves(),

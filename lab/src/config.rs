@@ -244,6 +244,9 @@ pub struct EvalSettings {
     pub render_starts: usize,
 }
 
+/// The most frozen evaluation episodes a job may ask for.
+pub const MAX_EVAL_EPISODES: usize = 10_000_000;
+
 /// The most starts a picture of episodes holds.
 pub const MAX_RENDER_STARTS: usize = 16;
 
@@ -353,12 +356,36 @@ impl PhysicsJob {
             return Err(bad("episodes", 0, "run at least one episode"));
         }
         let (env, l, e) = (&self.env, &self.learn, &self.learn.epsilon);
-        if !(env.accel > 0.0 && env.accel.is_finite()) {
-            return Err(bad("env.accel", env.accel, "must be a positive number of m/s^2"));
+        // A differential-drive robot's wheels: up to 1,000 m/s^2 (a hundred g).
+        if !(env.accel > 0.0 && env.accel <= 1000.0) {
+            return Err(bad("env.accel", env.accel, "must be a number of m/s^2 in (0, 1000]"));
         }
         if let Some(s) = env.shaping {
-            if !(s.ball.is_finite() && s.goal.is_finite()) {
-                return Err(bad("env.shaping", format!("{s:?}"), "weights must be finite numbers"));
+            if !(s.ball.is_finite() && s.goal.is_finite() && s.ball.abs() <= 1e9 && s.goal.abs() <= 1e9) {
+                return Err(bad(
+                    "env.shaping",
+                    format!("{s:?}"),
+                    "weights must be finite numbers within ±1e9 (per metre)",
+                ));
+            }
+        }
+        if self.eval.episodes > MAX_EVAL_EPISODES {
+            return Err(bad(
+                "eval.episodes",
+                self.eval.episodes,
+                &format!("at most {MAX_EVAL_EPISODES} evaluation episodes"),
+            ));
+        }
+        for (key, sched) in [("learn.epsilon", e), ("learn.sarsa_epsilon", &l.sarsa_epsilon)] {
+            let start = sched.start.unwrap_or(EpsilonSchedule::for_budget(self.episodes).start);
+            if let Some(min) = sched.min {
+                if min > start {
+                    return Err(bad(
+                        &format!("{key}.min"),
+                        min,
+                        &format!("the floor must not exceed {key}.start ({start})"),
+                    ));
+                }
             }
         }
         let opt = |key: &str, v: Option<f64>, open_low: bool| v.map_or(Ok(()), |v| unit(key, v, open_low));

@@ -21,8 +21,11 @@
 //! - [`config`], [`physics`]: the physics football job, its TOML
 //!   configuration and presets (`docs/rules/physics-football.md`).
 //!
+//! [`anytime`] holds the anytime measurement's table and picture.
+//!
 //! [`api`] lists every path of the library the lab uses.
 
+pub mod anytime;
 pub mod api;
 pub mod claims;
 pub mod compare;

@@ -120,11 +120,7 @@ impl ComparisonResult {
     fn paired(&self, method: &str, key: &str) -> PyResult<(f64, f64, usize, usize)> {
         self.mean_ci(method, key)?;
         let m = Self::method(method)?;
-        let p = self.inner.paired(m, key).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "no paired difference of `{method}`: flat SARSA must be among the methods, and `{method}` another one"
-            ))
-        })?;
+        let p = self.inner.paired_checked(m, key).map_err(PyValueError::new_err)?;
         Ok((p.mean, p.ci, p.ahead, p.n))
     }
 }

@@ -72,10 +72,14 @@ impl Feature {
         }
     }
 
-    /// Number of distinct values of a discrete feature, `None` for continuous.
+    /// Number of distinct values of a discrete feature; `None` for a
+    /// continuous one, an empty range, or more values than a `u64` counts
+    /// (the full `i64` range).
     pub fn cardinality(&self) -> Option<u64> {
         match self.kind {
-            FeatureKind::Discrete { min, max } => Some((max - min + 1) as u64),
+            FeatureKind::Discrete { min, max } => u64::try_from(i128::from(max) - i128::from(min) + 1)
+                .ok()
+                .filter(|&n| n > 0),
             FeatureKind::Continuous { .. } => None,
         }
     }
@@ -201,6 +205,29 @@ impl EnvSpec {
                 if v < min as f64 || v > max as f64 || (v as i64) as f64 != v {
                     return Err(Error::BadObservation(format!(
                         "discrete feature {i} `{}` is {v}; it must be an integer in {min}..={max} (fix the value, or widen the range in the spec)",
+                        f.name
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// [`check_observation`](Self::check_observation), and every continuous
+    /// value inside its feature's declared bounds: the strict rule
+    /// ([`Buffers::strict_bounds`](crate::train::Buffers::strict_bounds),
+    /// [`Trainer::strict_bounds`](crate::train::Trainer::strict_bounds),
+    /// [`Strict`](crate::policy::Strict)). By default the bounds are
+    /// nominal: a finite value outside them is valid (a flat table puts it
+    /// in the end bin, a tree follows its thresholds).
+    pub fn check_within_bounds(&self, obs: &[f64]) -> Result<()> {
+        self.check_observation(obs)?;
+        for (i, (&v, f)) in obs.iter().zip(&self.features).enumerate() {
+            if let FeatureKind::Continuous { low, high } = f.kind {
+                if !(low..=high).contains(&v) {
+                    return Err(Error::BadObservation(format!(
+                        "feature {i} `{}` is {v}, outside its declared bounds [{low}, {high}] (strict bounds: \
+                         widen the bounds in the spec, or leave strict bounds off to accept it)",
                         f.name
                     )));
                 }

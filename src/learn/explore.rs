@@ -81,9 +81,13 @@ impl EpsilonSchedule {
 }
 
 /// Epsilon-greedy: with probability `epsilon` a uniformly random action,
-/// otherwise the greedy one (random tie-break).
+/// otherwise the greedy one (random tie-break). Total: an empty slice gives
+/// 0 without a draw.
 #[inline]
 pub fn epsilon_greedy(q: &[f64], epsilon: f64, rng: &mut Rng) -> usize {
+    if q.is_empty() {
+        return 0;
+    }
     if epsilon > 0.0 && rng.random::<f64>() < epsilon {
         rng.random_range(0..q.len())
     } else {

@@ -38,7 +38,7 @@ pub use novelty::{Counts, Novelty};
 pub use params::{Extensions, Gate, UTreeParams};
 pub(crate) use process::permute_within_actions;
 pub use process::ProcessStats;
-pub use sarsa::{Sarsa, SarsaParams, MAX_DENSE_CELLS};
+pub use sarsa::{Sarsa, SarsaParams, MAX_BINS, MAX_DENSE_CELLS};
 pub use shaping::{ObsFn, Potential, Shaped};
 pub use td::Traces;
 pub use utree::UTree;

@@ -100,16 +100,20 @@ impl SarsaParams {
                 format!("a dense table holds at most {MAX_DENSE_CELLS} cells; larger tables are stored sparsely"),
             ));
         }
-        if self.bins == 0 {
+        if !(1..=MAX_BINS).contains(&self.bins) {
             return Err(Error::param(
                 "bins",
                 self.bins,
-                "use at least one bin per continuous feature",
+                format!("use between 1 and {MAX_BINS} bins per continuous feature"),
             ));
         }
         Ok(Checked(self))
     }
 }
+
+/// The most bins per continuous feature a flat table takes (the cells of
+/// one feature must be countable exactly in a cell index).
+pub const MAX_BINS: usize = 1 << 24;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 enum Table {
@@ -177,6 +181,19 @@ impl TryFrom<SarsaData> for Sarsa {
             && (0.0..=1.0).contains(&m.eps)
             && m.row < rows
             && (m.disc.cells() <= m.params.dense_limit) == matches!(m.table, Table::Dense { .. });
+        let q_max = super::save::max_q(m.params.gamma);
+        let beyond = |v: &&f64| !(v.is_finite() && v.abs() <= q_max);
+        let bad_q = match &m.table {
+            Table::Dense { q, .. } => q.iter().find(beyond),
+            Table::Sparse { q, .. } => q.iter().find(beyond),
+        };
+        if let Some(v) = bad_q {
+            return Err(Error::Load(format!(
+                "corrupt flat SARSA checkpoint: the Q-value {v} is beyond what rewards within ±{} can return at discount {} (±{q_max:e})",
+                crate::env::MAX_REWARD,
+                m.params.gamma
+            )));
+        }
         if !fits {
             return Err(Error::Load(
                 "corrupt flat SARSA checkpoint: its table, exploration rate or current cell does not fit its spec and bins"

@@ -12,6 +12,17 @@ use crate::split::Criterion;
 use crate::tree::{SampleStore, StoreKind};
 use serde::{Deserialize, Serialize};
 
+/// The most episodes a checkpoint may claim to have learned: past any run
+/// ([`MAX_EPISODES`](crate::train::MAX_EPISODES) is one run's limit).
+pub(crate) const MAX_LEARNED_EPISODES: u64 = 1_000_000_000_000;
+
+/// The largest |Q| rewards within ±[`MAX_REWARD`](crate::env::MAX_REWARD)
+/// can give at discount `gamma` (`MAX_REWARD / (1 - gamma)`, twice over
+/// for rounding), which a checkpoint's values must not pass.
+pub(crate) fn max_q(gamma: f64) -> f64 {
+    2.0 * crate::env::MAX_REWARD / (1.0 - gamma.min(1.0 - 1e-12))
+}
+
 fn params_value<P: Serialize>(p: &P) -> serde_json::Value {
     serde_json::to_value(p).unwrap_or(serde_json::Value::Null)
 }
@@ -239,6 +250,20 @@ impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
         }
         if !(d.reward_scale.is_finite() && d.reward_scale >= 0.0) {
             return bad("the reward scale is not a finite number >= 0");
+        }
+        if d.episodes > MAX_LEARNED_EPISODES {
+            return bad("the episode count is past what any learner has run (more than 10^12)");
+        }
+        let q_max = max_q(d.params.gamma);
+        if let Some(v) = (0..n as u32)
+            .flat_map(|l| d.tree.q(l).iter())
+            .find(|v| !(v.is_finite() && v.abs() <= q_max))
+        {
+            return Err(Error::Load(format!(
+                "corrupt checkpoint: the Q-value {v} is beyond what rewards within ±{} can return at discount {} (±{q_max:e})",
+                crate::env::MAX_REWARD,
+                d.params.gamma
+            )));
         }
         let since = match d.since.len() {
             0 => vec![d.episodes; n],

@@ -87,6 +87,8 @@ pub(super) struct Pending {
 impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// A one-leaf U-Tree for `spec`.
     pub fn new(spec: &EnvSpec, params: Checked<UTreeParams>, criterion: C) -> Result<Self> {
+        // A criterion read from a file skipped its constructor's checks.
+        criterion.validate()?;
         let mut tree = Tree::new(spec, params.capacity)?;
         if S::KIND == StoreKind::Unbiased && params.capacity < spec.n_actions() {
             return Err(Error::param(

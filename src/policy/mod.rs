@@ -46,12 +46,43 @@ pub trait Policy {
     fn spec(&self) -> &EnvSpec;
     /// The action (an index into `spec().actions`) for `obs`; an error when
     /// `obs` does not fit the spec (length, a non-finite value, a discrete
-    /// value outside its range).
+    /// value outside its range). Where the learner never was (an unvisited
+    /// table cell, whose values are 0) or where every action has the same
+    /// value, this is action 0, the tie rule's: [`act_checked`](Self::act_checked)
+    /// tells those cases apart. A continuous value outside the feature's
+    /// nominal bounds is valid (a table puts it in the end bin, a tree
+    /// follows its thresholds); [`Strict`] refuses it.
     fn act(&self, obs: &[f64]) -> Result<usize>;
     /// The action values behind [`act`](Self::act) for `obs`, one per
     /// action, where the policy has them (`None` for a policy without
-    /// values).
-    fn action_values(&self, obs: &[f64]) -> Result<Option<&[f64]>>;
+    /// values: the default).
+    fn action_values(&self, _obs: &[f64]) -> Result<Option<&[f64]>> {
+        Ok(None)
+    }
+
+    /// How many learning steps the part of the policy that answers `obs`
+    /// rests on (a tree's leaf: its visits), where the policy counts them
+    /// (`None`, the default, where it does not: a flat table knows only
+    /// whether a cell was visited, see [`FrozenTable::visited`]).
+    fn visits_at(&self, _obs: &[f64]) -> Result<Option<u64>> {
+        Ok(None)
+    }
+
+    /// [`act`](Self::act), saying what the action rests on ([`Support`]):
+    /// learned values, no experience at all there (an unvisited table cell
+    /// or a leaf never visited, whose action is the tie rule's or the
+    /// values it started with), or values that tie on every action (the
+    /// action is then 0, the tie rule's). The default reads
+    /// [`visits_at`](Self::visits_at) and [`action_values`](Self::action_values).
+    fn act_checked(&self, obs: &[f64]) -> Result<Decision> {
+        let action = self.act(obs)?;
+        let support = match (self.visits_at(obs)?, self.action_values(obs)?) {
+            (Some(0), _) => Support::NoVisits,
+            (_, Some(q)) if q.iter().all(|&v| v == q[0]) => Support::Tie,
+            (visits, _) => Support::Learned { visits },
+        };
+        Ok(Decision { action, support })
+    }
 
     /// The action of `mode` for `obs` given two uniform draws `u1`, `u2` in
     /// `[0, 1)`: a deterministic function of them, which exported code
@@ -95,6 +126,63 @@ pub trait Policy {
         let u1: f64 = rng.random();
         let u2: f64 = rng.random();
         self.act_with_uniforms(obs, mode, u1, u2)
+    }
+}
+
+/// An action and what it rests on ([`Policy::act_checked`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Decision {
+    /// The action, as [`Policy::act`] returns it.
+    pub action: usize,
+    /// What it rests on.
+    pub support: Support,
+}
+
+/// What an action rests on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Support {
+    /// Values the learner estimated where it was: `visits` learning steps
+    /// where the policy counts them.
+    Learned {
+        /// Steps of experience behind the values, where counted.
+        visits: Option<u64>,
+    },
+    /// The learner never was there: an unvisited cell of a flat table
+    /// (values 0, action 0) or a leaf with no visits (the values it was
+    /// given when it was split off). The action is a default, not a
+    /// decision.
+    NoVisits,
+    /// Every action has the same value: the action is 0 by the tie rule
+    /// (ties go to the lowest index).
+    Tie,
+}
+
+/// A policy that refuses continuous observations outside their features'
+/// declared bounds ([`EnvSpec::check_within_bounds`]) and otherwise acts as
+/// `P`: for a robot whose sensors must stay inside what the policy was
+/// learned on. Without it the bounds are nominal.
+#[derive(Debug, Clone)]
+pub struct Strict<P>(pub P);
+
+impl<P: Policy> Policy for Strict<P> {
+    fn spec(&self) -> &EnvSpec {
+        self.0.spec()
+    }
+    fn act(&self, obs: &[f64]) -> Result<usize> {
+        self.0.spec().check_within_bounds(obs)?;
+        self.0.act(obs)
+    }
+    fn action_values(&self, obs: &[f64]) -> Result<Option<&[f64]>> {
+        self.0.spec().check_within_bounds(obs)?;
+        self.0.action_values(obs)
+    }
+    fn visits_at(&self, obs: &[f64]) -> Result<Option<u64>> {
+        self.0.spec().check_within_bounds(obs)?;
+        self.0.visits_at(obs)
+    }
+    fn act_checked(&self, obs: &[f64]) -> Result<Decision> {
+        self.0.spec().check_within_bounds(obs)?;
+        self.0.act_checked(obs)
     }
 }
 
@@ -186,6 +274,12 @@ impl Policy for Frozen {
     fn action_values(&self, obs: &[f64]) -> Result<Option<&[f64]>> {
         self.policy().action_values(obs)
     }
+    fn visits_at(&self, obs: &[f64]) -> Result<Option<u64>> {
+        self.policy().visits_at(obs)
+    }
+    fn act_checked(&self, obs: &[f64]) -> Result<Decision> {
+        self.policy().act_checked(obs)
+    }
 }
 
 impl<P: Policy + ?Sized> Policy for &P {
@@ -197,5 +291,11 @@ impl<P: Policy + ?Sized> Policy for &P {
     }
     fn action_values(&self, obs: &[f64]) -> Result<Option<&[f64]>> {
         (**self).action_values(obs)
+    }
+    fn visits_at(&self, obs: &[f64]) -> Result<Option<u64>> {
+        (**self).visits_at(obs)
+    }
+    fn act_checked(&self, obs: &[f64]) -> Result<Decision> {
+        (**self).act_checked(obs)
     }
 }

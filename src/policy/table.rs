@@ -56,8 +56,11 @@ impl FrozenTable {
     /// ([`with_mode`](Self::with_mode) to change it).
     pub fn new(spec: EnvSpec, params: serde_json::Value, bins: usize, cells: Vec<u64>, q: Vec<f64>) -> Result<Self> {
         spec.validate()?;
-        if bins == 0 {
-            return Err(Error::Load("a frozen table with 0 bins per feature".into()));
+        if !(1..=crate::learn::MAX_BINS).contains(&bins) {
+            return Err(Error::Load(format!(
+                "a frozen table with {bins} bins per feature; a table has between 1 and {} bins",
+                crate::learn::MAX_BINS
+            )));
         }
         let disc = Discretizer::new(&spec, bins)?;
         let bad = |m: String| Error::Load(format!("corrupt frozen table: {m}"));
@@ -206,5 +209,17 @@ impl Policy for FrozenTable {
     fn action_values(&self, obs: &[f64]) -> Result<Option<&[f64]>> {
         self.spec.check_observation(obs)?;
         Ok(Some(self.row(obs)))
+    }
+    fn act_checked(&self, obs: &[f64]) -> Result<super::Decision> {
+        let action = self.act(obs)?;
+        let row = self.row(obs);
+        let support = if !self.visited(obs)? {
+            super::Support::NoVisits
+        } else if row.iter().all(|&v| v == row[0]) {
+            super::Support::Tie
+        } else {
+            super::Support::Learned { visits: None }
+        };
+        Ok(super::Decision { action, support })
     }
 }

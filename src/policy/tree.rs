@@ -352,6 +352,9 @@ impl Policy for FrozenTree {
         let a = self.spec.n_actions();
         Ok(Some(&self.q[l * a..(l + 1) * a]))
     }
+    fn visits_at(&self, obs: &[f64]) -> Result<Option<u64>> {
+        Ok(Some(self.visits[self.leaf(obs)? as usize]))
+    }
 }
 
 impl TreeView for FrozenTree {

@@ -134,6 +134,7 @@ pub struct Buffers {
     pub(crate) next: Vec<f64>,
     pub(crate) check: ObsCheck,
     max_steps: Option<u32>,
+    strict: bool,
 }
 
 impl Buffers {
@@ -143,12 +144,24 @@ impl Buffers {
         self.max_steps = Some(n);
         self
     }
+
+    /// Refuse a continuous observation outside its feature's declared
+    /// bounds ([`EnvSpec::check_within_bounds`](crate::env::EnvSpec::check_within_bounds));
+    /// by default the bounds are nominal and such a value is valid.
+    pub fn strict_bounds(mut self) -> Self {
+        self.strict = true;
+        self
+    }
 }
 
 /// Reset `env` into `buf.obs`, checked against its spec.
 pub(crate) fn reset_into<E: Env + ?Sized>(env: &mut E, env_rng: &mut Rng, buf: &mut Buffers) -> Result<()> {
     buf.check.prepare(env.spec());
-    checked_reset_with(env, env_rng, &mut buf.obs, &buf.check)
+    checked_reset_with(env, env_rng, &mut buf.obs, &buf.check)?;
+    if buf.strict {
+        env.spec().check_within_bounds(&buf.obs)?;
+    }
+    Ok(())
 }
 
 /// Run one learning episode of `agent` on `env`.
@@ -165,6 +178,9 @@ pub fn run_episode<E: Env + ?Sized, A: Agent + ?Sized>(
     let mut ret = 0.0;
     loop {
         let step = checked_step_with(env, action, env_rng, &mut buf.next, length as usize, &buf.check)?;
+        if buf.strict {
+            env.spec().check_within_bounds(&buf.next)?;
+        }
         length += 1;
         ret += step.reward;
         let next_action = agent.observe(&buf.obs, action, step, &buf.next, agent_rng);

@@ -31,6 +31,7 @@ pub struct Trainer<'a> {
     seed: u64,
     size_every: usize,
     max_steps: Option<u32>,
+    strict: bool,
     on_episode: Option<Hook<'a>>,
     stop_when: Option<Stop<'a>>,
 }
@@ -43,6 +44,7 @@ impl<'a> Trainer<'a> {
             seed: 0,
             size_every: 100,
             max_steps: None,
+            strict: false,
             on_episode: None,
             stop_when: None,
         }
@@ -63,6 +65,12 @@ impl<'a> Trainer<'a> {
     /// an env that never ends.
     pub fn max_episode_steps(mut self, n: u32) -> Self {
         self.max_steps = Some(n);
+        self
+    }
+    /// Refuse continuous observations outside their declared bounds: an
+    /// error instead of a nominal bound (see [`Buffers::strict_bounds`]).
+    pub fn strict_bounds(mut self) -> Self {
+        self.strict = true;
         self
     }
     /// Call `f(episode, stats)` after every episode (progress bars, logs).
@@ -87,10 +95,13 @@ impl<'a> Trainer<'a> {
             ));
         }
         let (hook, stop) = (&mut self.on_episode, &mut self.stop_when);
-        let buf = match self.max_steps {
+        let mut buf = match self.max_steps {
             Some(n) => Buffers::default().max_episode_steps(n),
             None => Buffers::default(),
         };
+        if self.strict {
+            buf = buf.strict_bounds();
+        }
         train_with(
             env,
             agent,

@@ -41,7 +41,7 @@ impl CliffWalking {
     pub fn with_max_steps(max_steps: u32) -> Self {
         CliffWalking {
             spec: EnvSpec {
-                name: "cliff_walking".into(),
+                name: "cliffwalking".into(),
                 features: vec![
                     Feature::discrete("row", 0, ROWS - 1).with_unit("cell"),
                     Feature::discrete("col", 0, COLS - 1).with_unit("cell"),

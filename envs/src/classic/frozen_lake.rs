@@ -44,7 +44,7 @@ impl FrozenLake {
     pub fn with_slippery(slippery: bool) -> Self {
         FrozenLake {
             spec: EnvSpec {
-                name: "frozen_lake_8x8".into(),
+                name: "frozenlake".into(),
                 features: vec![
                     Feature::discrete("row", 0, 7).with_unit("cell"),
                     Feature::discrete("col", 0, 7).with_unit("cell"),

@@ -41,7 +41,7 @@ impl MountainCar {
     pub fn new() -> Self {
         MountainCar {
             spec: EnvSpec {
-                name: "mountain_car".into(),
+                name: "mountaincar".into(),
                 features: vec![
                     Feature::continuous("position", MIN_POSITION, MAX_POSITION),
                     Feature::continuous("velocity", -MAX_SPEED, MAX_SPEED),

@@ -12,6 +12,18 @@ use utree::{Error, Result};
 /// unchanged. Reads the egocentric features when the [`EnvSpec`] has them (the
 /// ball-to-goal distance by the law of cosines), else the absolute ones.
 pub fn approach_potential(spec: &EnvSpec, w_ball: f64, w_goal: f64) -> Result<utree::learn::Potential> {
+    // Distances on the pitch are a few metres: a weight past this bound
+    // makes the shaped reward overflow what the learners accept.
+    const MAX_WEIGHT: f64 = 1e9;
+    for (name, w) in [("shaping.ball", w_ball), ("shaping.goal", w_goal)] {
+        if !(w.is_finite() && w.abs() <= MAX_WEIGHT) {
+            return Err(Error::param(
+                name,
+                w,
+                format!("a shaping weight must be a finite number within ±{MAX_WEIGHT:e} (per metre of distance)"),
+            ));
+        }
+    }
     let ix = |n: &str| spec.feature_index(n);
     if let (Some(bd), Some(bb), Some(gd), Some(gb)) =
         (ix("ball_dist"), ix("ball_bearing"), ix("goal_dist"), ix("goal_bearing"))

@@ -219,6 +219,11 @@ pub struct Comparison {
     pub methods: Vec<Method>,
     /// Every run.
     pub runs: Vec<Run>,
+    /// Each run's final policy, frozen as it was evaluated, beside `runs`
+    /// (to read a tree's rules, `utree::tree::export::to_rules_top`, or
+    /// save it, [`Frozen::to_json`]); `None` for a run read back from a
+    /// runs file instead of run.
+    pub policies: Vec<Option<Frozen>>,
 }
 
 /// Seeds as a command line gives them: a range `1-5` or a list `1,2,7`
@@ -281,16 +286,21 @@ where
     let configs = Shard::select(settings.shard, configs);
     let jobs = runs::jobs(settings, configs, &make_env)?;
     let Some(whole) = &settings.runs_file else {
-        let runs = run_jobs(settings, &jobs, &make_env)?;
+        let (runs, policies) = run_jobs(settings, &jobs, &make_env)?
+            .into_iter()
+            .map(|(r, p)| (r, Some(p)))
+            .unzip();
         return Ok(Comparison {
             methods: settings.methods.clone(),
             runs,
+            policies,
         });
     };
     if settings.merge {
         let merged = runs::merge(whole, &jobs, settings)?;
         return Ok(Comparison {
             methods: settings.methods.clone(),
+            policies: vec![None; merged.len()],
             runs: merged.into_iter().map(|r| r.run).collect(),
         });
     }
@@ -311,12 +321,20 @@ where
         journal.append(&(line + "\n"))
     })?
     .into_iter();
+    let mut policies = Vec::with_capacity(resumed.kept.len());
     let recorded: Vec<Recorded> = resumed
         .kept
         .into_iter()
         .map(|k| match k {
-            Some(r) => Ok(r),
-            None => Recorded::new(new.next().expect("one new run per job not recorded")),
+            Some(r) => {
+                policies.push(None);
+                Ok(r)
+            }
+            None => {
+                let (run, policy) = new.next().expect("one new run per job not recorded");
+                policies.push(Some(policy));
+                Recorded::new(run)
+            }
         })
         .collect::<Result<_, _>>()?;
     let text: String = recorded.iter().map(|r| format!("{}\n", r.line)).collect();
@@ -324,16 +342,17 @@ where
     Ok(Comparison {
         methods: settings.methods.clone(),
         runs: recorded.into_iter().map(|r| r.run).collect(),
+        policies,
     })
 }
 
-/// Run `jobs` on the rayon pool (longest first) and return their runs in
-/// the jobs' order.
+/// Run `jobs` on the rayon pool (longest first) and return their runs and
+/// final policies in the jobs' order.
 fn run_jobs<E: Env, M: Fn(u64) -> Result<E, String> + Sync>(
     settings: &Settings,
     jobs: &[Job],
     make_env: &M,
-) -> Result<Vec<Run>, String> {
+) -> Result<Vec<(Run, Frozen)>, String> {
     run_jobs_with(settings, jobs, make_env, |_| Ok(()))
 }
 
@@ -343,7 +362,7 @@ fn run_jobs_with<E: Env, M: Fn(u64) -> Result<E, String> + Sync>(
     jobs: &[Job],
     make_env: &M,
     finished: impl Fn(&Run) -> Result<(), String> + Sync,
-) -> Result<Vec<Run>, String> {
+) -> Result<Vec<(Run, Frozen)>, String> {
     let total: u64 = jobs.iter().map(|j| j.config.episodes as u64).sum();
     let pb = if settings.quiet || jobs.is_empty() {
         ProgressBar::hidden()
@@ -360,7 +379,7 @@ fn run_jobs_with<E: Env, M: Fn(u64) -> Result<E, String> + Sync>(
     let results = longest_first(
         jobs,
         |j| if j.config.method == Method::Sarsa { 1.0 } else { 2.0 },
-        |job| -> Result<Run, String> {
+        |job| -> Result<(Run, Frozen), String> {
             let (cfg, seed) = (&job.config, job.config.seed);
             let mut env = make_env(seed)?;
             let mut watched = LargestReward::new(&mut env);
@@ -400,7 +419,7 @@ fn run_jobs_with<E: Env, M: Fn(u64) -> Result<E, String> + Sync>(
             finished(&run)?;
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             pb.set_message(format!("{k}/{} runs", jobs.len()));
-            Ok(run)
+            Ok((run, policy))
         },
     );
     pb.finish_and_clear();

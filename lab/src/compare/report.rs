@@ -82,7 +82,12 @@ impl Comparison {
         if runs.is_empty() {
             return Err("the file holds no runs".into());
         }
-        Ok(Comparison { methods, runs })
+        let policies = vec![None; runs.len()];
+        Ok(Comparison {
+            methods,
+            runs,
+            policies,
+        })
     }
 }
 
@@ -182,8 +187,12 @@ fn mode_figure_of(r: &Run, col: &str, key: &str) -> Option<f64> {
 /// The figures of a mode summarised per method, with their JSON keys.
 const MODE_FIGURES: [&str; 3] = ["mean_return", "success_rate", "mean_length"];
 
-/// The figures summarised per method, with their JSON keys.
-const FIGURES: [&str; 9] = [
+/// The figures summarised per method, with their JSON keys: the keys
+/// [`Comparison::mean_ci`], [`Comparison::by_seed`] and
+/// [`Comparison::paired`] take (and `softmax_tau`). Returns are
+/// undiscounted; `leaves` counts a tree's leaves or a table's visited
+/// cells.
+pub const FIGURES: [&str; 9] = [
     "success_rate",
     "mean_steps",
     "mean_return",
@@ -215,15 +224,31 @@ impl Comparison {
     }
 
     /// Method `m` minus flat SARSA on `key`, paired by seed (`None`
-    /// without flat SARSA among the methods or for SARSA itself).
+    /// without flat SARSA among the methods, for SARSA itself, or for a key
+    /// not in [`FIGURES`]; [`paired_checked`](Self::paired_checked) says
+    /// which).
     pub fn paired(&self, m: Method, key: &str) -> Option<Paired> {
-        (m != Method::Sarsa && self.methods.contains(&Method::Sarsa)).then(|| {
-            paired(
-                &self.by_seed(m, key),
-                &self.by_seed(Method::Sarsa, key),
-                key != "mean_steps",
-            )
-        })
+        self.paired_checked(m, key).ok()
+    }
+
+    /// [`paired`](Self::paired), with an error that names what is missing:
+    /// an unknown key (the valid ones listed), no flat SARSA to pair with,
+    /// or SARSA itself.
+    pub fn paired_checked(&self, m: Method, key: &str) -> Result<Paired, String> {
+        if !FIGURES.contains(&key) && key != "softmax_tau" {
+            return Err(format!("no figure `{key}`; the figures are {}", FIGURES.join(", ")));
+        }
+        if m == Method::Sarsa || !self.methods.contains(&Method::Sarsa) {
+            return Err(format!(
+                "no paired difference for {}: flat SARSA must be among the methods, and the method another one",
+                m.name()
+            ));
+        }
+        Ok(paired(
+            &self.by_seed(m, key),
+            &self.by_seed(Method::Sarsa, key),
+            key != "mean_steps",
+        ))
     }
 
     /// A markdown table: per method the means ± 95% CI over the seeds, and
@@ -237,7 +262,7 @@ impl Comparison {
             .collect::<std::collections::BTreeSet<_>>();
         let episodes = self.runs.first().map_or(0, |r| r.result.episodes);
         let mut s = format!(
-            "{} episodes per run, {} seeds; while learning: the last 10% of the episodes; greedy: the final policy frozen; leaves: the learned tree's, and the frozen one's (compacted); mean ± 95% CI over the seeds\n\n",
+            "{} episodes per run, {} seeds; while learning: the last 10% of the episodes; greedy: the final policy frozen; returns undiscounted; leaves / cells: the learned tree's leaves and the frozen (compacted) one's, or the table's visited cells; mean ± 95% CI over the seeds\n\n",
             episodes,
             seeds.len()
         );
