@@ -30,6 +30,7 @@ mod shaping;
 mod td;
 mod utree;
 
+pub(crate) use cqi::CHECKPOINT_STORE as CQI_CHECKPOINT_STORE;
 pub use cqi::{Cqi, CqiParams};
 pub use discretize::Discretizer;
 pub use explore::{epsilon_greedy, EpsilonSchedule};

@@ -7,7 +7,7 @@
 use super::{Sarsa, UTree};
 use crate::env::EnvSpec;
 use crate::error::{Error, Result};
-use crate::policy::{check_fits, file_split, read_body, FileKind, Frozen, FrozenTable, FrozenTree, Header};
+use crate::policy::{check_fits, file_split, read_body, FileKind, FrozenTable, FrozenTree, Header};
 use crate::split::Criterion;
 use crate::tree::{SampleStore, StoreKind};
 use serde::{Deserialize, Serialize};
@@ -139,48 +139,6 @@ impl Sarsa {
         let m = Self::from_json(s)?;
         check_fits(&m.spec, spec)?;
         Ok(m)
-    }
-}
-
-/// The tree of a checkpoint, whatever its criterion (the other fields of
-/// the learner are skipped).
-#[derive(Deserialize)]
-#[serde(bound(deserialize = "S: SampleStore"))]
-struct TreeOnly<S> {
-    tree: crate::tree::Tree<S>,
-}
-
-fn frozen_from_checkpoint<S: SampleStore>(h: Header, body: &str) -> Result<FrozenTree> {
-    // The tree is checked as it is read.
-    let b: TreeOnly<S> = read_body(&h, body, FileKind::TreeCheckpoint)?;
-    Ok(FrozenTree::from_tree(&b.tree, &h.method, h.params).compacted())
-}
-
-impl Frozen {
-    /// The frozen policy of any utree file: a frozen tree or table as it
-    /// is, a checkpoint's learner frozen as its `freeze` freezes it (the
-    /// greedy policy it had when it was saved; a tree compacted). What a
-    /// tool that reads every kind calls.
-    pub fn from_any_json(s: &str) -> Result<Self> {
-        // The file is scanned once: its header, then the body as its kind.
-        let (h, body) = file_split(s)?;
-        Ok(match h.kind {
-            FileKind::FrozenTree => Frozen::Tree(FrozenTree::from_parts(h, body)?),
-            FileKind::FrozenTable => Frozen::Table(FrozenTable::from_parts(h, body)?),
-            FileKind::TableCheckpoint => Frozen::Table(read_body::<Sarsa>(&h, body, h.kind)?.freeze()),
-            FileKind::TreeCheckpoint if h.store.as_deref() == Some(super::cqi::CHECKPOINT_STORE) => {
-                Frozen::Tree(read_body::<super::Cqi>(&h, body, h.kind)?.freeze())
-            }
-            FileKind::TreeCheckpoint => Frozen::Tree(match h.store.as_deref() {
-                Some("biased") => frozen_from_checkpoint::<crate::tree::BiasedStore>(h, body)?,
-                Some("unbiased") => frozen_from_checkpoint::<crate::tree::UnbiasedStore>(h, body)?,
-                other => {
-                    return Err(Error::Load(format!(
-                        "a U-Tree checkpoint with an unknown sample store {other:?}; expected `biased` or `unbiased`"
-                    )))
-                }
-            }),
-        })
     }
 }
 

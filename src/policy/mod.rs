@@ -17,11 +17,13 @@
 //! | `compact.rs` | merging sibling leaves of one greedy action when a tree is frozen |
 //! | `table.rs` | [`FrozenTable`]: the visited cells of a flat table |
 //! | `file.rs` | [`Header`], [`FileKind`]: the saved format, [`spec_difference`] |
+//! | `load.rs` | [`Frozen::from_any_json`]: the policy of a file of any kind |
 //! | `codegen/` | [`to_rust`], [`to_c`]: a frozen tree as dependency-free functions, greedy and in its mode |
 
 mod codegen;
 mod compact;
 mod file;
+mod load;
 mod mode;
 mod table;
 mod tree;
