@@ -1,7 +1,7 @@
 //! Every public constructor and loader takes arbitrary input without a
 //! panic: it builds, or returns an error. Specs and features, the
 //! parameter checks, the criteria's constructors, every `from_json` /
-//! `load_for`, `Frozen::from_any_json` and `peek`, the discretiser, and
+//! `load_for`, `from_bytes`, `Frozen::from_any_json` and `peek`, the discretiser, and
 //! the helpers `q::argmax` and `epsilon_greedy`.
 
 use proptest::prelude::*;
@@ -126,6 +126,19 @@ proptest! {
         let _ = Sarsa::from_json(&text);
         let _ = Sarsa::load_for(&text, &spec);
         let _ = Cqi::from_json(&text);
+    }
+
+    #[test]
+    fn binary_loaders_refuse_or_load_any_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..300), cut in 0usize..2000, flip in any::<usize>()) {
+        let _ = UTree::<AnyCriterion, UnbiasedStore>::from_bytes(&bytes);
+        let _ = Sarsa::from_bytes(&bytes);
+        // A real binary checkpoint cut or with a flipped byte.
+        let valid = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/v7/tree-checkpoint.json")).unwrap();
+        let mut real = UTree::<AnyCriterion, UnbiasedStore>::from_json(&valid).unwrap().to_bytes().unwrap();
+        let _ = UTree::<AnyCriterion, UnbiasedStore>::from_bytes(&real[..cut.min(real.len())]);
+        let i = flip % real.len();
+        real[i] ^= 0x5a;
+        let _ = UTree::<AnyCriterion, UnbiasedStore>::from_bytes(&real);
     }
 
     #[test]

@@ -89,6 +89,41 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         Ok(m)
     }
 
+    /// Save the whole learner as a binary checkpoint (the same header and
+    /// checks, the body as MessagePack compressed with zstd:
+    /// [`crate::policy::binary`]); [`UTree::from_bytes`] reads it back.
+    pub fn to_bytes(&self) -> Result<Vec<u8>>
+    where
+        C: Serialize,
+    {
+        crate::policy::binary::write(&self.header(), self)
+    }
+
+    /// Load a binary checkpoint written by [`UTree::to_bytes`], checked as
+    /// [`UTree::from_json`] checks a JSON one.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self>
+    where
+        C: for<'de> Deserialize<'de>,
+    {
+        let (h, body) = crate::policy::binary::split(bytes)?;
+        let want = store_name(S::KIND);
+        if h.kind == FileKind::TreeCheckpoint && h.store.as_deref() != Some(want) {
+            return Err(Error::Load(format!(
+                "the checkpoint's tree keeps the {} store, not the {want} one asked for",
+                h.store.as_deref().unwrap_or("unnamed")
+            )));
+        }
+        let m: Self = crate::policy::binary::read_body(&h, &body, FileKind::TreeCheckpoint)?;
+        if m.criterion.name() != h.method {
+            return Err(Error::Load(format!(
+                "the checkpoint names criterion `{}` but its body holds `{}`",
+                h.method,
+                m.criterion.name()
+            )));
+        }
+        Ok(m)
+    }
+
     /// Load a checkpoint ([`UTree::from_json`]) made for `spec`; the error
     /// names the first feature or action that differs.
     pub fn load_for(s: &str, spec: &EnvSpec) -> Result<Self>
@@ -125,6 +160,23 @@ impl Sarsa {
             &self.spec,
         );
         crate::policy::file_write(&h, self)
+    }
+
+    /// Save the whole learner as a binary checkpoint ([`UTree::to_bytes`]).
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        let h = Header::new(
+            FileKind::TableCheckpoint,
+            "sarsa",
+            params_value(&*self.params),
+            &self.spec,
+        );
+        crate::policy::binary::write(&h, self)
+    }
+
+    /// Load a binary checkpoint written by [`Sarsa::to_bytes`].
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
+        let (h, body) = crate::policy::binary::split(bytes)?;
+        crate::policy::binary::read_body(&h, &body, FileKind::TableCheckpoint)
     }
 
     /// Load a checkpoint written by [`Sarsa::to_json`].

@@ -104,12 +104,12 @@ struct FileIn<'a> {
 
 /// A body as layout 7 writes it: what it is, then the data.
 #[derive(Serialize)]
-struct BodyOut<'a, T> {
-    kind: FileKind,
-    method: &'a str,
+pub(crate) struct BodyOut<'a, T> {
+    pub(crate) kind: FileKind,
+    pub(crate) method: &'a str,
     #[serde(skip_serializing_if = "Option::is_none")]
-    store: Option<&'a str>,
-    data: &'a T,
+    pub(crate) store: Option<&'a str>,
+    pub(crate) data: &'a T,
 }
 
 #[derive(Deserialize)]
@@ -145,6 +145,39 @@ impl std::io::Write for Crc {
 /// this library writes it, then of `body` re-written by this library
 /// (whatever its spacing and number spelling: a JSON value streamed
 /// through, never built in memory).
+/// The body's identity against the header's: an error naming both when
+/// they differ.
+pub(crate) fn check_identity(h: &Header, kind: FileKind, method: &str, store: Option<&str>) -> Result<()> {
+    if kind != h.kind || method != h.method || store != h.store.as_deref() {
+        let on = |s: Option<&str>| s.map(|s| format!(" on the {s} store")).unwrap_or_default();
+        return Err(Error::Load(format!(
+            "the body holds {} of method `{method}`{} but the header says {} of method `{}`{}: \
+             the file was put together from two files",
+            kind.describe(),
+            on(store),
+            h.kind.describe(),
+            h.method,
+            on(h.store.as_deref()),
+        )));
+    }
+    Ok(())
+}
+
+/// The CRC-32 of the header without its checksum (as this library writes
+/// it), then of `body`'s bytes.
+pub(crate) fn checksum_of(header: &Header, body: &[u8]) -> Result<u32> {
+    let mut h = header.clone();
+    h.checksum = None;
+    let mut crc = crc32fast::Hasher::new();
+    crc.update(
+        serde_json::to_string(&h)
+            .map_err(|e| Error::Load(format!("cannot compute the checksum: {e}")))?
+            .as_bytes(),
+    );
+    crc.update(body);
+    Ok(crc.finalize())
+}
+
 fn checksum(header: &Header, body: &str) -> Result<u32> {
     let mut h = header.clone();
     h.checksum = None;
@@ -220,24 +253,7 @@ pub(crate) fn split(s: &str) -> Result<(Header, &str)> {
             h.kind.describe()
         ))
     })?;
-    if b.kind != h.kind || b.method != h.method || b.store != h.store {
-        return Err(Error::Load(format!(
-            "the body holds {} of method `{}`{} but the header says {} of method `{}`{}: \
-             the file was put together from two files",
-            b.kind.describe(),
-            b.method,
-            b.store
-                .as_deref()
-                .map(|s| format!(" on the {s} store"))
-                .unwrap_or_default(),
-            h.kind.describe(),
-            h.method,
-            h.store
-                .as_deref()
-                .map(|s| format!(" on the {s} store"))
-                .unwrap_or_default(),
-        )));
-    }
+    check_identity(&h, b.kind, &b.method, b.store.as_deref())?;
     Ok((h, b.data.get()))
 }
 

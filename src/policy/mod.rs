@@ -17,9 +17,11 @@
 //! | `compact.rs` | merging sibling leaves of one greedy action when a tree is frozen |
 //! | `table.rs` | [`FrozenTable`]: the visited cells of a flat table |
 //! | `file.rs` | [`Header`], [`FileKind`]: the saved format, [`spec_difference`] |
+//! | `binary.rs` | the binary form of a file (MessagePack and zstd), for checkpoints |
 //! | `load.rs` | [`Frozen::from_any_json`]: the policy of a file of any kind |
 //! | `codegen/` | [`to_rust`], [`to_c`]: a frozen tree as dependency-free functions, greedy and in its mode |
 
+pub mod binary;
 mod codegen;
 mod compact;
 mod file;

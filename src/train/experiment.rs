@@ -152,6 +152,22 @@ impl Trained {
         }
     }
 
+    /// Save the learner as a binary checkpoint ([`UTree::to_bytes`],
+    /// [`Sarsa::to_bytes`]; `docs/format.md`). CQI learners save as JSON
+    /// only ([`to_json`](Self::to_json)).
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        match self {
+            Trained::Sarsa(a) => a.to_bytes(),
+            Trained::Biased(a) => a.to_bytes(),
+            Trained::Unbiased(a) => a.to_bytes(),
+            Trained::Cqi(_) => Err(crate::error::Error::param(
+                "method",
+                "cqi",
+                "a CQI learner saves as JSON only (to_json)",
+            )),
+        }
+    }
+
     /// Save the learner as a checkpoint ([`UTree::to_json`], [`Sarsa::to_json`]).
     pub fn to_json(&self) -> Result<String> {
         match self {

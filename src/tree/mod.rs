@@ -17,6 +17,7 @@ pub(crate) use check::walk_nodes;
 mod coder;
 pub mod export;
 mod leaf;
+mod raw;
 mod sample;
 mod store;
 mod view;

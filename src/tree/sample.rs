@@ -18,6 +18,23 @@ struct Meta {
     steps: u8,
 }
 
+/// A sample's meta in the binary form: reward, hint, steps (13 bytes).
+impl super::raw::Raw for Meta {
+    const WIDTH: usize = 13;
+    fn put(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.reward.to_le_bytes());
+        out.extend_from_slice(&self.hint.to_le_bytes());
+        out.push(self.steps);
+    }
+    fn get(b: &[u8]) -> Self {
+        Meta {
+            reward: f64::from_le_bytes(b[..8].try_into().expect("8 bytes")),
+            hint: u32::from_le_bytes(b[8..12].try_into().expect("4 bytes")),
+            steps: b[12],
+        }
+    }
+}
+
 /// Structure-of-arrays storage of one leaf's samples. Slot `i` holds one
 /// transition.
 ///
@@ -44,16 +61,22 @@ pub struct SampleBlock {
     /// Histogram keys `code * n_actions + action` of `s`, row-major:
     /// feature `f` of slot `i` at `i * dim + f` (for an uncoded feature the
     /// key is just the action).
+    #[serde(with = "super::raw")]
     keys: Vec<u16>,
     /// Uncoded features of `s`, row-major (`ncont` per slot).
+    #[serde(with = "super::raw")]
     cont: Vec<f64>,
     /// Codes of `s'` (`dim` per slot; 0 for uncoded features).
+    #[serde(with = "super::raw")]
     next_codes: Vec<u16>,
     /// Uncoded features of `s'` (`ncont` per slot).
+    #[serde(with = "super::raw")]
     next_cont: Vec<f64>,
+    #[serde(with = "super::raw")]
     action: Vec<u16>,
     /// Reward, bootstrap exponent and node hint of each slot, side by side
     /// (an insertion touches one line for the three).
+    #[serde(with = "super::raw")]
     meta: Vec<Meta>,
     /// The code histogram of the samples, when the block keeps one (empty
     /// otherwise; derived, not saved: [`recount`](Self::recount) rebuilds it).
