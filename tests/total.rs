@@ -132,6 +132,7 @@ proptest! {
     fn binary_loaders_refuse_or_load_any_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..300), cut in 0usize..2000, flip in any::<usize>()) {
         let _ = UTree::<AnyCriterion, UnbiasedStore>::from_bytes(&bytes);
         let _ = Sarsa::from_bytes(&bytes);
+        let _ = Frozen::from_any_bytes(&bytes);
         // A real binary checkpoint cut or with a flipped byte.
         let valid = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/v7/tree-checkpoint.json")).unwrap();
         let mut real = UTree::<AnyCriterion, UnbiasedStore>::from_json(&valid).unwrap().to_bytes().unwrap();

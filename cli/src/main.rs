@@ -19,7 +19,7 @@ mod slice;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use utree::policy::{peek, table_to_c, table_to_rust, to_c, to_rust, FileKind, Frozen, FrozenTree};
+use utree::policy::{binary, peek, table_to_c, table_to_rust, to_c, to_rust, FileKind, Frozen, FrozenTree};
 use utree::tree::export::{to_dot, to_dot_top, to_rules_top};
 use utree::tree::TreeView;
 
@@ -111,12 +111,13 @@ enum Command {
     },
 }
 
-fn read(path: &PathBuf) -> Result<String, String> {
-    std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+fn read(path: &PathBuf) -> Result<Vec<u8>, String> {
+    std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
 }
 
+/// A saved policy or checkpoint, JSON or binary.
 fn load(path: &PathBuf) -> Result<Frozen, String> {
-    Frozen::from_any_json(&read(path)?).map_err(|e| format!("{}: {e}", path.display()))
+    Frozen::from_any_bytes(&read(path)?).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 fn load_tree(path: &PathBuf) -> Result<FrozenTree, String> {
@@ -131,8 +132,15 @@ fn load_tree(path: &PathBuf) -> Result<FrozenTree, String> {
 
 fn inspect(path: &PathBuf) -> Result<String, String> {
     let text = read(path)?;
-    let h = peek(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    let frozen = Frozen::from_any_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let h = if binary::is_binary(&text) {
+        binary::peek(&text)
+    } else {
+        std::str::from_utf8(&text)
+            .map_err(|e| utree::Error::Load(format!("not a utree file: neither binary nor UTF-8 JSON ({e})")))
+            .and_then(peek)
+    }
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    let frozen = Frozen::from_any_bytes(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut out = format!(
         "{}: {} ({} bytes), method `{}`{}, written by utree {} (layout version {})\n",
         path.display(),

@@ -263,3 +263,30 @@ fn tables_export_and_layout_6_files_read() {
         );
     }
 }
+
+/// A binary checkpoint reads as its JSON form does.
+#[test]
+fn binary_checkpoints_read_as_their_json() {
+    let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/v7");
+    let json_path = format!("{fixtures}/tree-checkpoint.json");
+    let json = std::fs::read_to_string(&json_path).unwrap();
+    let learner =
+        utree::learn::UTree::<utree::split::AnyCriterion, utree::tree::UnbiasedStore>::from_json(&json).unwrap();
+    let d = std::env::temp_dir().join(format!("utree-cli-{}-binary", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let bin = d.join("checkpoint.bin");
+    std::fs::write(&bin, learner.to_bytes().unwrap()).unwrap();
+    let bin = bin.to_str().unwrap();
+    let inspect = ok(&["inspect", bin]);
+    assert!(
+        inspect.contains("a U-Tree checkpoint") && inspect.contains("layout version 7"),
+        "{inspect}"
+    );
+    let obs = d.join("obs.txt");
+    std::fs::write(&obs, (0..16).map(|s| format!("{s}\n")).collect::<String>()).unwrap();
+    let obs = obs.to_str().unwrap();
+    assert_eq!(ok(&["act", bin, obs]), ok(&["act", &json_path, obs]));
+    std::fs::write(d.join("cut.bin"), &std::fs::read(bin).unwrap()[..40]).unwrap();
+    fails(&["inspect", d.join("cut.bin").to_str().unwrap()], "cannot load");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -94,6 +94,12 @@ pub(crate) fn split(bytes: &[u8]) -> Result<(Header, Vec<u8>)> {
     Ok((h, body))
 }
 
+/// The checked header of a binary file (layout version, checksum), without
+/// building its learner.
+pub fn peek(bytes: &[u8]) -> Result<Header> {
+    split(bytes).map(|(h, _)| h)
+}
+
 #[derive(Deserialize)]
 struct BodyIn<T> {
     kind: FileKind,

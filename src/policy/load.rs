@@ -50,3 +50,36 @@ impl Frozen {
         })
     }
 }
+
+impl Frozen {
+    /// The frozen policy of any utree file, JSON or binary
+    /// ([`binary`](super::binary): a U-Tree or flat SARSA checkpoint,
+    /// frozen as its `freeze` freezes it).
+    pub fn from_any_bytes(bytes: &[u8]) -> Result<Self> {
+        if !super::binary::is_binary(bytes) {
+            let text = std::str::from_utf8(bytes)
+                .map_err(|e| Error::Load(format!("not a utree file: neither binary nor UTF-8 JSON ({e})")))?;
+            return Self::from_any_json(text);
+        }
+        use crate::learn::UTree;
+        use crate::split::AnyCriterion;
+        use crate::tree::{BiasedStore, UnbiasedStore};
+        let (h, _) = super::binary::split(bytes)?;
+        Ok(match (h.kind, h.store.as_deref()) {
+            (FileKind::TableCheckpoint, _) => Frozen::Table(Sarsa::from_bytes(bytes)?.freeze()),
+            (FileKind::TreeCheckpoint, Some("biased")) => {
+                Frozen::Tree(UTree::<AnyCriterion, BiasedStore>::from_bytes(bytes)?.freeze())
+            }
+            (FileKind::TreeCheckpoint, Some("unbiased")) => {
+                Frozen::Tree(UTree::<AnyCriterion, UnbiasedStore>::from_bytes(bytes)?.freeze())
+            }
+            (kind, store) => {
+                return Err(Error::Load(format!(
+                    "a binary file of {}{}: binary files hold U-Tree and flat SARSA checkpoints",
+                    kind.describe(),
+                    store.map(|s| format!(" on the {s} store")).unwrap_or_default()
+                )))
+            }
+        })
+    }
+}
