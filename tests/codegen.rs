@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{random_observations, sands_agent};
+use common::{c_compiler as cc, random_observations, sands_agent};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -147,23 +147,6 @@ fn main() {{
     );
     let _ = std::fs::remove_dir_all(&dir);
     agree
-}
-
-/// The system's C compiler, if it runs.
-fn cc() -> Option<String> {
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    match Command::new(&cc).arg("--version").output() {
-        Ok(o) if o.status.success() => Some(cc),
-        _ => {
-            // CI sets UTREE_REQUIRE_CC: there a missing compiler is a failure.
-            assert!(
-                std::env::var_os("UTREE_REQUIRE_CC").is_none(),
-                "UTREE_REQUIRE_CC is set but the C compiler `{cc}` does not run"
-            );
-            eprintln!("C export check skipped: no C compiler (`{cc}`) on this machine");
-            None
-        }
-    }
 }
 
 /// The C program of the checks: reads cases, writes two action bytes each.

@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::random_observations;
+use common::{c_compiler as cc, random_observations};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -22,21 +22,6 @@ fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("utree-codegen-table-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn cc() -> Option<String> {
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    match Command::new(&cc).arg("--version").output() {
-        Ok(o) if o.status.success() => Some(cc),
-        _ => {
-            assert!(
-                std::env::var_os("UTREE_REQUIRE_CC").is_none(),
-                "UTREE_REQUIRE_CC is set but the C compiler `{cc}` does not run"
-            );
-            eprintln!("C export check skipped: no C compiler (`{cc}`) on this machine");
-            None
-        }
-    }
 }
 
 /// Run `exe` with the observations as little-endian f64s on stdin.

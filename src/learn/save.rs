@@ -63,6 +63,30 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         crate::policy::file_write(&self.header(), self)
     }
 
+    /// A tree checkpoint's header names this learner's sample store.
+    fn check_store(h: &Header) -> Result<()> {
+        let want = store_name(S::KIND);
+        if h.kind == FileKind::TreeCheckpoint && h.store.as_deref() != Some(want) {
+            return Err(Error::Load(format!(
+                "the checkpoint's tree keeps the {} store, not the {want} one asked for",
+                h.store.as_deref().unwrap_or("unnamed")
+            )));
+        }
+        Ok(())
+    }
+
+    /// The body's criterion is the one the header names.
+    fn check_criterion(&self, h: &Header) -> Result<()> {
+        if self.criterion.name() != h.method {
+            return Err(Error::Load(format!(
+                "the checkpoint names criterion `{}` but its body holds `{}`",
+                h.method,
+                self.criterion.name()
+            )));
+        }
+        Ok(())
+    }
+
     /// Load a checkpoint written by [`UTree::to_json`]. Fails when the file
     /// holds another kind, another criterion or another sample store than
     /// `UTree<C, S>`, or a tree that breaks its invariants.
@@ -71,21 +95,9 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         C: for<'de> Deserialize<'de>,
     {
         let (h, body) = file_split(s)?;
-        let want = store_name(S::KIND);
-        if h.kind == FileKind::TreeCheckpoint && h.store.as_deref() != Some(want) {
-            return Err(Error::Load(format!(
-                "the checkpoint's tree keeps the {} store, not the {want} one asked for",
-                h.store.as_deref().unwrap_or("unnamed")
-            )));
-        }
+        Self::check_store(&h)?;
         let m: Self = read_body(&h, body, FileKind::TreeCheckpoint)?;
-        if m.criterion.name() != h.method {
-            return Err(Error::Load(format!(
-                "the checkpoint names criterion `{}` but its body holds `{}`",
-                h.method,
-                m.criterion.name()
-            )));
-        }
+        m.check_criterion(&h)?;
         Ok(m)
     }
 
@@ -106,21 +118,9 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         C: for<'de> Deserialize<'de>,
     {
         let (h, body) = crate::policy::binary::split(bytes)?;
-        let want = store_name(S::KIND);
-        if h.kind == FileKind::TreeCheckpoint && h.store.as_deref() != Some(want) {
-            return Err(Error::Load(format!(
-                "the checkpoint's tree keeps the {} store, not the {want} one asked for",
-                h.store.as_deref().unwrap_or("unnamed")
-            )));
-        }
+        Self::check_store(&h)?;
         let m: Self = crate::policy::binary::read_body(&h, &body, FileKind::TreeCheckpoint)?;
-        if m.criterion.name() != h.method {
-            return Err(Error::Load(format!(
-                "the checkpoint names criterion `{}` but its body holds `{}`",
-                h.method,
-                m.criterion.name()
-            )));
-        }
+        m.check_criterion(&h)?;
         Ok(m)
     }
 

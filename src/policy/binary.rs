@@ -9,7 +9,7 @@
 //! of the header without it and of the uncompressed MessagePack body), then
 //! one zstd frame of the body `{kind, method, store, data}`.
 
-use super::file::{check_identity, checksum_of, BodyOut, FileKind, Header, FORMAT};
+use super::file::{check_identity, check_kind, checksum_of, BodyOut, FileKind, Header, FORMAT};
 use crate::error::{Error, Result};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -111,14 +111,7 @@ struct BodyIn<T> {
 
 /// Build a binary file's body of `kind`.
 pub(crate) fn read_body<T: DeserializeOwned>(h: &Header, body: &[u8], kind: FileKind) -> Result<T> {
-    if h.kind != kind {
-        return Err(Error::Load(format!(
-            "the file is {} (method `{}`), not {}",
-            h.kind.describe(),
-            h.method,
-            kind.describe()
-        )));
-    }
+    check_kind(h, kind)?;
     let b: BodyIn<T> = rmp_serde::from_slice(body)
         .map_err(|e| Error::Load(format!("{} with a corrupt binary body: {e}", kind.describe())))?;
     check_identity(h, b.kind, &b.method, b.store.as_deref())?;

@@ -264,8 +264,8 @@ pub fn peek(s: &str) -> Result<Header> {
     split(s).map(|(h, _)| h)
 }
 
-/// Build a file's body of `kind`, once its header is checked.
-pub(crate) fn read_body<T: DeserializeOwned>(h: &Header, body: &str, kind: FileKind) -> Result<T> {
+/// The header's kind is `kind`, the one asked for.
+pub(crate) fn check_kind(h: &Header, kind: FileKind) -> Result<()> {
     if h.kind != kind {
         return Err(Error::Load(format!(
             "the file is {} (method `{}`), not {}",
@@ -274,6 +274,12 @@ pub(crate) fn read_body<T: DeserializeOwned>(h: &Header, body: &str, kind: FileK
             kind.describe()
         )));
     }
+    Ok(())
+}
+
+/// Build a file's body of `kind`, once its header is checked.
+pub(crate) fn read_body<T: DeserializeOwned>(h: &Header, body: &str, kind: FileKind) -> Result<T> {
+    check_kind(h, kind)?;
     serde_json::from_str(body).map_err(|e| Error::Load(format!("{} with a corrupt body: {e}", kind.describe())))
 }
 

@@ -111,3 +111,20 @@ pub fn random_observations(spec: &EnvSpec, n: usize, seed: u64) -> Vec<Vec<f64>>
         })
         .collect()
 }
+
+/// The system's C compiler (`CC`, else `cc`), if it runs. With
+/// `UTREE_REQUIRE_CC` set (CI), a missing compiler is a failure, not a skip.
+pub fn c_compiler() -> Option<String> {
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    match std::process::Command::new(&cc).arg("--version").output() {
+        Ok(o) if o.status.success() => Some(cc),
+        _ => {
+            assert!(
+                std::env::var_os("UTREE_REQUIRE_CC").is_none(),
+                "UTREE_REQUIRE_CC is set but the C compiler `{cc}` does not run"
+            );
+            eprintln!("C export check skipped: no C compiler (`{cc}`) on this machine");
+            None
+        }
+    }
+}
