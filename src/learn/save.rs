@@ -228,6 +228,9 @@ pub(super) struct UTreeData<C, S> {
     signal: bool,
     #[serde(default)]
     last_reward: Option<f64>,
+    /// Absent unless the parent's value is shared.
+    #[serde(default)]
+    shared: Option<super::Shared>,
 }
 
 impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
@@ -298,6 +301,12 @@ impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
             Some(b) if b.is_finite() && b > 0.0 => b,
             Some(_) => return bad("the growth gate's bar is not a finite number > 0"),
         };
+        if d.shared.is_some() != (d.params.extensions.parent_prior > 0.0) {
+            return bad("the shared parent values are present exactly when parent_prior > 0");
+        }
+        if let Some(sh) = &d.shared {
+            sh.check(&d.tree, q_max)?;
+        }
         Ok(UTree {
             params: d.params,
             criterion: d.criterion,
@@ -315,6 +324,7 @@ impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
             counts: d.counts,
             signal: d.signal,
             last_reward: d.last_reward.filter(|r| r.is_finite()),
+            shared: d.shared,
             splitter: Default::default(),
             shuffled: Vec::new(),
             values: Vec::new(),

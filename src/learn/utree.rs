@@ -58,6 +58,10 @@ pub struct UTree<C, S> {
     pub(super) signal: bool,
     /// The reward of the last step (`None` before any).
     pub(super) last_reward: Option<f64>,
+    /// The rows behind the blended Q-values when the parent's value is
+    /// shared ([`Extensions::parent_prior`](super::Extensions::parent_prior) > 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) shared: Option<super::Shared>,
     #[serde(skip)]
     pub(super) splitter: Splitter,
     /// Scratch of the noise yardstick's shuffled values.
@@ -103,6 +107,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         seed_grid(&mut tree, spec, params.extensions.initial_bins)?;
         let queued = vec![false; tree.n_leaves()];
         let bar = params.extensions.gate.map_or(1.0, |g| g.reset);
+        let shared = (params.extensions.parent_prior > 0.0).then(|| super::Shared::new(&tree));
         Ok(UTree {
             eps: params.epsilon.start,
             params,
@@ -117,6 +122,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             counts: Default::default(),
             signal: false,
             last_reward: None,
+            shared,
             queued,
             stats: ProcessStats::default(),
             reward_scale: 0.0,
@@ -298,7 +304,14 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
             gamma: self.params.gamma,
             lambda: self.params.extensions.lambda,
         };
-        sarsa_update(&mut self.tree, &mut self.traces, td, leaf, action, step.reward, next_q);
+        match &mut self.shared {
+            Some(sh) => {
+                let target = step.reward + td.gamma * next_q;
+                let k = self.params.extensions.parent_prior;
+                sh.update(&mut self.tree, leaf, action, target, td.alpha, k);
+            }
+            None => sarsa_update(&mut self.tree, &mut self.traces, td, leaf, action, step.reward, next_q),
+        }
         next_action
     }
 
