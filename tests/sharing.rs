@@ -107,14 +107,40 @@ fn a_shared_parent_learns_from_both_children_and_hands_over() {
     assert_eq!(agent.tree().q(l)[1], agent.tree().q(r)[1]);
 }
 
+/// With values summed along the path, a step fits the root to the target
+/// and the leaf's correction to what the root leaves; the sibling's value
+/// moves with the root.
+#[test]
+fn path_values_fit_the_root_then_the_leaf() {
+    let mut agent = fed(UTreeParams::new().path_values(true));
+    let alpha = agent.params().alpha;
+    let p0 = agent.tree().q(0)[0];
+    assert_eq!(agent.process().unwrap(), 1);
+    let (l, r) = (agent.tree().lookup(&[0.0]), agent.tree().lookup(&[1.0]));
+    assert_eq!((agent.tree().q(l)[0], agent.tree().q(r)[0]), (p0, p0));
+    let mut rng = rng_from_seed(4);
+    agent.begin_episode(&[0.0], &mut rng);
+    agent.observe(&[0.0], 0, Step::terminated(5.0), &[0.0], &mut rng);
+    agent.end_episode(&mut rng).unwrap();
+    let root = p0 + alpha * (5.0 - p0);
+    let left = root + alpha * (5.0 - root);
+    assert!((agent.tree().q(l)[0] - left).abs() < 1e-12);
+    assert!(
+        (agent.tree().q(r)[0] - root).abs() < 1e-12,
+        "the sibling moves with the root"
+    );
+}
+
 fn shared() -> UTree<Sands, UnbiasedStore> {
-    let p = UTreeParams::new()
+    shared_with(UTreeParams::new().parent_prior(5.0).child_backups(2))
+}
+
+fn shared_with(p: UTreeParams) -> UTree<Sands, UnbiasedStore> {
+    let p = p
         .capacity(60)
         .min_leaf_samples(40)
         .threshold(0.001)
         .epsilon(constant_epsilon(0.3))
-        .parent_prior(5.0)
-        .child_backups(2)
         .check()
         .unwrap();
     UTree::new(corridor().spec(), p, Sands::new(0.1).unwrap()).unwrap()
@@ -124,8 +150,13 @@ fn shared() -> UTree<Sands, UnbiasedStore> {
 /// the same learner, and a checkpoint resumes bit-identically.
 #[test]
 fn sharing_is_reproducible_and_survives_a_checkpoint() {
+    check_replay(shared, "\"shared\"");
+    check_replay(|| shared_with(UTreeParams::new().path_values(true)), "\"path\"");
+}
+
+fn check_replay(make: impl Fn() -> UTree<Sands, UnbiasedStore>, field: &str) {
     let run_once = || {
-        let mut agent = shared();
+        let mut agent = make();
         Trainer::new(200).seed(9).run(&mut corridor(), &mut agent).unwrap();
         agent
     };
@@ -133,7 +164,7 @@ fn sharing_is_reproducible_and_survives_a_checkpoint() {
     assert!(agent.stats().leaves > 1, "the corridor's values differ along x");
     let saved = agent.to_json().unwrap();
     assert_eq!(saved, other.to_json().unwrap());
-    assert!(saved.contains("\"shared\""));
+    assert!(saved.contains(field));
     let mut back: UTree<Sands, UnbiasedStore> = UTree::from_json(&saved).unwrap();
     assert_eq!(back.to_json().unwrap(), saved);
     Trainer::new(20).seed(10).run(&mut corridor(), &mut agent).unwrap();
@@ -142,7 +173,7 @@ fn sharing_is_reproducible_and_survives_a_checkpoint() {
     // Without sharing the field is left out of the file.
     let plain = UTreeParams::new().check().unwrap();
     let fresh: UTree<Sands, UnbiasedStore> = UTree::new(corridor().spec(), plain, Sands::new(0.1).unwrap()).unwrap();
-    assert!(!fresh.to_json().unwrap().contains("\"shared\""));
+    assert!(!fresh.to_json().unwrap().contains(field));
 }
 
 #[test]
@@ -159,4 +190,11 @@ fn a_bad_prior_or_one_with_traces_is_refused() {
         .to_string();
     assert!(e.contains("one-step SARSA"), "{e}");
     assert!(UTreeParams::new().parent_prior(5.0).check().is_ok());
+    let e = UTreeParams::new()
+        .path_values(true)
+        .parent_prior(5.0)
+        .check()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("path_values"), "{e}");
 }

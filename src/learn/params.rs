@@ -157,6 +157,14 @@ pub struct Extensions {
     /// only (`lambda = 0`).
     #[serde(default, skip_serializing_if = "is_zero_f64")]
     pub parent_prior: f64,
+    /// Values summed along the path ([`PathValues`](super::PathValues)):
+    /// every node holds a correction to its parent's value, fitted by each
+    /// SARSA step to what the nodes above it leave unexplained, and a
+    /// leaf's value is the sum from the root down. `false` (**default**):
+    /// each leaf's value is its own (the paper's). One-step SARSA only, and
+    /// not with `parent_prior`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub path_values: bool,
 }
 
 fn is_zero_f64(k: &f64) -> bool {
@@ -240,6 +248,7 @@ impl Default for Extensions {
             leaf_returns: false,
             child_backups: 0,
             parent_prior: 0.0,
+            path_values: false,
         }
     }
 }
@@ -342,6 +351,11 @@ impl UTreeParams {
     /// strength `k` steps ([`Extensions::parent_prior`]; 0: off).
     pub fn parent_prior(mut self, k: f64) -> Self {
         self.extensions.parent_prior = k;
+        self
+    }
+    /// Sum the values along the path ([`Extensions::path_values`]).
+    pub fn path_values(mut self, on: bool) -> Self {
+        self.extensions.path_values = on;
         self
     }
     /// Cap the number of leaves ([`Extensions::max_leaves`]).
@@ -477,6 +491,13 @@ impl Extensions {
                 "parent_prior",
                 self.parent_prior,
                 "sharing the parent's value works with one-step SARSA only: set lambda to 0 or parent_prior to 0",
+            ));
+        }
+        if self.path_values && (self.lambda > 0.0 || self.parent_prior > 0.0) {
+            return Err(Error::param(
+                "path_values",
+                true,
+                "values summed along the path work with one-step SARSA and without parent_prior: set lambda and parent_prior to 0",
             ));
         }
         if self.sample_steps == 0 {

@@ -485,6 +485,9 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                 self.params.extensions.parent_prior,
             );
         }
+        if let Some(pv) = &mut self.path {
+            pv.on_split(&self.tree, node, (l, r), &before);
+        }
         self.queued.push(false);
         self.since.push(self.episodes);
         self.yardsticks[leaf as usize].clear();

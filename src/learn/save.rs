@@ -231,6 +231,9 @@ pub(super) struct UTreeData<C, S> {
     /// Absent unless the parent's value is shared.
     #[serde(default)]
     shared: Option<super::Shared>,
+    /// Absent unless values are summed along the path.
+    #[serde(default)]
+    path: Option<super::PathValues>,
 }
 
 impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
@@ -307,6 +310,12 @@ impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
         if let Some(sh) = &d.shared {
             sh.check(&d.tree, q_max)?;
         }
+        if d.path.is_some() != d.params.extensions.path_values {
+            return bad("the path values are present exactly when path_values is on");
+        }
+        if let Some(pv) = &d.path {
+            pv.check(&d.tree, q_max)?;
+        }
         Ok(UTree {
             params: d.params,
             criterion: d.criterion,
@@ -325,6 +334,8 @@ impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
             signal: d.signal,
             last_reward: d.last_reward.filter(|r| r.is_finite()),
             shared: d.shared,
+            path: d.path,
+            path_buf: Vec::new(),
             splitter: Default::default(),
             shuffled: Vec::new(),
             values: Vec::new(),

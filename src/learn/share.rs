@@ -166,3 +166,151 @@ impl Shared {
         }
     }
 }
+
+/// Values summed along the path
+/// ([`Extensions::path_values`](super::Extensions::path_values); not in the
+/// paper): every node holds a correction to its parent's value, and a
+/// leaf's Q-value is the sum of the corrections from the root down to it.
+///
+/// A SARSA step towards `target` fits the nodes of the path in turn, each
+/// to what its ancestors leave unexplained: with `p` the sum of the
+/// corrections above node `n`, `c(n, a) += alpha (target - p - c(n, a))`.
+/// The root learns the mean target of every step, each node the residual
+/// of its region, and a split starts its children at the parent's value
+/// (correction 0 under [`ChildQ::CopyParent`](crate::tree::ChildQ)) while
+/// the parent keeps learning from both sides. The tree's Q-rows hold the
+/// sums: the rows of the leaves a step reads are summed afresh, every row
+/// after each episode (before the processing phase).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PathValues {
+    /// Per node and action, the node's correction (row-major).
+    corr: Vec<f64>,
+    /// Per node, its parent ([`NO_PARENT`] for the root).
+    up: Vec<NodeId>,
+}
+
+impl PathValues {
+    /// Corrections of `tree` as it is: each leaf's its Q-row, every split 0.
+    pub(super) fn new<S: SampleStore>(tree: &Tree<S>) -> Self {
+        let a = tree.n_actions();
+        let nodes = tree.nodes();
+        let mut up = vec![NO_PARENT; nodes.len()];
+        let mut corr = vec![0.0; nodes.len() * a];
+        for (id, node) in nodes.iter().enumerate() {
+            match *node {
+                Node::Split { left, right, .. } => {
+                    up[left as usize] = id as NodeId;
+                    up[right as usize] = id as NodeId;
+                }
+                Node::Leaf { leaf } => corr[id * a..(id + 1) * a].copy_from_slice(tree.q(leaf)),
+            }
+        }
+        PathValues { corr, up }
+    }
+
+    /// Whether the corrections fit `tree` (a checkpoint's check).
+    pub(super) fn check<S: SampleStore>(&self, tree: &Tree<S>, q_max: f64) -> Result<()> {
+        let nodes = tree.nodes();
+        let fits = self.corr.len() == nodes.len() * tree.n_actions()
+            && self.up.len() == nodes.len()
+            && self.up.iter().enumerate().all(|(id, &p)| {
+                (id == 0 && p == NO_PARENT)
+                    || matches!(nodes.get(p as usize), Some(Node::Split { left, right, .. })
+                        if *left as usize == id || *right as usize == id)
+            })
+            && self.corr.iter().all(|v| v.is_finite() && v.abs() <= q_max);
+        if fits {
+            Ok(())
+        } else {
+            Err(Error::Load(
+                "corrupt checkpoint: the path values do not fit the tree".into(),
+            ))
+        }
+    }
+
+    /// The nodes from the root down to `leaf`'s, into `path`.
+    fn path<S: SampleStore>(&self, tree: &Tree<S>, leaf: LeafId, path: &mut Vec<NodeId>) {
+        path.clear();
+        let mut n = tree.leaf(leaf).node;
+        while n != NO_PARENT {
+            path.push(n);
+            n = self.up[n as usize];
+        }
+        path.reverse();
+    }
+
+    /// Sum `leaf`'s corrections into its Q-row.
+    pub(super) fn refresh_leaf<S: SampleStore>(&self, tree: &mut Tree<S>, leaf: LeafId, path: &mut Vec<NodeId>) {
+        let a = tree.n_actions();
+        self.path(tree, leaf, path);
+        let mut row = vec![0.0; a];
+        for &n in path.iter() {
+            for (r, c) in row.iter_mut().zip(&self.corr[n as usize * a..(n as usize + 1) * a]) {
+                *r += c;
+            }
+        }
+        tree.set_q_row(leaf, &row);
+    }
+
+    /// Sum every leaf's corrections into its Q-row (one walk down the tree).
+    pub(super) fn refresh_all<S: SampleStore>(&self, tree: &mut Tree<S>) {
+        let a = tree.n_actions();
+        let mut stack: Vec<(NodeId, Vec<f64>)> = vec![(0, vec![0.0; a])];
+        while let Some((n, mut sum)) = stack.pop() {
+            for (s, c) in sum.iter_mut().zip(&self.corr[n as usize * a..(n as usize + 1) * a]) {
+                *s += c;
+            }
+            match tree.nodes()[n as usize] {
+                Node::Leaf { leaf } => tree.set_q_row(leaf, &sum),
+                Node::Split { left, right, .. } => {
+                    stack.push((right, sum.clone()));
+                    stack.push((left, sum));
+                }
+            }
+        }
+    }
+
+    /// One SARSA step from `(leaf, action)` towards `target`: the path's
+    /// corrections fitted from the root down, the leaf's Q-value their sum.
+    pub(super) fn update<S: SampleStore>(
+        &mut self,
+        tree: &mut Tree<S>,
+        leaf: LeafId,
+        action: usize,
+        target: f64,
+        alpha: f64,
+        path: &mut Vec<NodeId>,
+    ) {
+        let a = tree.n_actions();
+        self.path(tree, leaf, path);
+        let mut p = 0.0;
+        for &n in path.iter() {
+            let c = &mut self.corr[n as usize * a + action];
+            *c += alpha * (target - p - *c);
+            p += *c;
+        }
+        tree.set_q(leaf, action, p);
+    }
+
+    /// After `tree` split `leaf` at `node` into `(leaf, right)`, whose
+    /// value was `before`: the children's corrections are their new Q-rows
+    /// less `before`, the node's correction stays.
+    pub(super) fn on_split<S: SampleStore>(
+        &mut self,
+        tree: &Tree<S>,
+        node: NodeId,
+        (leaf, right): (LeafId, LeafId),
+        before: &[f64],
+    ) {
+        let a = tree.n_actions();
+        self.corr.resize(tree.nodes().len() * a, 0.0);
+        self.up.resize(tree.nodes().len(), NO_PARENT);
+        for child in [leaf, right] {
+            let c = tree.leaf(child).node as usize;
+            self.up[c] = node;
+            for (x, (q, b)) in tree.q(child).iter().zip(before).enumerate() {
+                self.corr[c * a + x] = q - b;
+            }
+        }
+    }
+}
