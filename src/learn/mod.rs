@@ -15,7 +15,6 @@
 //! | `cqi.rs` | [`Cqi`]: Conservative Q-Improvement, a tree without samples |
 //! | `discretize.rs` | [`Discretizer`]: observation -> table cell |
 //! | `explore.rs` | [`EpsilonSchedule`], [`epsilon_greedy`] |
-//! | `share.rs` | what a split keeps of the parent: its running value shared (`parent_prior`), values summed along the path (`path_values`) |
 //! | `shaping.rs` | [`Potential`], [`Shaped`]: potential-based reward shaping |
 
 mod cqi;
@@ -28,7 +27,6 @@ mod process;
 mod sarsa;
 mod save;
 mod shaping;
-mod share;
 mod td;
 mod utree;
 
@@ -43,6 +41,5 @@ pub(crate) use process::permute_within_actions;
 pub use process::ProcessStats;
 pub use sarsa::{Sarsa, SarsaParams, MAX_BINS, MAX_DENSE_CELLS};
 pub use shaping::{ObsFn, Potential, Shaped};
-pub use share::{PathValues, Shared};
 pub use td::Traces;
 pub use utree::UTree;

@@ -139,40 +139,6 @@ pub struct Extensions {
     /// `sample_steps` steps.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub leaf_returns: bool,
-    /// Sample backups of new children: after a split, `k` sweeps in which
-    /// each child's `Q(a)` becomes the mean `V(T)` (eq. 1) of its own
-    /// samples of action `a` (where it holds at least `min_side` of them),
-    /// the two children in turn, so that each sweep sees the other child's
-    /// new values. The children then start from what the parent's samples
-    /// say about each side, not from the parent's mixture. 0 (**default**):
-    /// none, the children start as [`Extensions::child_q`] says.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub child_backups: u8,
-    /// The parent's running value shared with its children
-    /// ([`Shared`](super::Shared)): after a split the parent node keeps
-    /// learning from the steps of both children, and each child acts on
-    /// `(n Q_own + k Q_parent) / (n + k)` after `n` steps of its own, with
-    /// `k` this prior strength in steps. 0 (**default**): none, a child's
-    /// value is its own from the split on (the paper's). One-step SARSA
-    /// only (`lambda = 0`).
-    #[serde(default, skip_serializing_if = "is_zero_f64")]
-    pub parent_prior: f64,
-    /// Values summed along the path ([`PathValues`](super::PathValues)):
-    /// every node holds a correction to its parent's value, fitted by each
-    /// SARSA step to what the nodes above it leave unexplained, and a
-    /// leaf's value is the sum from the root down. `false` (**default**):
-    /// each leaf's value is its own (the paper's). One-step SARSA only, and
-    /// not with `parent_prior`.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub path_values: bool,
-}
-
-fn is_zero_f64(k: &f64) -> bool {
-    *k == 0.0
-}
-
-fn is_zero(k: &u8) -> bool {
-    *k == 0
 }
 
 /// The growth gate (not in the paper): a leaf splits only when its split
@@ -246,9 +212,6 @@ impl Default for Extensions {
             span_unit: false,
             novelty: None,
             leaf_returns: false,
-            child_backups: 0,
-            parent_prior: 0.0,
-            path_values: false,
         }
     }
 }
@@ -340,22 +303,6 @@ impl UTreeParams {
     /// Set how children start their Q-values ([`Extensions::child_q`]).
     pub fn child_q(mut self, c: ChildQ) -> Self {
         self.extensions.child_q = c;
-        self
-    }
-    /// Set the sample backups of new children ([`Extensions::child_backups`]).
-    pub fn child_backups(mut self, k: u8) -> Self {
-        self.extensions.child_backups = k;
-        self
-    }
-    /// Share the parent's running value with its children, at prior
-    /// strength `k` steps ([`Extensions::parent_prior`]; 0: off).
-    pub fn parent_prior(mut self, k: f64) -> Self {
-        self.extensions.parent_prior = k;
-        self
-    }
-    /// Sum the values along the path ([`Extensions::path_values`]).
-    pub fn path_values(mut self, on: bool) -> Self {
-        self.extensions.path_values = on;
         self
     }
     /// Cap the number of leaves ([`Extensions::max_leaves`]).
@@ -477,27 +424,6 @@ impl Extensions {
                 "patience",
                 0,
                 "use None to wait for min_leaf_samples, or at least 1 episode",
-            ));
-        }
-        if !(self.parent_prior.is_finite() && self.parent_prior >= 0.0) {
-            return Err(Error::param(
-                "parent_prior",
-                self.parent_prior,
-                "the parent's prior strength is a number of steps >= 0 (0: no sharing)",
-            ));
-        }
-        if self.parent_prior > 0.0 && self.lambda > 0.0 {
-            return Err(Error::param(
-                "parent_prior",
-                self.parent_prior,
-                "sharing the parent's value works with one-step SARSA only: set lambda to 0 or parent_prior to 0",
-            ));
-        }
-        if self.path_values && (self.lambda > 0.0 || self.parent_prior > 0.0) {
-            return Err(Error::param(
-                "path_values",
-                true,
-                "values summed along the path work with one-step SARSA and without parent_prior: set lambda and parent_prior to 0",
             ));
         }
         if self.sample_steps == 0 {

@@ -457,7 +457,6 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
     /// Q-values as [`ChildQ`] says, their queues and patience.
     fn apply_split(&mut self, leaf: LeafId, c: &Candidate) -> Result<()> {
         let means = (self.params.extensions.child_q == ChildQ::SampleMean).then(|| self.side_means(leaf, c));
-        let (node, before) = (self.tree.leaf(leaf).node, self.tree.q(leaf).to_vec());
         let (l, r) = self.tree.split(
             leaf,
             c.feature,
@@ -468,25 +467,6 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         if let Some([ml, mr]) = means {
             self.set_row_from_means(l, &ml);
             self.set_row_from_means(r, &mr);
-        }
-        for _ in 0..self.params.extensions.child_backups {
-            for child in [l, r] {
-                self.revalue(child);
-                let [m] = self.action_means(child, |_| 0);
-                self.set_row_from_means(child, &m);
-            }
-        }
-        if let Some(sh) = &mut self.shared {
-            sh.on_split(
-                &mut self.tree,
-                node,
-                (l, r),
-                &before,
-                self.params.extensions.parent_prior,
-            );
-        }
-        if let Some(pv) = &mut self.path {
-            pv.on_split(&self.tree, node, (l, r), &before);
         }
         self.queued.push(false);
         self.since.push(self.episodes);

@@ -228,12 +228,6 @@ pub(super) struct UTreeData<C, S> {
     signal: bool,
     #[serde(default)]
     last_reward: Option<f64>,
-    /// Absent unless the parent's value is shared.
-    #[serde(default)]
-    shared: Option<super::Shared>,
-    /// Absent unless values are summed along the path.
-    #[serde(default)]
-    path: Option<super::PathValues>,
 }
 
 impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
@@ -304,18 +298,6 @@ impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
             Some(b) if b.is_finite() && b > 0.0 => b,
             Some(_) => return bad("the growth gate's bar is not a finite number > 0"),
         };
-        if d.shared.is_some() != (d.params.extensions.parent_prior > 0.0) {
-            return bad("the shared parent values are present exactly when parent_prior > 0");
-        }
-        if let Some(sh) = &d.shared {
-            sh.check(&d.tree, q_max)?;
-        }
-        if d.path.is_some() != d.params.extensions.path_values {
-            return bad("the path values are present exactly when path_values is on");
-        }
-        if let Some(pv) = &d.path {
-            pv.check(&d.tree, q_max)?;
-        }
         Ok(UTree {
             params: d.params,
             criterion: d.criterion,
@@ -333,9 +315,6 @@ impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
             counts: d.counts,
             signal: d.signal,
             last_reward: d.last_reward.filter(|r| r.is_finite()),
-            shared: d.shared,
-            path: d.path,
-            path_buf: Vec::new(),
             splitter: Default::default(),
             shuffled: Vec::new(),
             values: Vec::new(),

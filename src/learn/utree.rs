@@ -58,17 +58,6 @@ pub struct UTree<C, S> {
     pub(super) signal: bool,
     /// The reward of the last step (`None` before any).
     pub(super) last_reward: Option<f64>,
-    /// The rows behind the blended Q-values when the parent's value is
-    /// shared ([`Extensions::parent_prior`](super::Extensions::parent_prior) > 0).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub(super) shared: Option<super::Shared>,
-    /// The nodes' corrections when values are summed along the path
-    /// ([`Extensions::path_values`](super::Extensions::path_values)).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub(super) path: Option<super::PathValues>,
-    /// Scratch of a leaf's path.
-    #[serde(skip)]
-    pub(super) path_buf: Vec<crate::tree::NodeId>,
     #[serde(skip)]
     pub(super) splitter: Splitter,
     /// Scratch of the noise yardstick's shuffled values.
@@ -114,8 +103,6 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         seed_grid(&mut tree, spec, params.extensions.initial_bins)?;
         let queued = vec![false; tree.n_leaves()];
         let bar = params.extensions.gate.map_or(1.0, |g| g.reset);
-        let shared = (params.extensions.parent_prior > 0.0).then(|| super::Shared::new(&tree));
-        let path = params.extensions.path_values.then(|| super::PathValues::new(&tree));
         Ok(UTree {
             eps: params.epsilon.start,
             params,
@@ -130,9 +117,6 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
             counts: Default::default(),
             signal: false,
             last_reward: None,
-            shared,
-            path,
-            path_buf: Vec::new(),
             queued,
             stats: ProcessStats::default(),
             reward_scale: 0.0,
@@ -260,15 +244,6 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         }
     }
 
-    /// With values summed along the path, sum `leaf`'s Q-row afresh before
-    /// it is read.
-    #[inline]
-    fn refresh_leaf(&mut self, leaf: LeafId) {
-        if let Some(pv) = &self.path {
-            pv.refresh_leaf(&mut self.tree, leaf, &mut self.path_buf);
-        }
-    }
-
     /// The growth gate's bar now ([`Gate`](super::Gate)).
     pub fn bar(&self) -> f64 {
         self.bar
@@ -287,7 +262,6 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         self.traces.clear();
         self.pending.clear();
         self.cur_leaf = self.tree.lookup(obs);
-        self.refresh_leaf(self.cur_leaf);
         let a = epsilon_greedy(self.tree.q(self.cur_leaf), self.eps, rng);
         self.tree.prefetch_leaf(self.cur_leaf);
         a
@@ -308,7 +282,6 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         } else {
             let node = self.tree.descend(0, next_obs);
             let nl = self.tree.leaf_of_node(node);
-            self.refresh_leaf(nl);
             let na = epsilon_greedy(self.tree.q(nl), self.eps, rng);
             self.cur_leaf = nl;
             self.tree.prefetch_leaf(nl);
@@ -325,15 +298,7 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
             gamma: self.params.gamma,
             lambda: self.params.extensions.lambda,
         };
-        let target = step.reward + td.gamma * next_q;
-        if let Some(sh) = &mut self.shared {
-            let k = self.params.extensions.parent_prior;
-            sh.update(&mut self.tree, leaf, action, target, td.alpha, k);
-        } else if let Some(pv) = &mut self.path {
-            pv.update(&mut self.tree, leaf, action, target, td.alpha, &mut self.path_buf);
-        } else {
-            sarsa_update(&mut self.tree, &mut self.traces, td, leaf, action, step.reward, next_q);
-        }
+        sarsa_update(&mut self.tree, &mut self.traces, td, leaf, action, step.reward, next_q);
         next_action
     }
 
@@ -345,9 +310,6 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         self.pending.clear();
         self.episodes += 1;
         self.eps = self.params.epsilon.next(self.eps);
-        if let Some(pv) = &self.path {
-            pv.refresh_all(&mut self.tree);
-        }
         if self.episodes % self.params.process_every as u64 == 0 {
             self.process()?;
         }
