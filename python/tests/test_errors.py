@@ -5,7 +5,6 @@ Ctrl-C stops cleanly and keeps the episodes that ended."""
 from __future__ import annotations
 
 import _thread
-import threading
 import traceback
 
 import gymnasium as gym
@@ -92,18 +91,29 @@ def test_an_exception_in_step_propagates_with_its_traceback():
     assert a.episodes == 3
 
 
+class CtrlCAt(gym.Wrapper):
+    """Presses Ctrl-C (SIGINT, as the terminal does) from inside its
+    `steps`-th step: the signal arrives at a known point of the main
+    thread, with no timer thread to race."""
+
+    def __init__(self, env: gym.Env, steps: int) -> None:
+        super().__init__(env)
+        self.left = steps
+
+    def step(self, action):
+        self.left -= 1
+        if self.left == 0:
+            _thread.interrupt_main()
+        return self.env.step(action)
+
+
 def test_ctrl_c_stops_learn_cleanly():
     env = gym.make("CartPole-v1")
-    a = utree.UTree(env.observation_space, env.action_space, bounds=BOUNDS, budget=1_000_000)
-    timer = threading.Timer(1.0, _thread.interrupt_main)
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            a.learn(env, 1_000_000)
-    finally:
-        timer.cancel()
+    a = utree.UTree(env.observation_space, env.action_space, bounds=BOUNDS, budget=100_000)
+    with pytest.raises(KeyboardInterrupt):
+        a.learn(CtrlCAt(env, 2_000), 100_000)
     done = a.episodes
-    assert 0 < done < 1_000_000
+    assert 0 < done < 2_000
     # The agent is consistent: it saves, predicts and learns on.
     policy = a.freeze()
     assert policy.predict(env.reset(seed=0)[0])[0] in (0, 1)
