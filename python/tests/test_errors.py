@@ -5,6 +5,7 @@ Ctrl-C stops cleanly and keeps the episodes that ended."""
 from __future__ import annotations
 
 import _thread
+import signal
 import traceback
 
 import gymnasium as gym
@@ -110,8 +111,15 @@ class CtrlCAt(gym.Wrapper):
 def test_ctrl_c_stops_learn_cleanly():
     env = gym.make("CartPole-v1")
     a = utree.UTree(env.observation_space, env.action_space, bounds=BOUNDS, budget=100_000)
-    with pytest.raises(KeyboardInterrupt):
-        a.learn(CtrlCAt(env, 2_000), 100_000)
+    # A process started in the background of a non-interactive shell
+    # inherits SIGINT ignored, and Python then installs no handler, so that
+    # `interrupt_main` would do nothing: install Python's own.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            a.learn(CtrlCAt(env, 2_000), 100_000)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     done = a.episodes
     assert 0 < done < 2_000
     # The agent is consistent: it saves, predicts and learns on.
