@@ -12,7 +12,7 @@ use std::time::Instant;
 use utree::learn::{Sarsa, UTree};
 use utree::policy::{peek, FileKind};
 use utree::split::AnyCriterion;
-use utree::tree::{BiasedStore, UnbiasedStore};
+use utree::tree::{BiasedStore, SampleStore, UnbiasedStore};
 
 type Out = Result<(), Box<dyn std::error::Error>>;
 
@@ -57,6 +57,17 @@ fn measure<T>(
     Ok(())
 }
 
+/// [`measure`] for a tree checkpoint keeping store `S`.
+fn tree<S: SampleStore>(json: &str) -> Out {
+    measure(
+        json,
+        UTree::<AnyCriterion, S>::from_json,
+        |l| l.to_json(),
+        UTree::<AnyCriterion, S>::from_bytes,
+        |l| l.to_bytes(),
+    )
+}
+
 fn main() -> Out {
     let path = std::env::args()
         .nth(1)
@@ -65,20 +76,8 @@ fn main() -> Out {
     let h = peek(&json)?;
     println!("{path}: {} (method `{}`)\n", h.kind.describe(), h.method);
     match (h.kind, h.store.as_deref()) {
-        (FileKind::TreeCheckpoint, Some("unbiased")) => measure(
-            &json,
-            UTree::<AnyCriterion, UnbiasedStore>::from_json,
-            |l| l.to_json(),
-            UTree::<AnyCriterion, UnbiasedStore>::from_bytes,
-            |l| l.to_bytes(),
-        ),
-        (FileKind::TreeCheckpoint, Some("biased")) => measure(
-            &json,
-            UTree::<AnyCriterion, BiasedStore>::from_json,
-            |l| l.to_json(),
-            UTree::<AnyCriterion, BiasedStore>::from_bytes,
-            |l| l.to_bytes(),
-        ),
+        (FileKind::TreeCheckpoint, Some("unbiased")) => tree::<UnbiasedStore>(&json),
+        (FileKind::TreeCheckpoint, Some("biased")) => tree::<BiasedStore>(&json),
         (FileKind::TableCheckpoint, _) => measure(
             &json,
             Sarsa::from_json,

@@ -151,26 +151,24 @@ impl Sarsa {
         .expect("a learner's own table is valid")
     }
 
-    /// Save the whole learner as a checkpoint.
-    pub fn to_json(&self) -> Result<String> {
-        let h = Header::new(
+    /// The header of the table's checkpoint.
+    fn header(&self) -> Header {
+        Header::new(
             FileKind::TableCheckpoint,
             "sarsa",
             params_value(&*self.params),
             &self.spec,
-        );
-        crate::policy::file_write(&h, self)
+        )
+    }
+
+    /// Save the whole learner as a checkpoint.
+    pub fn to_json(&self) -> Result<String> {
+        crate::policy::file_write(&self.header(), self)
     }
 
     /// Save the whole learner as a binary checkpoint ([`UTree::to_bytes`]).
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
-        let h = Header::new(
-            FileKind::TableCheckpoint,
-            "sarsa",
-            params_value(&*self.params),
-            &self.spec,
-        );
-        crate::policy::binary::write(&h, self)
+        crate::policy::binary::write(&self.header(), self)
     }
 
     /// Load a binary checkpoint written by [`Sarsa::to_bytes`].

@@ -49,9 +49,7 @@ impl Frozen {
             }),
         })
     }
-}
 
-impl Frozen {
     /// The frozen policy of any utree file, JSON or binary
     /// ([`binary`](super::binary): a U-Tree or flat SARSA checkpoint,
     /// frozen as its `freeze` freezes it).

@@ -18,25 +18,22 @@ pub(crate) trait Raw: Sized + Copy {
     fn get(b: &[u8]) -> Self;
 }
 
-impl Raw for f64 {
-    const WIDTH: usize = 8;
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
-    }
-    fn get(b: &[u8]) -> Self {
-        f64::from_le_bytes(b.try_into().expect("8 bytes"))
-    }
+/// `Raw` for fixed-width numbers, in little-endian order.
+macro_rules! raw {
+    ($($t:ty),*) => {$(
+        impl Raw for $t {
+            const WIDTH: usize = std::mem::size_of::<$t>();
+            fn put(self, out: &mut Vec<u8>) {
+                out.extend_from_slice(&self.to_le_bytes());
+            }
+            fn get(b: &[u8]) -> Self {
+                <$t>::from_le_bytes(b.try_into().expect("WIDTH bytes"))
+            }
+        }
+    )*};
 }
 
-impl Raw for u16 {
-    const WIDTH: usize = 2;
-    fn put(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
-    }
-    fn get(b: &[u8]) -> Self {
-        u16::from_le_bytes(b.try_into().expect("2 bytes"))
-    }
-}
+raw!(f64, u16);
 
 /// Serialize `v` as bytes (binary) or as a sequence (JSON).
 pub(crate) fn serialize<T: Raw + Serialize, S: Serializer>(v: &[T], s: S) -> Result<S::Ok, S::Error> {
