@@ -157,6 +157,7 @@ fn real_main() -> utree::Result<()> {
         start: 1.0,
         decay: 0.999,
         min: 0.02,
+        hold: None,
     };
     // Flat SARSA on a uniform grid of 8 bins per feature.
     let t0 = Instant::now();

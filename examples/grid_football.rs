@@ -88,7 +88,12 @@ fn epsilon(s: &str) -> Result<EpsilonSchedule, String> {
     let [start, decay, min] = e[..] else {
         return Err(format!("--epsilon takes three numbers start,decay,min, got `{s}`"));
     };
-    Ok(EpsilonSchedule { start, decay, min })
+    Ok(EpsilonSchedule {
+        start,
+        decay,
+        min,
+        hold: None,
+    })
 }
 
 fn main() {

@@ -61,6 +61,10 @@ struct Args {
     /// to the floor END at the last episode
     #[arg(long, value_name = "START,END")]
     explore: Option<String>,
+    /// Hold every learner's exploratory actions for a heavy-tailed number
+    /// of steps with this exponent (`EpsilonSchedule::hold`; 2 is usual)
+    #[arg(long, value_name = "MU")]
+    hold: Option<f64>,
     /// No progress bar
     #[arg(long)]
     quiet: bool,
@@ -161,6 +165,11 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             let eps = format!(r#"{{"start":{start},"decay":{decay},"min":{end}}}"#);
             for learner in ["utree", "sarsa", "cqi"] {
                 sets.push(format!("{learner}.epsilon={eps}"));
+            }
+        }
+        if let Some(mu) = args.hold {
+            for learner in ["utree", "sarsa", "cqi"] {
+                sets.push(format!("{learner}.epsilon.hold={mu}"));
             }
         }
         if let Some(k) = args.horizon_k {

@@ -91,7 +91,7 @@ proptest! {
         capacity in any::<usize>(), min_leaf in any::<usize>(), threshold in any_f64(), bins in any::<usize>(),
         tau in any_f64(), igr_bins in any::<usize>(), spec in any_spec(),
     ) {
-        let epsilon = EpsilonSchedule { start, decay, min: floor_ };
+        let epsilon = EpsilonSchedule { start, decay, min: floor_, hold: None };
         let mut p = UTreeParams::for_budget(100);
         p.alpha = alpha;
         p.gamma = gamma;

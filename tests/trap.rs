@@ -81,6 +81,7 @@ fn learn(patience: Option<u64>, seed: u64) -> (UTree<Sands, UnbiasedStore>, bool
             start: 0.1,
             decay: 1.0,
             min: 0.1,
+            hold: None,
         })
         .patience(patience)
         .check()

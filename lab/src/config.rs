@@ -224,6 +224,7 @@ impl Epsilon {
             start,
             decay: self.decay.unwrap_or(lib.decay),
             min: self.min.unwrap_or(lib.min).min(start),
+            hold: None,
         }
     }
 }

@@ -28,6 +28,15 @@ def test_same_seed_same_tree_and_another_seed_another():
     assert a.checkpoint() != c.checkpoint()
 
 
+def test_held_exploration_is_an_option_and_stays_reproducible():
+    env = gym.make("CartPole-v1")
+    held = {"utree.epsilon.hold": 2.0}
+    a = cartpole_agent(1, config=held).learn(env, 150)
+    b = cartpole_agent(1, config=held).learn(env, 150)
+    assert a.checkpoint() == b.checkpoint()
+    assert a.checkpoint() != cartpole_agent(1).learn(env, 150).checkpoint()
+
+
 def test_learning_in_parts_is_learning_at_once_with_a_budget():
     env = gym.make("CartPole-v1")
     whole = cartpole_agent(budget=120).learn(env, 120)
@@ -164,6 +173,7 @@ def test_multidiscrete_and_integer_boxes_are_discrete_features():
         (dict(config={"utree.capacity": 1}), "capacity"),
         (dict(config={"utree.alhpa": 0.1}), "alhpa"),
         (dict(config={"utree.alpha": "fast"}), "utree.alpha"),
+        (dict(config={"utree.epsilon.hold": 1.0}), "epsilon.hold"),
         (dict(method="nope"), "method"),
         (dict(method="sands", store="biased"), "store"),
         (dict(store="heap"), "store"),

@@ -14,7 +14,7 @@
 //! | `sarsa.rs` | [`Sarsa`]: tabular SARSA over a [`Discretizer`] |
 //! | `cqi.rs` | [`Cqi`]: Conservative Q-Improvement, a tree without samples |
 //! | `discretize.rs` | [`Discretizer`]: observation -> table cell |
-//! | `explore.rs` | [`EpsilonSchedule`], [`epsilon_greedy`] |
+//! | `explore.rs` | [`EpsilonSchedule`], [`epsilon_greedy`], [`epsilon_z_greedy`] |
 //! | `shaping.rs` | [`Potential`], [`Shaped`]: potential-based reward shaping |
 
 mod cqi;
@@ -33,7 +33,7 @@ mod utree;
 pub(crate) use cqi::CHECKPOINT_STORE as CQI_CHECKPOINT_STORE;
 pub use cqi::{Cqi, CqiParams};
 pub use discretize::Discretizer;
-pub use explore::{epsilon_greedy, EpsilonSchedule};
+pub use explore::{epsilon_greedy, epsilon_z_greedy, EpsilonSchedule, Held, MAX_HOLD};
 pub use grid::MAX_GRID_LEAVES;
 pub use novelty::{Counts, Novelty};
 pub use params::{Extensions, Gate, UTreeParams};

@@ -4,7 +4,7 @@
 //! map over visited cells otherwise.
 
 use super::discretize::Discretizer;
-use super::explore::{epsilon_greedy, EpsilonSchedule};
+use super::explore::{epsilon_z_greedy, EpsilonSchedule, Held};
 use super::td::{check_lambda, check_td, sarsa_update, QValues, TdParams, Traces};
 use crate::checked::Checked;
 use crate::env::{EnvSpec, Status, Step};
@@ -145,6 +145,8 @@ pub struct Sarsa {
     row: usize,
     #[serde(skip)]
     traces: Traces,
+    #[serde(skip)]
+    held: Held,
 }
 
 /// A [`Sarsa`] as it is read, checked before it becomes one.
@@ -171,6 +173,7 @@ impl TryFrom<SarsaData> for Sarsa {
             eps: d.eps,
             row: d.row,
             traces: Traces::default(),
+            held: Held::default(),
         };
         let rows = match &m.table {
             Table::Dense { q, .. } => q.nrows(),
@@ -234,6 +237,7 @@ impl Sarsa {
             table,
             row: 0,
             traces: Traces::default(),
+            held: Held::default(),
         })
     }
 
@@ -380,7 +384,8 @@ impl Agent for Sarsa {
         self.traces.clear();
         self.row = self.row_of(obs);
         let q = self.table.row(self.row, self.n_actions);
-        epsilon_greedy(q, self.eps, rng)
+        self.held.clear();
+        epsilon_z_greedy(q, self.eps, self.params.epsilon.hold, &mut self.held, rng)
     }
 
     fn observe(&mut self, _obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
@@ -390,7 +395,7 @@ impl Agent for Sarsa {
         } else {
             let nr = self.row_of(next_obs);
             let q = self.table.row(nr, self.n_actions);
-            let na = epsilon_greedy(q, self.eps, rng);
+            let na = epsilon_z_greedy(q, self.eps, self.params.epsilon.hold, &mut self.held, rng);
             (q[na], nr, na)
         };
         let td = TdParams {

@@ -301,6 +301,7 @@ impl<C: Criterion, S: SampleStore> TryFrom<UTreeData<C, S>> for UTree<C, S> {
             criterion: d.criterion,
             tree: d.tree,
             eps: d.eps,
+            held: Default::default(),
             episodes: d.episodes,
             cur_leaf: d.cur_leaf,
             dirty: d.dirty,

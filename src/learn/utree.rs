@@ -4,7 +4,7 @@
 //! changed and splits those whose best candidate beats the threshold
 //! ([`super::process`]).
 
-use super::explore::epsilon_greedy;
+use super::explore::{epsilon_z_greedy, Held};
 use super::grid::seed_grid;
 use super::process::ProcessStats;
 use super::td::{sarsa_update, QValues, TdParams, Traces};
@@ -33,6 +33,8 @@ pub struct UTree<C, S> {
     pub(super) criterion: C,
     pub(super) tree: Tree<S>,
     pub(super) eps: f64,
+    #[serde(skip)]
+    pub(super) held: Held,
     pub(super) episodes: u64,
     pub(super) cur_leaf: LeafId,
     /// Leaves that received samples since the last processing phase.
@@ -105,6 +107,7 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
         let bar = params.extensions.gate.map_or(1.0, |g| g.reset);
         Ok(UTree {
             eps: params.epsilon.start,
+            held: Held::default(),
             params,
             criterion,
             tree,
@@ -262,7 +265,14 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         self.traces.clear();
         self.pending.clear();
         self.cur_leaf = self.tree.lookup(obs);
-        let a = epsilon_greedy(self.tree.q(self.cur_leaf), self.eps, rng);
+        self.held.clear();
+        let a = epsilon_z_greedy(
+            self.tree.q(self.cur_leaf),
+            self.eps,
+            self.params.epsilon.hold,
+            &mut self.held,
+            rng,
+        );
         self.tree.prefetch_leaf(self.cur_leaf);
         a
     }
@@ -282,7 +292,7 @@ impl<C: Criterion, S: SampleStore> Agent for UTree<C, S> {
         } else {
             let node = self.tree.descend(0, next_obs);
             let nl = self.tree.leaf_of_node(node);
-            let na = epsilon_greedy(self.tree.q(nl), self.eps, rng);
+            let na = epsilon_z_greedy(self.tree.q(nl), self.eps, self.params.epsilon.hold, &mut self.held, rng);
             self.cur_leaf = nl;
             self.tree.prefetch_leaf(nl);
             (self.tree.q(nl)[na], node, na)

@@ -20,6 +20,7 @@ pub fn constant_epsilon(e: f64) -> EpsilonSchedule {
         start: e,
         decay: 1.0,
         min: e,
+        hold: None,
     }
 }
 

@@ -29,7 +29,7 @@ mod save;
 
 pub(crate) use save::CHECKPOINT_STORE;
 
-use super::explore::{epsilon_greedy, EpsilonSchedule};
+use super::explore::{epsilon_z_greedy, EpsilonSchedule, Held};
 use super::td::check_td;
 use crate::checked::{Check, Checked};
 use crate::env::{EnvSpec, Status, Step};
@@ -188,6 +188,8 @@ pub struct Cqi {
     leaves: Vec<LeafState>,
     bar: f64,
     eps: f64,
+    #[serde(skip)]
+    held: Held,
     episodes: u64,
     steps: u64,
     splits: u64,
@@ -202,6 +204,7 @@ impl Cqi {
         Ok(Cqi {
             bar: params.bar_reset,
             eps: params.epsilon.start,
+            held: Held::default(),
             params,
             tree,
             leaves: vec![LeafState {
@@ -401,7 +404,14 @@ fn threshold_near(col: &[f64], i: usize, discrete: bool) -> Option<f64> {
 impl Agent for Cqi {
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
         self.cur_leaf = self.tree.lookup(obs);
-        epsilon_greedy(self.tree.q(self.cur_leaf), self.eps, rng)
+        self.held.clear();
+        epsilon_z_greedy(
+            self.tree.q(self.cur_leaf),
+            self.eps,
+            self.params.epsilon.hold,
+            &mut self.held,
+            rng,
+        )
     }
 
     fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
@@ -419,7 +429,13 @@ impl Agent for Cqi {
         // the tree as it was.
         let _ = self.learn(leaf, obs, action, y);
         self.cur_leaf = self.tree.lookup(next_obs);
-        epsilon_greedy(self.tree.q(self.cur_leaf), self.eps, rng)
+        epsilon_z_greedy(
+            self.tree.q(self.cur_leaf),
+            self.eps,
+            self.params.epsilon.hold,
+            &mut self.held,
+            rng,
+        )
     }
 
     fn end_episode(&mut self, _rng: &mut Rng) -> Result<()> {

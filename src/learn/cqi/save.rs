@@ -62,6 +62,7 @@ impl TryFrom<CqiData> for Cqi {
             leaves: d.leaves,
             bar: d.bar,
             eps: d.eps,
+            held: Default::default(),
             episodes: d.episodes,
             steps: d.steps,
             splits: d.splits,
