@@ -180,6 +180,7 @@ impl LearnSettings {
                 start: Some(1.0),
                 decay: Some(0.99975),
                 min: Some(0.005),
+                hold: None,
             },
             ..Self::default()
         }
@@ -200,6 +201,10 @@ pub struct Epsilon {
     /// Floor.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub min: Option<f64>,
+    /// Exponent of how long an exploratory action is held
+    /// (`EpsilonSchedule::hold`; left out, one step at a time).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hold: Option<f64>,
 }
 
 impl Epsilon {
@@ -213,6 +218,7 @@ impl Epsilon {
             start: self.start.or(base.start),
             decay: self.decay.or(base.decay),
             min: self.min.or(base.min),
+            hold: self.hold.or(base.hold),
         }
     }
     /// The schedule for a budget of `episodes`: the keys set over the
@@ -224,7 +230,7 @@ impl Epsilon {
             start,
             decay: self.decay.unwrap_or(lib.decay),
             min: self.min.unwrap_or(lib.min).min(start),
-            hold: None,
+            hold: self.hold,
         }
     }
 }
@@ -378,6 +384,13 @@ impl PhysicsJob {
             ));
         }
         for (key, sched) in [("learn.epsilon", e), ("learn.sarsa_epsilon", &l.sarsa_epsilon)] {
+            if let Some(h) = sched.hold.filter(|h| !(h.is_finite() && *h > 1.0)) {
+                return Err(bad(
+                    &format!("{key}.hold"),
+                    h,
+                    "the exponent of the held steps' law must be a number above 1 (2 is usual)",
+                ));
+            }
             let start = sched.start.unwrap_or(EpsilonSchedule::for_budget(self.episodes).start);
             if let Some(min) = sched.min {
                 if min > start {

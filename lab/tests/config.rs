@@ -25,6 +25,8 @@ fn a_bad_value_is_refused_by_name() {
         ("[learn]\nbins = 0\n", "learn.bins"),
         ("[learn.epsilon]\ndecay = 0\n", "learn.epsilon.decay"),
         ("[learn.sarsa_epsilon]\nstart = 2\n", "learn.sarsa_epsilon.start"),
+        ("[learn.epsilon]\nhold = 1\n", "learn.epsilon.hold"),
+        ("[learn.sarsa_epsilon]\nhold = 0.5\n", "learn.sarsa_epsilon.hold"),
         ("[eval]\neps = 2\n", "eval.eps"),
         ("[eval]\nrender_starts = 17\n", "eval.render_starts"),
         ("[env]\naccel = -1\n", "env.accel"),
@@ -179,4 +181,15 @@ fn the_default_job_sets_only_what_differs_from_the_library() {
         (0.01, 1.0 - 1.0 / 20_000.0)
     );
     assert_eq!(tree.utree.epsilon.min, 0.0);
+    // Held exploration: the trees' key is flat SARSA's unless it sets its own.
+    let held = PhysicsJob::from_toml("[learn.epsilon]\nhold = 2\n", "held").unwrap();
+    let (tree, table) = (
+        held.run_config(Method::Sands, 1).unwrap(),
+        held.run_config(Method::Sarsa, 1).unwrap(),
+    );
+    assert_eq!(
+        (tree.utree.epsilon.hold, table.sarsa.epsilon.hold),
+        (Some(2.0), Some(2.0))
+    );
+    assert_eq!(own.learn.epsilon.schedule(100).hold, None);
 }
