@@ -1,4 +1,5 @@
-//! Q-values -> action: the paper's decaying epsilon-greedy exploration.
+//! Q-values -> action: the paper's decaying epsilon-greedy exploration, and
+//! its held form (epsilon-z-greedy, an option).
 
 use crate::error::{Error, Result};
 use crate::q::greedy_random_ties;
