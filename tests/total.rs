@@ -2,10 +2,10 @@
 //! panic: it builds, or returns an error. Specs and features, the
 //! parameter checks, the criteria's constructors, every `from_json` /
 //! `load_for`, `from_bytes`, `Frozen::from_any_json` and `peek`, the discretiser, and
-//! the helpers `q::argmax` and `epsilon_greedy`.
+//! the helpers `q::argmax`, `epsilon_greedy` and `epsilon_z_greedy`.
 
 use proptest::prelude::*;
-use utree::learn::{epsilon_greedy, Discretizer};
+use utree::learn::{epsilon_greedy, epsilon_z_greedy, Discretizer, Held};
 use utree::policy::peek;
 use utree::prelude::*;
 use utree::q::argmax;
@@ -89,9 +89,9 @@ proptest! {
     fn parameter_checks_and_criteria_never_panic(
         alpha in any_f64(), gamma in any_f64(), start in any_f64(), decay in any_f64(), floor_ in any_f64(),
         capacity in any::<usize>(), min_leaf in any::<usize>(), threshold in any_f64(), bins in any::<usize>(),
-        tau in any_f64(), igr_bins in any::<usize>(), spec in any_spec(),
+        tau in any_f64(), igr_bins in any::<usize>(), spec in any_spec(), hold in proptest::option::of(any_f64()),
     ) {
-        let epsilon = EpsilonSchedule { start, decay, min: floor_, hold: None };
+        let epsilon = EpsilonSchedule { start, decay, min: floor_, hold };
         let mut p = UTreeParams::for_budget(100);
         p.alpha = alpha;
         p.gamma = gamma;
@@ -149,5 +149,19 @@ proptest! {
         let mut rng = rng_from_seed(seed);
         let b = epsilon_greedy(&q, eps, &mut rng);
         prop_assert!(b < q.len().max(1));
+    }
+
+    #[test]
+    fn held_exploration_always_picks_an_action_of_the_row(
+        rows in proptest::collection::vec(proptest::collection::vec(any_f64(), 0..6), 1..40),
+        eps in any_f64(), hold in proptest::option::of(any_f64()), seed in any::<u64>(),
+    ) {
+        // Rows of changing length (a learner whose held action is not in
+        // the next row) never give an action outside the row.
+        let (mut rng, mut held) = (rng_from_seed(seed), Held::default());
+        for q in &rows {
+            let a = epsilon_z_greedy(q, eps, hold, &mut held, &mut rng);
+            prop_assert!(a < q.len().max(1));
+        }
     }
 }
