@@ -384,12 +384,15 @@ impl PhysicsJob {
             ));
         }
         for (key, sched) in [("learn.epsilon", e), ("learn.sarsa_epsilon", &l.sarsa_epsilon)] {
-            if let Some(h) = sched.hold.filter(|h| !(h.is_finite() && *h > 1.0)) {
-                return Err(bad(
-                    &format!("{key}.hold"),
-                    h,
-                    "the exponent of the held steps' law must be a number above 1 (2 is usual)",
-                ));
+            // The library's rule for the exponent, under this file's key.
+            if let Some(h) = sched.hold {
+                let held = EpsilonSchedule {
+                    hold: Some(h),
+                    ..EpsilonSchedule::default()
+                };
+                if let Err(utree::Error::InvalidParam { reason, .. }) = held.validate() {
+                    return Err(bad(&format!("{key}.hold"), h, &reason));
+                }
             }
             let start = sched.start.unwrap_or(EpsilonSchedule::for_budget(self.episodes).start);
             if let Some(min) = sched.min {

@@ -401,10 +401,10 @@ fn threshold_near(col: &[f64], i: usize, discrete: bool) -> Option<f64> {
     })
 }
 
-impl Agent for Cqi {
-    fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
-        self.cur_leaf = self.tree.lookup(obs);
-        self.held.clear();
+impl Cqi {
+    /// The action in the current leaf: epsilon-greedy, held if the
+    /// schedule says so.
+    fn choose(&mut self, rng: &mut Rng) -> usize {
         epsilon_z_greedy(
             self.tree.q(self.cur_leaf),
             self.eps,
@@ -412,6 +412,14 @@ impl Agent for Cqi {
             &mut self.held,
             rng,
         )
+    }
+}
+
+impl Agent for Cqi {
+    fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
+        self.cur_leaf = self.tree.lookup(obs);
+        self.held.clear();
+        self.choose(rng)
     }
 
     fn observe(&mut self, obs: &[f64], action: usize, step: Step, next_obs: &[f64], rng: &mut Rng) -> usize {
@@ -429,13 +437,7 @@ impl Agent for Cqi {
         // the tree as it was.
         let _ = self.learn(leaf, obs, action, y);
         self.cur_leaf = self.tree.lookup(next_obs);
-        epsilon_z_greedy(
-            self.tree.q(self.cur_leaf),
-            self.eps,
-            self.params.epsilon.hold,
-            &mut self.held,
-            rng,
-        )
+        self.choose(rng)
     }
 
     fn end_episode(&mut self, _rng: &mut Rng) -> Result<()> {
