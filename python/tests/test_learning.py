@@ -69,6 +69,8 @@ def test_frozenlake_sarsa_and_smgr_learn():
     assert smgr > 0.3, smgr
 
 
+# Gymnasium warns that the old versions are out of date before it refuses them.
+@pytest.mark.filterwarnings("ignore:.*is out of date:DeprecationWarning")
 def test_the_old_ids_are_refused_by_gymnasium():
     for old in ("Taxi-v3", "CliffWalking-v0"):
         with pytest.raises(gym.error.Error):

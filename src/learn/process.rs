@@ -312,12 +312,12 @@ impl<C: Criterion, S: SampleStore> UTree<C, S> {
                     .is_some_and(|p| self.episodes.saturating_sub(self.since[leaf as usize]) >= p))
     }
 
-    /// The processing phase: evaluate every leaf that is due
-    /// ([`Self::due`]); split it on its chosen candidate
-    /// ([`Self::chosen_candidate`]: above the threshold and, on a continuous
-    /// feature, the noise yardstick). With a [`Gate`](super::Gate) the due
-    /// leaves' candidates compete and at most one splits
-    /// ([`Self::gated_phase`]). Returns the splits made.
+    /// The processing phase: evaluate every leaf that is due (it holds
+    /// `min_leaf_samples` samples, or half as many once its patience has
+    /// run out) and split it on its best candidate when that beats the
+    /// threshold and, on a continuous feature, the noise yardstick. With a
+    /// [`Gate`](super::Gate) the due leaves' candidates compete and at most
+    /// one splits. Returns the splits made.
     pub fn process(&mut self) -> Result<usize> {
         let threshold = self.threshold();
         self.unit = self.value_unit();

@@ -302,7 +302,7 @@ impl Comparison {
         format!("{} / {frozen}", fmt_ci(self.mean_ci(m, "leaves"), 0))
     }
 
-    /// The act modes among the runs, as columns ([`column`]), in the order
+    /// The act modes among the runs, as columns ([`column()`]), in the order
     /// they first appear.
     pub fn mode_columns(&self) -> Vec<String> {
         let mut cols: Vec<String> = Vec::new();
