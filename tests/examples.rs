@@ -372,3 +372,21 @@ fn grid_football_greedy_exact() {
     let g = v["greedy_moves"].as_f64().unwrap();
     assert!(g >= 10.42 && g.is_finite(), "{v}");
 }
+
+#[test]
+fn fixed_partition_example_learns_on_the_reference_leaves() {
+    let out = run_example("fixed_partition", &["--seeds", "1"]);
+    let rows: Vec<Vec<&str>> = out
+        .lines()
+        .filter(|l| l.starts_with("| CartPole") || l.starts_with("| MountainCar"))
+        .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
+        .collect();
+    assert_eq!(rows.len(), 4, "{out}");
+    // CartPole: the table has one row per reference leaf, and on those
+    // 4 leaves the library's SARSA holds the pole to the time limit.
+    assert_eq!(rows[0][4], "4", "{out}");
+    assert_eq!(rows[0][3], "500.0", "{out}");
+    assert_eq!(rows[2][4], "2", "{out}");
+    let e = example_error("fixed_partition", &["--seeds", "5-1"]);
+    assert!(e.contains("--seeds") && e.contains("A <= B"), "{e}");
+}
