@@ -18,7 +18,7 @@ use utree::learn::EpsilonSchedule;
 use utree::policy::FrozenTree;
 use utree::prelude::*;
 use utree::rng::rng_from_seed;
-use utree::train::{run, RunConfig};
+use utree::train::{evaluate, run, RunConfig};
 use utree_envs::classic::{reference, CartPole, MountainCar};
 
 /// An environment seen through a tree's leaves: the observation is the
@@ -46,7 +46,8 @@ impl<E: Env> Leaves<E> {
         }
     }
     fn push_leaf(&self, obs: &mut Vec<f64>) {
-        // Every observation of the task falls in one of the tree's leaves.
+        // `leaf` fails only on an observation that does not fit the task's
+        // spec, which these tasks never produce.
         obs.push(self.tree.leaf(&self.buf).map_or(0.0, |l| l as f64));
     }
 }
@@ -71,26 +72,6 @@ impl<E: Env> Env for Leaves<E> {
     }
 }
 
-/// Mean frozen greedy return of `agent` over 100 episodes of `env`.
-fn greedy_return(env: &mut dyn Env, agent: &dyn Agent, seed: u64) -> f64 {
-    let mut rng = rng_from_seed(seed);
-    let (mut total, mut obs) = (0.0, Vec::new());
-    for _ in 0..100 {
-        obs.clear();
-        env.reset(&mut rng, &mut obs);
-        loop {
-            let a = agent.greedy_action(&obs);
-            obs.clear();
-            let step = env.step(a, &mut rng, &mut obs);
-            total += step.reward;
-            if step.status != Status::Running {
-                break;
-            }
-        }
-    }
-    total / 100.0
-}
-
 /// Train flat SARSA on `env` for `episodes`, seed by seed, and return each
 /// seed's frozen greedy return and the table's visited cells.
 fn learn(env: &mut dyn Env, episodes: usize, seeds: &[u64], args: &Args) -> Result<Vec<(f64, usize)>> {
@@ -105,10 +86,17 @@ fn learn(env: &mut dyn Env, episodes: usize, seeds: &[u64], args: &Args) -> Resu
                 .lambda(args.lambda);
             cfg.horizon_discount = args.horizon_discount;
             let (_, trained) = run(&mut *env, &cfg, |_, _| {})?;
-            Ok((
-                greedy_return(env, trained.agent(), 1_000 + seed),
-                trained.agent().size(),
-            ))
+            let (mut env_rng, mut act_rng) = (rng_from_seed(1_000 + seed), rng_from_seed(2_000 + seed));
+            let e = evaluate(
+                &mut *env,
+                &trained.freeze(),
+                100,
+                0.0,
+                &mut env_rng,
+                &mut act_rng,
+                10_000,
+            )?;
+            Ok((e.mean_return(), trained.agent().size()))
         })
         .collect()
 }
