@@ -20,6 +20,7 @@ use utree::prelude::*;
 use utree::rng::rng_from_seed;
 use utree::train::{evaluate, run, RunConfig};
 use utree_envs::classic::{reference, CartPole, MountainCar};
+use utree_lab::compare::parse_seeds;
 
 /// An environment seen through a tree's leaves: the observation is the
 /// index of the leaf the inner observation falls in.
@@ -103,7 +104,7 @@ fn learn(env: &mut dyn Env, episodes: usize, seeds: &[u64], args: &Args) -> Resu
 
 #[derive(Parser)]
 struct Args {
-    /// Seeds, as `A-B` or a comma list.
+    /// Seeds: a range `1-5` or a list `1,2,7`.
     #[arg(long, default_value = "1-5")]
     seeds: String,
     /// Hold exploratory actions with this exponent (`EpsilonSchedule::hold`;
@@ -117,18 +118,6 @@ struct Args {
     /// Trace decay of SARSA(lambda) (0: the library's one-step SARSA).
     #[arg(long, default_value_t = 0.0)]
     lambda: f64,
-}
-
-fn seeds(s: &str) -> std::result::Result<Vec<u64>, String> {
-    let bad = || format!("--seeds `{s}`: use A-B (A <= B) or a comma list of integers");
-    if let Some((a, b)) = s.split_once('-') {
-        let (a, b): (u64, u64) = (
-            a.trim().parse().map_err(|_| bad())?,
-            b.trim().parse().map_err(|_| bad())?,
-        );
-        return if a <= b { Ok((a..=b).collect()) } else { Err(bad()) };
-    }
-    s.split(',').map(|x| x.trim().parse().map_err(|_| bad())).collect()
 }
 
 /// Print the rows of one task: SARSA on `tree`'s leaves, then on its grid.
@@ -161,7 +150,10 @@ fn task<E: Env>(
 
 fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let seeds = seeds(&args.seeds)?;
+    let seeds = parse_seeds(&args.seeds)?;
+    if seeds.is_empty() {
+        return Err("--seeds: give at least one seed, as 1-5 or 1,2,7".into());
+    }
     println!("| task (episodes) | partition | frozen greedy return per seed | mean | table rows (largest seed) |");
     println!("|---|---|---|---|---|");
     task(

@@ -388,5 +388,7 @@ fn fixed_partition_example_learns_on_the_reference_leaves() {
     assert_eq!(rows[0][3], "500.0", "{out}");
     assert_eq!(rows[2][4], "2", "{out}");
     let e = example_error("fixed_partition", &["--seeds", "5-1"]);
-    assert!(e.contains("--seeds") && e.contains("A <= B"), "{e}");
+    assert!(e.contains("--seeds") && e.contains("must go up"), "{e}");
+    let e = example_error("fixed_partition", &["--seeds", ""]);
+    assert!(e.contains("at least one seed"), "{e}");
 }
