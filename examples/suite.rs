@@ -70,6 +70,9 @@ struct Args {
     quiet: bool,
 }
 
+/// Every learner's configuration prefix (`--set LEARNER.path=value`).
+const LEARNERS: [&str; 3] = ["utree", "sarsa", "cqi"];
+
 /// The episode limit of each task.
 fn horizon(task: &str) -> f64 {
     match task {
@@ -163,12 +166,12 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 .ok_or_else(|| format!("--explore `{e}`: use START,END with 0 < END <= START <= 1"))?;
             let decay = (end / start).powf(1.0 / episodes as f64);
             let eps = format!(r#"{{"start":{start},"decay":{decay},"min":{end}}}"#);
-            for learner in ["utree", "sarsa", "cqi"] {
+            for learner in LEARNERS {
                 sets.push(format!("{learner}.epsilon={eps}"));
             }
         }
         if let Some(mu) = args.hold {
-            for learner in ["utree", "sarsa", "cqi"] {
+            for learner in LEARNERS {
                 sets.push(format!("{learner}.epsilon.hold={mu}"));
             }
         }

@@ -3,7 +3,7 @@
 //! file, a heading it has: moving a section or renaming a file breaks this
 //! test, not a reader's click.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -51,17 +51,19 @@ fn without_code(line: &str) -> String {
     out
 }
 
-/// `[text](target)` becomes `text`.
-fn link_texts(s: &str) -> String {
-    let mut out = String::new();
+/// The links of `s`: the text with each `(target)` after a `]` and every
+/// `[` taken out, and the targets.
+fn split_links(s: &str) -> (String, Vec<String>) {
+    let (mut text, mut targets) = (String::new(), Vec::new());
     let mut rest = s;
     while let Some(i) = rest.find("](") {
-        let Some(j) = rest[i..].find(')') else { break };
-        out.push_str(&rest[..i]);
-        rest = &rest[i + j + 1..];
+        let Some(j) = rest[i + 2..].find(')') else { break };
+        text.push_str(&rest[..i]);
+        targets.push(rest[i + 2..i + 2 + j].to_string());
+        rest = &rest[i + 2 + j + 1..];
     }
-    out.push_str(rest);
-    out.replace('[', "")
+    text.push_str(rest);
+    (text.replace('[', ""), targets)
 }
 
 /// The anchors GitHub gives the headings of a Markdown text: lower case,
@@ -75,7 +77,7 @@ fn anchors(text: &str) -> HashSet<String> {
         if !title.starts_with(' ') {
             continue;
         }
-        let title = link_texts(&title.trim().replace('`', "")).to_lowercase();
+        let title = split_links(&title.trim().replace('`', "")).0.to_lowercase();
         let base: String = title
             .chars()
             .filter(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | ' '))
@@ -92,19 +94,9 @@ fn anchors(text: &str) -> HashSet<String> {
     out
 }
 
-/// The link targets of a prose line: what follows `](` up to `)`.
+/// The link targets of a prose line, outside inline code.
 fn targets(line: &str) -> Vec<String> {
-    let line = without_code(line);
-    let mut out = Vec::new();
-    let mut rest = line.as_str();
-    while let Some(i) = rest.find("](") {
-        rest = &rest[i + 2..];
-        if let Some(j) = rest.find(')') {
-            out.push(rest[..j].to_string());
-            rest = &rest[j..];
-        }
-    }
-    out
+    split_links(&without_code(line)).1
 }
 
 #[test]
@@ -118,6 +110,8 @@ fn every_relative_link_resolves() {
         root.display()
     );
     let mut broken = Vec::new();
+    // Each Markdown target's anchors, read once.
+    let mut headings: HashMap<PathBuf, HashSet<String>> = HashMap::new();
     for file in &files {
         let text = fs::read_to_string(file).unwrap();
         for (n, line) in prose(&text) {
@@ -136,8 +130,10 @@ fn every_relative_link_resolves() {
                 if !target.exists() {
                     broken.push(format!("{at} (no such file)"));
                 } else if !anchor.is_empty() && target.extension().is_some_and(|e| e == "md") {
-                    let text = fs::read_to_string(&target).unwrap();
-                    if !anchors(&text).contains(anchor) {
+                    let headings = headings
+                        .entry(target.clone())
+                        .or_insert_with(|| anchors(&fs::read_to_string(&target).unwrap()));
+                    if !headings.contains(anchor) {
                         broken.push(format!("{at} (no such heading)"));
                     }
                 }

@@ -386,11 +386,7 @@ impl PhysicsJob {
         for (key, sched) in [("learn.epsilon", e), ("learn.sarsa_epsilon", &l.sarsa_epsilon)] {
             // The library's rule for the exponent, under this file's key.
             if let Some(h) = sched.hold {
-                let held = EpsilonSchedule {
-                    hold: Some(h),
-                    ..EpsilonSchedule::default()
-                };
-                if let Err(utree::Error::InvalidParam { reason, .. }) = held.validate() {
+                if let Err(utree::Error::InvalidParam { reason, .. }) = EpsilonSchedule::check_hold(h) {
                     return Err(bad(&format!("{key}.hold"), h, &reason));
                 }
             }

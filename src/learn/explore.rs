@@ -69,16 +69,22 @@ impl EpsilonSchedule {
         if !(0.0..=self.start).contains(&self.min) {
             return Err(Error::param("epsilon.min", self.min, "must be in [0, epsilon.start]"));
         }
-        if let Some(mu) = self.hold {
-            if !(mu.is_finite() && mu > 1.0) {
-                return Err(Error::param(
-                    "epsilon.hold",
-                    mu,
-                    "the exponent of the held steps' law must be a finite number above 1 (2 is usual); leave it unset to explore one step at a time",
-                ));
-            }
+        match self.hold {
+            Some(mu) => Self::check_hold(mu),
+            None => Ok(()),
         }
-        Ok(())
+    }
+
+    /// Check a hold exponent ([`Self::hold`]): a finite number above 1.
+    pub fn check_hold(mu: f64) -> Result<()> {
+        if mu.is_finite() && mu > 1.0 {
+            return Ok(());
+        }
+        Err(Error::param(
+            "epsilon.hold",
+            mu,
+            "the exponent of the held steps' law must be a finite number above 1 (2 is usual); leave it unset to explore one step at a time",
+        ))
     }
 
     /// The exploration rate after `episodes` decays (computed by repeated
