@@ -38,7 +38,7 @@ struct Args {
     /// cartpole, mountaincar, acrobot, cliffwalking, frozenlake or navigation
     #[arg(long, default_value = "cartpole")]
     env: String,
-    /// Comma-separated methods (sarsa, ks, uks, igr, uigr, smgr, sands)
+    /// Comma-separated methods (sarsa, ks, uks, igr, uigr, smgr, sands, cqi)
     #[arg(long, default_value = "sarsa,sands,smgr")]
     methods: String,
     /// Seeds: a range `1-5` or a list `1,2,7`

@@ -42,7 +42,7 @@ struct Args {
     /// static, offender or midfielder
     #[arg(long, default_value = "static")]
     opponents: String,
-    /// Comma-separated methods (sarsa, ks, uks, igr, uigr, smgr, sands)
+    /// Comma-separated methods (sarsa, ks, uks, igr, uigr, smgr, sands, cqi)
     #[arg(long, default_value = "sarsa,sands,smgr")]
     methods: String,
     /// Seeds: a range `1-5` or a list `1,2,7`

@@ -70,8 +70,9 @@ struct Args {
     quiet: bool,
 }
 
-/// Every learner's configuration prefix (`--set LEARNER.path=value`).
-const LEARNERS: [&str; 3] = ["utree", "sarsa", "cqi"];
+/// The configuration prefixes of the learners' exploration
+/// (`--set LEARNER.path=value`): CQI explores as the U-Tree does.
+const LEARNERS: [&str; 2] = ["utree", "sarsa"];
 
 /// The episode limit of each task.
 fn horizon(task: &str) -> f64 {
@@ -138,19 +139,49 @@ fn summary(task: &str, cmp: &Comparison) -> String {
         let (l, _) = cmp.mean_ci(m, "leaves");
         let (sr, _) = cmp.mean_ci(m, "success_rate");
         let (w, _) = cmp.mean_ci(m, "wall_s");
+        // One seed has no interval.
+        let ci = if rc.is_finite() {
+            format!(" ± {rc:.2}")
+        } else {
+            String::new()
+        };
         s.push_str(&format!(
-            "| {} | {r:.2} ± {rc:.2} | {worst:.2} | {g:.3} | {l:.0} | {sr:.3} | {w:.2} |\n",
+            "| {} | {r:.2}{ci} | {worst:.2} | {g:.3} | {l:.0} | {sr:.3} | {w:.2} |\n",
             m.name()
         ));
     }
     s
 }
 
+/// The options that shape the learners, as they were given: every
+/// `--set`, then `--explore`, `--hold`, `--horizon-k` and `--budget` where
+/// they differ from their defaults (`defaults` when none do).
+fn settings_line(args: &Args) -> String {
+    let mut parts: Vec<String> = args.sets.iter().map(|s| format!("--set {s}")).collect();
+    if let Some(e) = &args.explore {
+        parts.push(format!("--explore {e}"));
+    }
+    if let Some(mu) = args.hold {
+        parts.push(format!("--hold {mu}"));
+    }
+    if let Some(k) = args.horizon_k {
+        parts.push(format!("--horizon-k {k}"));
+    }
+    if args.budget != 1.0 {
+        parts.push(format!("--budget {}", args.budget));
+    }
+    if parts.is_empty() {
+        "defaults".into()
+    } else {
+        parts.join(" ")
+    }
+}
+
 fn real_main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let out = PathBuf::from("out/suite").join(&args.label);
     std::fs::create_dir_all(&out)?;
-    let mut report = format!("settings: {}\n\n", args.sets.join(" "));
+    let mut report = format!("settings: {}\n\n", settings_line(&args));
     for task in args.tasks.split(',').map(str::trim) {
         let mut settings = Settings::parse(&args.methods, &args.seeds)?;
         settings.quiet = args.quiet;

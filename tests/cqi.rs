@@ -43,6 +43,34 @@ fn a_huge_bar_keeps_one_leaf() {
 }
 
 #[test]
+fn with_traces_it_learns_and_a_checkpoint_resumes_bit_for_bit() {
+    let traced = || {
+        let p = CqiParams {
+            lambda: 0.9,
+            ..CqiParams::for_budget(300)
+        };
+        Cqi::new(corridor().spec(), p.check().unwrap()).unwrap()
+    };
+    let (mut a, mut b) = (traced(), traced());
+    Trainer::new(150).seed(4).run(&mut corridor(), &mut a).unwrap();
+    Trainer::new(150).seed(4).run(&mut corridor(), &mut b).unwrap();
+    let mut b = Cqi::from_json(&b.to_json().unwrap()).unwrap();
+    assert_eq!(b.params().lambda, 0.9);
+    let log = Trainer::new(150).seed(5).run(&mut corridor(), &mut a).unwrap();
+    Trainer::new(150).seed(5).run(&mut corridor(), &mut b).unwrap();
+    assert_eq!(a.to_json().unwrap(), b.to_json().unwrap());
+    let last: f64 = log.lengths[100..].iter().map(|&l| f64::from(l)).sum::<f64>() / 50.0;
+    assert!(last < 30.0, "mean length of the last 50 episodes {last}");
+    // One-step CQI's parameters name no lambda, as before the option, and
+    // such parameters read as one-step CQI.
+    let v = serde_json::to_value(CqiParams::default()).unwrap();
+    assert!(v.get("lambda").is_none(), "{v}");
+    let p: CqiParams = serde_json::from_value(v).unwrap();
+    assert_eq!(p, CqiParams::default());
+    assert_eq!(serde_json::to_value(a.params()).unwrap()["lambda"], 0.9);
+}
+
+#[test]
 fn a_checkpoint_resumes_bit_for_bit_and_loads_as_a_frozen_tree() {
     let mut whole = learner();
     Trainer::new(200).seed(9).run(&mut corridor(), &mut whole).unwrap();
@@ -113,4 +141,44 @@ fn cqi_runs_through_the_experiment_glue() {
     assert_eq!(r.threshold, Some(cfg.cqi.bar_reset));
     let (again, _) = run(&mut corridor(), &cfg, |_, _| {}).unwrap();
     assert_eq!(r.length_curve, again.length_curve);
+}
+
+/// CQI runs on the U-Tree's learning rate, discount, exploration and leaf
+/// cap; a CQI copy of one of them set to something else would be unused,
+/// so the run is refused by name instead of ignoring it.
+#[test]
+fn cqi_follows_the_utree_settings_and_refuses_its_own_copies() {
+    let base = RunConfig::new(Method::Cqi, 200, 2);
+    let capped = RunConfig {
+        utree: base.utree.clone().max_leaves(Some(3)),
+        ..base.clone()
+    };
+    assert_eq!(capped.cqi_params().unwrap().max_leaves, Some(3));
+    let (r, _) = run(&mut corridor(), &capped, |_, _| {}).unwrap();
+    assert!(r.leaves <= 3, "{} leaves under a cap of 3", r.leaves);
+
+    let mut own_gamma = base.clone();
+    own_gamma.cqi.gamma = 0.5;
+    let e = run(&mut corridor(), &own_gamma, |_, _| {}).unwrap_err().to_string();
+    assert!(e.contains("cqi.gamma") && e.contains("utree.gamma"), "{e}");
+    let mut own_alpha = base.clone();
+    own_alpha.cqi.alpha = 0.3;
+    assert!(own_alpha.cqi_params().unwrap_err().to_string().contains("cqi.alpha"));
+    let mut own_eps = base.clone();
+    own_eps.cqi.epsilon.start = 0.9;
+    assert!(own_eps.cqi_params().unwrap_err().to_string().contains("cqi.epsilon"));
+
+    // Set alike on both, as a suite that sets every learner does, it runs.
+    let mut alike = base.clone();
+    alike.cqi.gamma = 0.9;
+    alike.utree.gamma = 0.9;
+    assert_eq!(alike.cqi_params().unwrap().gamma, 0.9);
+
+    let mut disagree = capped.clone();
+    disagree.cqi.max_leaves = Some(5);
+    let e = disagree.cqi_params().unwrap_err().to_string();
+    assert!(
+        e.contains("cqi.max_leaves") && e.contains("utree.max_leaves is 3"),
+        "{e}"
+    );
 }

@@ -13,8 +13,14 @@ fn example(name: &str) -> std::path::PathBuf {
 
 /// Run an example; it must succeed. Returns its standard output.
 fn run_example<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S]) -> String {
+    run_example_in(name, args, std::path::Path::new("."))
+}
+
+/// [`run_example`] from the working directory `dir`.
+fn run_example_in<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S], dir: &std::path::Path) -> String {
     let o = std::process::Command::new(example(name))
         .args(args)
+        .current_dir(dir)
         .output()
         .expect("the example is built by cargo test");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -391,4 +397,46 @@ fn fixed_partition_example_learns_on_the_reference_leaves() {
     assert!(e.contains("--seeds") && e.contains("must go up"), "{e}");
     let e = example_error("fixed_partition", &["--seeds", ""]);
     assert!(e.contains("at least one seed"), "{e}");
+}
+
+/// The suite runs its tasks on one setting, writes each task's folder and
+/// a summary that names every option the setting was given, and refuses a
+/// bad exploration range by saying what it takes.
+#[test]
+fn suite_example_quick_mode() {
+    let dir = std::env::temp_dir().join(format!("utree-suite-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let args = [
+        "--tasks",
+        "cartpole,cliffwalking",
+        "--methods",
+        "sarsa,sands",
+        "--seeds",
+        "1",
+        "--budget",
+        "0.005",
+        "--hold",
+        "2",
+        "--set",
+        "utree.lambda=0.5",
+        "--label",
+        "smoke",
+        "--quiet",
+    ];
+    run_example_in("suite", &args, &dir);
+    let out = dir.join("out/suite/smoke");
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.starts_with("settings: --set utree.lambda=0.5 --hold 2 --budget 0.005\n"),
+        "{summary}"
+    );
+    assert!(!summary.contains("NaN"), "one seed has no interval: {summary}");
+    for task in ["cartpole", "cliffwalking"] {
+        assert!(summary.contains(&format!("## {task}\n")), "{summary}");
+        assert!(out.join(format!("{task}.jsonl")).exists(), "{task}: runs recorded");
+        assert!(out.join(task).join("size.svg").exists(), "{task}: picture drawn");
+    }
+    let err = example_error("suite", &["--tasks", "cartpole", "--explore", "0.1,0.5"]);
+    assert!(err.contains("0 < END <= START <= 1"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

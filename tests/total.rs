@@ -2,13 +2,88 @@
 //! panic: it builds, or returns an error. Specs and features, the
 //! parameter checks, the criteria's constructors, every `from_json` /
 //! `load_for`, `from_bytes`, `Frozen::from_any_json` and `peek`, the discretiser, and
-//! the helpers `q::argmax`, `epsilon_greedy` and `epsilon_z_greedy`.
+//! the helpers `q::argmax`, `epsilon_greedy` and `epsilon_z_greedy`, and
+//! the `path=value` overrides of the suite's `--set` and Python's `config=`.
 
 use proptest::prelude::*;
 use utree::learn::{epsilon_greedy, epsilon_z_greedy, Discretizer, Held};
 use utree::policy::peek;
 use utree::prelude::*;
 use utree::q::argmax;
+use utree::train::RunConfig;
+use utree_lab::overrides;
+
+/// One of `items`, as an owned string.
+fn one_of(items: &[&'static str]) -> impl Strategy<Value = String> {
+    prop::sample::select(items.to_vec()).prop_map(String::from)
+}
+
+/// A `path=value` override: a real path of the run configuration or a
+/// made-up one, and a value of any JSON kind, in range or far out of it.
+fn any_override() -> impl Strategy<Value = String> {
+    let paths = prop_oneof![
+        one_of(&[
+            "utree.alpha",
+            "utree.gamma",
+            "utree.capacity",
+            "utree.min_leaf_samples",
+            "utree.sample_steps",
+            "utree.initial_bins",
+            "utree.max_leaves",
+            "utree.lambda",
+            "utree.child_q",
+            "utree.epsilon",
+            "utree.epsilon.hold",
+            "utree.split.min_side",
+            "utree.split.min_share",
+            "utree.split.max_thresholds",
+            "utree.gate",
+            "utree.novelty",
+            "sarsa.bins",
+            "sarsa.lambda",
+            "sarsa.epsilon.start",
+            "cqi.reservoir",
+            "cqi.splits_per_feature",
+            "cqi.bar_decay",
+            "cqi.gamma",
+            "cqi.max_leaves",
+            "tau",
+            "threshold",
+            "igr_bins",
+            "method",
+            "episodes",
+            "curve_every",
+            "sands_advantage",
+        ]),
+        "[a-z_]{0,6}(\\.[a-z_]{0,6}){0,2}",
+    ];
+    let values = prop_oneof![
+        one_of(&[
+            "-1",
+            "0",
+            "1",
+            "2",
+            "3",
+            "64",
+            "65536",
+            "1e12",
+            "0.5",
+            "-0.5",
+            "1e308",
+            "true",
+            "null",
+            "\"Zero\"",
+            "\"SampleMean\"",
+            "sands",
+            "{}",
+            "[]",
+            "{\"reset\":1,\"decay\":0.9}",
+            "{\"beta\":0.1,\"bins\":10}",
+        ]),
+        "\\PC{0,12}",
+    ];
+    (paths, values).prop_map(|(p, v)| format!("{p}={v}"))
+}
 
 fn any_f64() -> impl Strategy<Value = f64> {
     prop_oneof![
@@ -110,6 +185,27 @@ proptest! {
             let _ = Sarsa::new(&spec, sp);
         }
         let _ = (m, i);
+    }
+
+    #[test]
+    fn overrides_apply_or_refuse_and_their_learners_build_or_refuse(
+        sets in proptest::collection::vec(any_override(), 0..4), spec in any_spec(),
+    ) {
+        let base = RunConfig::new(Method::Sands, 50, 1);
+        let Ok(sets) = sets.iter().map(|s| overrides::parse(s)).collect::<Result<Vec<_>, _>>() else {
+            return Ok(());
+        };
+        if let Ok(cfg) = overrides::apply(&base, &sets) {
+            let _ = cfg.validate();
+            let _ = cfg.criterion();
+            let _ = cfg.tree_learner::<UnbiasedStore>(&spec);
+            if let Ok(p) = cfg.cqi_params().and_then(|p| p.check()) {
+                let _ = Cqi::new(&spec, p);
+            }
+            if let Ok(p) = cfg.sarsa.clone().check() {
+                let _ = Sarsa::new(&spec, p);
+            }
+        }
     }
 
     #[test]

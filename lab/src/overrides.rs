@@ -27,7 +27,7 @@ pub fn apply(cfg: &RunConfig, sets: &[(String, serde_json::Value)]) -> Result<Ru
                 let fields: Vec<String> = obj.keys().cloned().collect();
                 obj.insert(p.to_string(), value.clone());
                 let parsed = serde_json::from_value::<RunConfig>(v.clone())
-                    .map_err(|e| format!("invalid parameter `{path}` = {value}: {e}"))?;
+                    .map_err(|e| format!("invalid parameter `{path}` = {value}: {}", plain(&e.to_string())))?;
                 // A key serde does not know would be dropped without a word.
                 let back = serde_json::to_value(&parsed).map_err(|e| e.to_string())?;
                 if !existed && back.pointer(&format!("/{}", parts.join("/"))).is_none() {
@@ -47,6 +47,30 @@ pub fn apply(cfg: &RunConfig, sets: &[(String, serde_json::Value)]) -> Result<Ru
     let mut out: RunConfig = serde_json::from_value(v).map_err(|e| format!("{e}"))?;
     out.potential = cfg.potential.clone();
     Ok(out)
+}
+
+/// A serde message with Rust's integer type names said as ranges
+/// (`expected u8` becomes `expected an integer from 0 to 255`).
+fn plain(msg: &str) -> String {
+    const RANGES: [(&str, &str); 6] = [
+        ("expected u8", "expected an integer from 0 to 255"),
+        ("expected u16", "expected an integer from 0 to 65535"),
+        ("expected u32", "expected an integer from 0 to 4294967295"),
+        ("expected u64", "expected an integer >= 0"),
+        ("expected usize", "expected an integer >= 0"),
+        ("expected f64", "expected a number"),
+    ];
+    let mut out = msg.to_string();
+    for (rust, said) in RANGES {
+        // Whole words only: `u8` must not match inside `u8x4`.
+        if let Some(i) = out.find(rust) {
+            let end = i + rust.len();
+            if !out[end..].starts_with(|c: char| c.is_ascii_alphanumeric()) {
+                out.replace_range(i..end, said);
+            }
+        }
+    }
+    out
 }
 
 /// `path=value` as [`apply`] takes it: the value parsed as JSON, or kept
@@ -90,5 +114,15 @@ mod tests {
         assert!(parse("utree.alpha").is_err());
         let e = apply(&cfg, &[("utree..alpha".into(), serde_json::json!(1))]).unwrap_err();
         assert!(e.contains("dotted path"), "{e}");
+    }
+
+    #[test]
+    fn an_integer_out_of_its_type_is_said_as_a_range() {
+        let cfg = RunConfig::new(Method::Sands, 100, 3);
+        let e = apply(&cfg, &[parse("utree.sample_steps=500").unwrap()]).unwrap_err();
+        assert!(e.contains("expected an integer from 0 to 255"), "{e}");
+        let e = apply(&cfg, &[parse("sarsa.bins=-1").unwrap()]).unwrap_err();
+        assert!(e.contains("expected an integer >= 0") && !e.contains("usize"), "{e}");
+        assert_eq!(plain("expected u8x4"), "expected u8x4");
     }
 }

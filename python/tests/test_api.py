@@ -35,6 +35,12 @@ def test_held_exploration_is_an_option_and_stays_reproducible():
     b = cartpole_agent(1, config=held).learn(env, 150)
     assert a.checkpoint() == b.checkpoint()
     assert a.checkpoint() != cartpole_agent(1).learn(env, 150).checkpoint()
+    # The keyword is the same setting.
+    assert cartpole_agent(1, hold=2).learn(env, 150).checkpoint() == a.checkpoint()
+    table = utree.Sarsa(env.observation_space, env.action_space, bounds=BOUNDS, hold=2, budget=10)
+    assert table.config()["sarsa"]["epsilon"]["hold"] == 2.0
+    with pytest.raises(ValueError, match="hold"):
+        cartpole_agent(1, hold=0.5).learn(env, 2)
 
 
 def test_learning_in_parts_is_learning_at_once_with_a_budget():
@@ -230,3 +236,16 @@ def test_named_parameters_and_config_paths_reach_the_run_configuration():
     assert u["split"]["min_side"] == 20 and c["method"] == "sands"
     table = utree.Sarsa(env.observation_space, env.action_space, bins=4, gamma=0.9).learn(env, 1).config()
     assert (table["sarsa"]["bins"], table["sarsa"]["gamma"]) == (4, 0.9)
+
+
+def test_cqi_takes_the_tree_parameters_and_refuses_an_unused_copy():
+    env = gym.make("CartPole-v1")
+    agent = cartpole_agent(method="cqi", max_leaves=3).learn(env, 60)
+    assert agent.stats()["leaves"] <= 3
+    with pytest.raises(ValueError, match="cqi.gamma.*utree.gamma"):
+        cartpole_agent(method="cqi", config={"cqi.gamma": 0.5}).learn(env, 2)
+    # Its own option, traces (Watkins's Q(lambda)), is set in its section.
+    traced = cartpole_agent(method="cqi", config={"cqi.lambda": 0.9}).learn(env, 20)
+    assert traced.config()["cqi"]["lambda"] == 0.9
+    with pytest.raises(ValueError, match="lambda"):
+        cartpole_agent(method="cqi", config={"cqi.lambda": 2.0}).learn(env, 2)

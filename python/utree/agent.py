@@ -36,13 +36,14 @@ def _tree_method(method: str, store: str) -> str:
     raise ValueError(f"invalid parameter `method` = {method!r}: use 'sands', 'smgr', 'ks', 'igr' or 'cqi'")
 
 
-def _epsilon(value: Union[float, Tuple[float, float, float], None]) -> Dict[str, Any]:
+def _epsilon(value: Union[float, Tuple[float, float, float], None], hold: Optional[float] = None) -> Dict[str, Any]:
+    out: Dict[str, Any] = {} if hold is None else {"epsilon.hold": float(hold)}
     if value is None:
-        return {}
+        return out
     if isinstance(value, (int, float)):
-        return {"epsilon.start": float(value)}
+        return {**out, "epsilon.start": float(value)}
     start, decay, floor = value
-    return {"epsilon.start": float(start), "epsilon.decay": float(decay), "epsilon.min": float(floor)}
+    return {**out, "epsilon.start": float(start), "epsilon.decay": float(decay), "epsilon.min": float(floor)}
 
 
 class _Agent:
@@ -155,7 +156,9 @@ class _Agent:
 
     def config(self) -> Dict[str, Any]:
         """The full run configuration (the library's defaults with this
-        agent's parameters), once the budget is known."""
+        agent's parameters), once the budget is known. CQI learns with the
+        ``utree`` section's ``alpha``, ``gamma``, ``epsilon`` and
+        ``max_leaves``, not with the copies in its ``cqi`` section."""
         return json.loads(self._inner.config_json())
 
     # -- the push-style loop (a robot's own control loop) --------------------
@@ -192,7 +195,10 @@ class UTree(_Agent):
     ``method``: ``"sands"`` or ``"smgr"`` (the paper's RL criteria, on the
     unbiased store), ``"ks"`` or ``"igr"`` (on ``store="unbiased"`` or
     ``"biased"``), or ``"cqi"`` (Conservative Q-Improvement). Parameters
-    left out take the library's defaults (``docs/rules/utree.md``); any
+    left out take the library's defaults (``docs/rules/utree.md``).
+    ``hold``: hold each exploratory action for a heavy-tailed number of
+    steps with this exponent (2 is usual; ``None``, the default, explores
+    one step at a time; ``docs/exploration.md``). Any
     other setting goes through ``config={"utree.split.min_side": 20}``
     (dotted paths into the run configuration). Out-of-range values raise
     ``ValueError`` naming the parameter.
@@ -214,6 +220,7 @@ class UTree(_Agent):
         gamma: Optional[float] = None,
         alpha: Optional[float] = None,
         epsilon: Union[float, Tuple[float, float, float], None] = None,
+        hold: Optional[float] = None,
         threshold: Optional[float] = None,
         max_leaves: Optional[int] = None,
         config: Optional[Mapping[str, Any]] = None,
@@ -223,7 +230,7 @@ class UTree(_Agent):
         for key, value in (("utree.gamma", gamma), ("utree.alpha", alpha), ("threshold", threshold), ("utree.max_leaves", max_leaves)):
             if value is not None:
                 sets.append((key, value))
-        sets += [("utree." + k, v) for k, v in _epsilon(epsilon).items()]
+        sets += [("utree." + k, v) for k, v in _epsilon(epsilon, hold).items()]
         sets += list((config or {}).items())
         super().__init__(m, observation_space, action_space, seed, budget, bounds, feature_names, action_names, feature_units, sets)
 
@@ -231,7 +238,7 @@ class UTree(_Agent):
 class Sarsa(_Agent):
     """Flat SARSA: one Q-value per (cell, action), continuous features cut
     into ``bins`` equal bins over their bounds. The baseline U-Tree is
-    measured against."""
+    measured against. ``hold`` as for ``UTree``."""
 
     def __init__(
         self,
@@ -247,6 +254,7 @@ class Sarsa(_Agent):
         gamma: Optional[float] = None,
         alpha: Optional[float] = None,
         epsilon: Union[float, Tuple[float, float, float], None] = None,
+        hold: Optional[float] = None,
         bins: Optional[int] = None,
         config: Optional[Mapping[str, Any]] = None,
     ) -> None:
@@ -254,6 +262,6 @@ class Sarsa(_Agent):
         for key, value in (("sarsa.gamma", gamma), ("sarsa.alpha", alpha), ("sarsa.bins", bins)):
             if value is not None:
                 sets.append((key, value))
-        sets += [("sarsa." + k, v) for k, v in _epsilon(epsilon).items()]
+        sets += [("sarsa." + k, v) for k, v in _epsilon(epsilon, hold).items()]
         sets += list((config or {}).items())
         super().__init__("sarsa", observation_space, action_space, seed, budget, bounds, feature_names, action_names, feature_units, sets)

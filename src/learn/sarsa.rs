@@ -413,7 +413,7 @@ impl Agent for Sarsa {
                 };
                 sarsa_update(&mut rows, traces, td, row, action, step.reward, next_q)
             }
-        }
+        };
         self.row = next_row;
         next_action
     }

@@ -50,7 +50,8 @@ pub(crate) struct TdParams {
 /// `delta = reward + gamma * next_q - Q(state, action)` moves
 /// `Q(state, action)` by `alpha * delta` (one-step SARSA, `lambda = 0`), or
 /// every traced pair by `alpha * delta` times its weight, the weights then
-/// decaying by `gamma * lambda` (SARSA(lambda), replacing traces).
+/// decaying by `gamma * lambda` (SARSA(lambda), replacing traces). Returns
+/// the target `reward + gamma * next_q`.
 #[inline]
 pub(crate) fn sarsa_update<Q: QValues>(
     q: &mut Q,
@@ -60,7 +61,7 @@ pub(crate) fn sarsa_update<Q: QValues>(
     action: usize,
     reward: f64,
     next_q: f64,
-) {
+) -> f64 {
     let target = reward + td.gamma * next_q;
     let old = q.q(state, action);
     if td.lambda > 0.0 {
@@ -72,6 +73,7 @@ pub(crate) fn sarsa_update<Q: QValues>(
     } else {
         q.set_q(state, action, old + td.alpha * (target - old));
     }
+    target
 }
 
 /// Check `alpha` (learning rate) and `gamma` (discount) ranges.

@@ -515,7 +515,8 @@ impl Splitter {
     }
 }
 
-/// Serde: a share at its default 0 is left out of the file.
-fn is_zero(x: &f64) -> bool {
+/// Serde: a number at its default 0 (a share, a trace decay) is left out of
+/// the file.
+pub(crate) fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }

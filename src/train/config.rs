@@ -126,16 +126,59 @@ impl RunConfig {
         }
     }
     /// CQI's parameters in effect: [`RunConfig::cqi`] with the U-Tree's
-    /// learning rate, discount and exploration (so that a comparison runs
-    /// every tree alike) and the threshold as its bar.
-    pub fn cqi_params(&self) -> CqiParams {
-        CqiParams {
+    /// learning rate, discount, exploration and leaf cap (so that a
+    /// comparison runs every tree alike) and the threshold as its bar.
+    ///
+    /// An error if `cqi.alpha`, `cqi.gamma` or `cqi.epsilon` was changed to
+    /// another value than the U-Tree's (it would not be used), or if
+    /// `cqi.max_leaves` and `utree.max_leaves` disagree.
+    pub fn cqi_params(&self) -> Result<CqiParams> {
+        let (own, c) = (CqiParams::for_budget(self.episodes), &self.cqi);
+        // A copy changed from CQI's own default to another value than the
+        // U-Tree's would be unused.
+        let copies = [
+            (
+                "cqi.alpha",
+                c.alpha != own.alpha && c.alpha != self.utree.alpha,
+                c.alpha.to_string(),
+            ),
+            (
+                "cqi.gamma",
+                c.gamma != own.gamma && c.gamma != self.utree.gamma,
+                c.gamma.to_string(),
+            ),
+            (
+                "cqi.epsilon",
+                c.epsilon != own.epsilon && c.epsilon != self.utree.epsilon,
+                format!("{:?}", c.epsilon),
+            ),
+        ];
+        if let Some((name, _, value)) = copies.into_iter().find(|copy| copy.1) {
+            return Err(Error::param(
+                name,
+                value,
+                "CQI learns with the U-Tree's learning rate, discount and exploration, so that a \
+                 comparison runs every tree alike: set utree.alpha, utree.gamma or utree.epsilon instead",
+            ));
+        }
+        let max_leaves = match (c.max_leaves, self.utree.extensions.max_leaves) {
+            (Some(a), Some(b)) if a != b => {
+                return Err(Error::param(
+                    "cqi.max_leaves",
+                    a,
+                    format!("utree.max_leaves is {b}; CQI follows it, so set one of them (or both alike)"),
+                ))
+            }
+            (a, b) => a.or(b),
+        };
+        Ok(CqiParams {
             alpha: self.utree.alpha,
             gamma: self.utree.gamma,
             epsilon: self.utree.epsilon,
             bar_reset: self.threshold(),
-            ..self.cqi.clone()
-        }
+            max_leaves,
+            ..c.clone()
+        })
     }
     /// The temperature in effect.
     pub fn tau(&self) -> f64 {

@@ -466,7 +466,7 @@ fn with_agents<T: Train>(spec: &EnvSpec, cfgs: &[RunConfig], t: T) -> Result<T::
             let agents = cfgs
                 .iter()
                 .map(|c| {
-                    let p = c.cqi_params().check()?;
+                    let p = c.cqi_params()?.check()?;
                     let gamma = p.gamma;
                     Ok((Cqi::new(spec, p)?, gamma))
                 })

@@ -23,14 +23,15 @@
 //! thresholds sit at quantiles of the first observations it receives
 //! ([`CqiParams::reservoir`]), not at fixed fractions of its box, so that a
 //! feature with loose nominal bounds still gets thresholds where its states
-//! are (docs/rules/utree.md).
+//! are (docs/rules/utree.md). An option beyond it, off by default:
+//! Watkins's Q(lambda) on the leaves ([`CqiParams::lambda`]).
 
 mod save;
 
 pub(crate) use save::CHECKPOINT_STORE;
 
 use super::explore::{epsilon_z_greedy, EpsilonSchedule, Held};
-use super::td::check_td;
+use super::td::{check_lambda, check_td, sarsa_update, TdParams, Traces};
 use crate::checked::{Check, Checked};
 use crate::env::{EnvSpec, Status, Step};
 use crate::error::{Error, Result};
@@ -67,6 +68,14 @@ pub struct CqiParams {
     pub reservoir: usize,
     /// Stop splitting at this many leaves (`None`: no limit).
     pub max_leaves: Option<usize>,
+    /// Trace decay of the leaves' Q-learning, in `[0, 1]` (an extension
+    /// beyond the authors' method): 0, the default, is their one-step
+    /// Q-learning; above 0, Watkins's Q(lambda), whose replacing traces over
+    /// the leaves (not the candidates' side rows) are cut at every
+    /// exploratory action. Left out of the JSON at 0, so that one-step
+    /// CQI's files and run fingerprints are those written before the option.
+    #[serde(default, skip_serializing_if = "crate::split::is_zero")]
+    pub lambda: f64,
 }
 
 impl Default for CqiParams {
@@ -81,6 +90,7 @@ impl Default for CqiParams {
             splits_per_feature: 2,
             reservoir: 32,
             max_leaves: None,
+            lambda: 0.0,
         }
     }
 }
@@ -98,6 +108,7 @@ impl CqiParams {
     /// Validate.
     pub fn check(self) -> Result<Checked<Self>> {
         check_td(self.alpha, self.gamma)?;
+        check_lambda(self.lambda)?;
         self.epsilon.validate()?;
         if !(self.visit_decay > 0.0 && self.visit_decay < 1.0) {
             return Err(Error::param(
@@ -190,6 +201,8 @@ pub struct Cqi {
     eps: f64,
     #[serde(skip)]
     held: Held,
+    #[serde(skip)]
+    traces: Traces,
     episodes: u64,
     steps: u64,
     splits: u64,
@@ -205,6 +218,7 @@ impl Cqi {
             bar: params.bar_reset,
             eps: params.epsilon.start,
             held: Held::default(),
+            traces: Traces::default(),
             params,
             tree,
             leaves: vec![LeafState {
@@ -326,17 +340,23 @@ impl Cqi {
             cands: Vec::new(),
         });
         self.splits += 1;
+        self.traces.clear();
         Ok(())
     }
 
-    /// Learn from one step in `leaf` with target `y`, then split the leaf
-    /// if its best candidate beats the bar.
-    fn learn(&mut self, leaf: LeafId, obs: &[f64], action: usize, y: f64) -> Result<()> {
+    /// Learn from one step in `leaf` with `reward` and the next leaf's best
+    /// value `next_max` (0 after a terminal step), then split the leaf if
+    /// its best candidate beats the bar.
+    fn learn(&mut self, leaf: LeafId, obs: &[f64], action: usize, reward: f64, next_max: f64) -> Result<()> {
         let alpha = self.params.alpha;
         let vd = self.params.visit_decay;
         let a = self.tree.n_actions();
-        let q = self.tree.q(leaf)[action];
-        self.tree.set_q(leaf, action, q + alpha * (y - q));
+        let td = TdParams {
+            alpha,
+            gamma: self.params.gamma,
+            lambda: self.params.lambda,
+        };
+        let y = sarsa_update(&mut self.tree, &mut self.traces, td, leaf, action, reward, next_max);
         let st = &mut self.leaves[leaf as usize];
         if st.cands.is_empty() {
             st.seen.extend_from_slice(obs);
@@ -419,6 +439,7 @@ impl Agent for Cqi {
     fn begin_episode(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
         self.cur_leaf = self.tree.lookup(obs);
         self.held.clear();
+        self.traces.clear();
         self.choose(rng)
     }
 
@@ -428,16 +449,22 @@ impl Agent for Cqi {
         self.reward_scale = self.reward_scale.max(step.reward.abs());
         self.steps += 1;
         self.visit(leaf);
-        let y = if step.status == Status::Terminated {
-            step.reward
+        let next_max = if step.status == Status::Terminated {
+            0.0
         } else {
-            step.reward + self.params.gamma * self.tree.max_q(self.tree.lookup(next_obs))
+            self.tree.max_q(self.tree.lookup(next_obs))
         };
         // A failed split (never for a learning tree's own candidates) keeps
         // the tree as it was.
-        let _ = self.learn(leaf, obs, action, y);
+        let _ = self.learn(leaf, obs, action, step.reward, next_max);
         self.cur_leaf = self.tree.lookup(next_obs);
-        self.choose(rng)
+        let next = self.choose(rng);
+        if !self.traces.is_empty() && self.tree.q(self.cur_leaf)[next] < self.tree.max_q(self.cur_leaf) {
+            // Watkins's cut: what follows an exploratory action (one not
+            // tied for the best) says nothing of the greedy policy's return.
+            self.traces.clear();
+        }
+        next
     }
 
     fn end_episode(&mut self, _rng: &mut Rng) -> Result<()> {
@@ -460,77 +487,4 @@ impl Agent for Cqi {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn thresholds_sit_between_distinct_values_with_room_on_each_side() {
-        let col: Vec<f64> = (0..32).map(f64::from).collect();
-        let t = threshold_near(&col, 16, false).unwrap();
-        assert!(t > 15.0 && t < 16.0);
-        // A column of one value has no threshold.
-        assert_eq!(threshold_near(&[1.0; 32], 16, false), None);
-        // Near the end, the threshold moves inward to keep an eighth aside.
-        let t = threshold_near(&col, 31, false).unwrap();
-        assert!(t < 28.0, "{t}");
-        let ints = [0.0, 0.0, 1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
-        assert_eq!(threshold_near(&ints, 4, true), Some(1.5));
-    }
-
-    #[test]
-    fn utility_is_the_visit_weighted_gain_over_the_leafs_greedy_action() {
-        let c = Candidate {
-            feature: 0,
-            threshold: 0.0,
-            q: vec![1.0, 3.0, 2.0, 0.0],
-            visits: [0.25, 0.75],
-        };
-        // Greedy action 0: the left side gains 2, the right side none.
-        assert_eq!(c.utility(2, 0), 0.5);
-        assert_eq!(c.utility(2, 1), 0.75 * 2.0);
-    }
-
-    #[test]
-    fn bad_parameters_are_refused_with_their_name() {
-        for (p, name) in [
-            (
-                CqiParams {
-                    visit_decay: 1.0,
-                    ..CqiParams::default()
-                },
-                "visit_decay",
-            ),
-            (
-                CqiParams {
-                    bar_reset: 0.0,
-                    ..CqiParams::default()
-                },
-                "bar_reset",
-            ),
-            (
-                CqiParams {
-                    bar_decay: 0.0,
-                    ..CqiParams::default()
-                },
-                "bar_decay",
-            ),
-            (
-                CqiParams {
-                    splits_per_feature: 0,
-                    ..CqiParams::default()
-                },
-                "splits_per_feature",
-            ),
-            (
-                CqiParams {
-                    reservoir: 1,
-                    ..CqiParams::default()
-                },
-                "reservoir",
-            ),
-        ] {
-            let e = p.check().unwrap_err().to_string();
-            assert!(e.contains(name), "{e}");
-        }
-    }
-}
+mod tests;

@@ -63,6 +63,7 @@ impl TryFrom<CqiData> for Cqi {
             bar: d.bar,
             eps: d.eps,
             held: Default::default(),
+            traces: Default::default(),
             episodes: d.episodes,
             steps: d.steps,
             splits: d.splits,
