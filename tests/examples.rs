@@ -440,3 +440,62 @@ fn suite_example_quick_mode() {
     assert!(err.contains("0 < END <= START <= 1"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The runs behind README's classic and physics tables were recorded with
+/// today's settings: the command that made each table, pointed at a copy of
+/// its recorded runs, has nothing left to run. A change of the defaults or
+/// of a task fails here until the tables are rerun.
+#[test]
+fn the_readme_tables_are_recorded_with_todays_settings() {
+    let base = std::env::temp_dir().join(format!("utree-recorded-{}", std::process::id()));
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs");
+    let classic = [
+        "cartpole",
+        "mountaincar",
+        "acrobot",
+        "cliffwalking",
+        "frozenlake",
+        "navigation",
+    ];
+    let mut cases: Vec<(String, &str, Vec<String>, usize)> = classic
+        .iter()
+        .map(|t| {
+            let args = format!("--env {t} --seeds 1-5 --methods sarsa,sands,smgr,cqi");
+            (
+                format!("classic/{t}"),
+                "classic",
+                args.split(' ').map(String::from).collect(),
+                20,
+            )
+        })
+        .collect();
+    for kind in ["static", "offender", "midfielder"] {
+        let args = format!("--env physics --opponents {kind} --seeds 1-5 --episodes 20000");
+        cases.push((
+            format!("physics/compare-{kind}"),
+            "compare",
+            args.split(' ').map(String::from).collect(),
+            15,
+        ));
+    }
+    for (folder, name, mut args, runs) in cases {
+        let recorded = std::fs::read_to_string(root.join(&folder).join("runs.jsonl")).unwrap();
+        // Every run is recorded, so that the command below resumes them all
+        // or fails; it never starts a run.
+        assert_eq!(recorded.lines().count(), runs, "docs/{folder}/runs.jsonl");
+        let out = base.join(&folder);
+        std::fs::create_dir_all(&out).unwrap();
+        std::fs::write(out.join("runs.jsonl"), &recorded).unwrap();
+        args.extend(["--out".into(), out.to_str().unwrap().into()]);
+        let o = std::process::Command::new(example(name)).args(&args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            o.status.success(),
+            "docs/{folder}: rerun `{name} {}`: {stderr}",
+            args.join(" ")
+        );
+        let all = format!("{runs} of {runs} runs already recorded with these settings; running the other 0");
+        assert!(stderr.contains(&all), "docs/{folder}: {stderr}");
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}
