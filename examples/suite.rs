@@ -8,8 +8,11 @@
 //!
 //! ```text
 //! cargo run --release --example suite -- --tasks cartpole,mountaincar,acrobot,cliffwalking,frozenlake,navigation,grid,physics \
-//!     --methods sarsa,sands,smgr --seeds 1-5 [--set utree.alpha=0.2] [--label NAME]
+//!     --methods sarsa,sands,smgr --seeds 1-5 [--set utree.alpha=0.2] [--label NAME] [--loops]
 //! ```
+//!
+//! `--loops` adds, per task, how each run's frozen greedy episodes end and
+//! the loops among its time-outs (`utree_lab::loops`).
 //!
 //! `--set` takes a dotted path into the JSON of `RunConfig` (`utree.gamma`,
 //! `utree.split.min_side`, `sarsa.alpha`, ...) and a JSON value; it applies
@@ -18,6 +21,7 @@
 use clap::Parser;
 use std::path::PathBuf;
 use utree::env::Env;
+use utree::rng::{derive_seed, rng_from_seed};
 use utree::split::Method;
 use utree::train::RunConfig;
 use utree_envs::classic::{Acrobot, CartPole, CliffWalking, FrozenLake, MountainCar};
@@ -26,6 +30,7 @@ use utree_envs::navigation::Navigation;
 use utree_envs::physics::PhysicsFootball;
 use utree_lab::compare::{compare, Comparison, Settings};
 use utree_lab::config::PhysicsJob;
+use utree_lab::loops::{endings, WINDOW};
 use utree_lab::overrides;
 
 #[derive(Parser, Debug)]
@@ -65,6 +70,11 @@ struct Args {
     /// of steps with this exponent (`EpsilonSchedule::hold`; 2 is usual)
     #[arg(long, value_name = "MU")]
     hold: Option<f64>,
+    /// Also sort every run's frozen greedy episodes into successes,
+    /// failures, time-outs and the loops among them (`utree_lab::loops`),
+    /// a table per task in the summary
+    #[arg(long)]
+    loops: bool,
     /// No progress bar
     #[arg(long)]
     quiet: bool,
@@ -109,12 +119,62 @@ fn run<E: Env + Send>(
     episodes: usize,
     sets: &[String],
     make: impl Fn() -> E + Sync,
-) -> Result<Comparison, String> {
-    compare(
+) -> Result<(Comparison, E), String> {
+    let cmp = compare(
         settings,
         |_| Ok(make()),
         |m, seed| apply(&RunConfig::new(m, episodes, seed), sets),
-    )
+    )?;
+    Ok((cmp, make()))
+}
+
+/// A task's comparison, and with `loops` its [`loops_table`] on `env`
+/// (empty without).
+fn finish<E: Env>(
+    (cmp, mut env): (Comparison, E),
+    settings: &Settings,
+    loops: bool,
+) -> Result<(Comparison, String), String> {
+    let table = if loops {
+        loops_table(&cmp, &mut env, settings)?
+    } else {
+        String::new()
+    };
+    Ok((cmp, table))
+}
+
+/// How each run's frozen greedy episodes end on `env` (as many as the
+/// evaluation's, from starts seeded by the run's seed): one row per run.
+fn loops_table<E: Env>(cmp: &Comparison, env: &mut E, settings: &Settings) -> Result<String, String> {
+    let actions = env.spec().actions.clone();
+    let mut s = format!(
+        "\nfrozen greedy endings, {} episodes per run; a loop: a time-out whose last observation repeats one of the {WINDOW} before it (on a stochastic task, a repeat):\n\n| method | seed | successes | failures | time-outs | in a loop | loops |\n|---|---|---|---|---|---|---|\n",
+        settings.eval_episodes
+    );
+    for (run, policy) in cmp.runs.iter().zip(&cmp.policies) {
+        let Some(policy) = policy else { continue };
+        let r = &run.result;
+        let mut starts = rng_from_seed(derive_seed(r.seed, "loops"));
+        let e = endings(
+            env,
+            policy.policy(),
+            settings.eval_episodes,
+            &mut starts,
+            settings.eval_max_steps,
+        )
+        .map_err(|e| e.to_string())?;
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            r.method.name(),
+            r.seed,
+            e.successes,
+            e.failures,
+            e.time_outs,
+            e.looped(),
+            e.describe(&actions)
+        ));
+    }
+    Ok(s)
 }
 
 fn main() {
@@ -212,13 +272,17 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             sets.push(format!("sarsa.gamma={g}"));
         }
         let sets = &sets;
-        let cmp = match task {
-            "cartpole" => run(&settings, episodes, sets, CartPole::new)?,
-            "mountaincar" => run(&settings, episodes, sets, MountainCar::new)?,
-            "acrobot" => run(&settings, episodes, sets, Acrobot::new)?,
-            "cliffwalking" => run(&settings, episodes, sets, CliffWalking::new)?,
-            "frozenlake" => run(&settings, episodes, sets, FrozenLake::new)?,
-            "navigation" => run(&settings, episodes, sets, Navigation::new)?,
+        let (cmp, loops) = match task {
+            "cartpole" => finish(run(&settings, episodes, sets, CartPole::new)?, &settings, args.loops)?,
+            "mountaincar" => finish(run(&settings, episodes, sets, MountainCar::new)?, &settings, args.loops)?,
+            "acrobot" => finish(run(&settings, episodes, sets, Acrobot::new)?, &settings, args.loops)?,
+            "cliffwalking" => finish(
+                run(&settings, episodes, sets, CliffWalking::new)?,
+                &settings,
+                args.loops,
+            )?,
+            "frozenlake" => finish(run(&settings, episodes, sets, FrozenLake::new)?, &settings, args.loops)?,
+            "navigation" => finish(run(&settings, episodes, sets, Navigation::new)?, &settings, args.loops)?,
             "physics" => {
                 // The default job's task (observation, odometry, shaping,
                 // static opponents) and its rules' discount, with the
@@ -227,7 +291,7 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 let job = PhysicsJob::default();
                 let cfg = job.physics()?;
                 let potential = job.potential(&cfg)?;
-                compare(
+                let cmp = compare(
                     &settings,
                     |_| PhysicsFootball::new(cfg).map_err(|e| e.to_string()),
                     |m, seed| {
@@ -241,19 +305,19 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                         rc.potential = potential.clone();
                         Ok(rc)
                     },
-                )?
+                )?;
+                finish((cmp, PhysicsFootball::new(cfg)?), &settings, args.loops)?
             }
             "grid" => {
                 settings.methods.retain(|m| *m != Method::Sarsa);
-                run(&settings, episodes, sets, || {
-                    GridFootball::with_opponents(Opponents::Midfielder)
-                })?
+                let grid = || GridFootball::with_opponents(Opponents::Midfielder);
+                finish(run(&settings, episodes, sets, grid)?, &settings, args.loops)?
             }
             other => return Err(format!("unknown task `{other}`").into()),
         };
         // Each task's table, curves and size-against-return picture.
         cmp.write(&out.join(task))?;
-        let s = summary(task, &cmp);
+        let s = summary(task, &cmp) + &loops;
         println!("{s}");
         report.push_str(&s);
         report.push('\n');

@@ -422,6 +422,7 @@ fn suite_example_quick_mode() {
         "--label",
         "smoke",
         "--quiet",
+        "--loops",
     ];
     run_example_in("suite", &args, &dir);
     let out = dir.join("out/suite/smoke");
@@ -431,6 +432,28 @@ fn suite_example_quick_mode() {
         "{summary}"
     );
     assert!(!summary.contains("NaN"), "one seed has no interval: {summary}");
+    // Each task's frozen greedy endings: one row per run, the episodes
+    // sorted into successes, failures and time-outs.
+    assert_eq!(
+        summary.matches("frozen greedy endings, 100 episodes per run").count(),
+        2,
+        "{summary}"
+    );
+    let rows: Vec<&str> = summary
+        .lines()
+        .filter(|l| l.starts_with("| sarsa | 1 |") || l.starts_with("| sands | 1 |"))
+        .collect();
+    assert_eq!(rows.len(), 4, "{summary}");
+    for row in rows {
+        let cells: Vec<usize> = row
+            .split('|')
+            .skip(3)
+            .take(4)
+            .map(|c| c.trim().parse().unwrap())
+            .collect();
+        assert_eq!(cells[0] + cells[1] + cells[2], 100, "{row}");
+        assert!(cells[3] <= cells[2], "loops are time-outs: {row}");
+    }
     for task in ["cartpole", "cliffwalking"] {
         assert!(summary.contains(&format!("## {task}\n")), "{summary}");
         assert!(out.join(format!("{task}.jsonl")).exists(), "{task}: runs recorded");

@@ -14,6 +14,8 @@
 //! - [`compare`]: any environment's benchmark against flat SARSA, paired
 //!   by seed, sharded, merged and resumed; its table, summary and plots
 //!   (learning curves, frozen greedy score against size).
+//! - [`loops`]: how a frozen policy's greedy episodes end, and the
+//!   loops among its time-outs.
 //! - [`modes`]: the act modes a run's final policy is evaluated in, and
 //!   the softmax temperature of a run in units of its Q-values.
 //! - [`overrides`]: a run configuration changed by dotted paths
@@ -31,6 +33,7 @@ pub mod claims;
 pub mod compare;
 pub mod config;
 pub mod grid;
+pub mod loops;
 pub mod modes;
 pub mod overrides;
 pub mod physics;
