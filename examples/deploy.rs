@@ -1,6 +1,7 @@
 //! Deploy a learned policy: load one against the robot's own spec and drive
 //! the physics robot in its control loop with the loaded policy alone,
-//! printing the goal rate it drove. By default it drives the default job's
+//! printing the goal rate it drove and how the episodes ended (the loops
+//! among the time-outs, `utree_lab::loops`). By default it drives the default job's
 //! SANDS policy (`out/rapier_football/sands_policy.json`, written by
 //! `cargo run --release --example rapier_football`) when that file exists;
 //! `--load FILE` drives another. Without a saved policy, or with `--train`,
@@ -24,6 +25,7 @@ use utree::split::Method;
 use utree::train::run;
 use utree_envs::physics::PhysicsFootball;
 use utree_lab::config::PhysicsJob;
+use utree_lab::loops::endings;
 
 #[derive(Parser)]
 #[command(
@@ -149,6 +151,9 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             std::mem::swap(&mut obs, &mut next);
         }
     }
+    // 5. The same episodes again (the same starts), sorted by how they end:
+    //    a time-out whose observation repeats is a loop the policy cannot leave.
+    let ends = endings(&mut robot, &policy, args.drive, &mut rng_from_seed(args.seed), u32::MAX)?;
     let agree = learned.as_ref().map(|_| agree as f64 / observations.max(1) as f64);
     println!(
         "drove {} episodes with the loaded policy: {goals} goals (goal rate {:.3}), {observations} observations{}",
@@ -159,6 +164,14 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             100.0 * a
         ))
     );
+    println!(
+        "their endings: {} goals, {} terminated otherwise, {} time-outs, {} of them in a loop ({})",
+        ends.successes,
+        ends.failures,
+        ends.time_outs,
+        ends.looped(),
+        ends.describe(&robot.spec().actions, 3)
+    );
     if args.json {
         println!(
             "{}",
@@ -166,6 +179,8 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                 "observations": observations,
                 "agree": agree,
                 "goals": goals,
+                "time_outs": ends.time_outs,
+                "loops": ends.looped(),
                 "episodes": args.drive,
                 "frozen_bytes": learned.as_ref().map(|l| l.1),
                 "checkpoint_bytes": learned.as_ref().map(|l| l.2),

@@ -171,7 +171,7 @@ fn loops_table<E: Env>(cmp: &Comparison, env: &mut E, settings: &Settings) -> Re
             e.failures,
             e.time_outs,
             e.looped(),
-            e.describe(&actions)
+            e.describe(&actions, 3)
         ));
     }
     Ok(s)

@@ -522,3 +522,22 @@ fn the_readme_tables_are_recorded_with_todays_settings() {
     }
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// Deploy trains a little, saves, reloads, drives with the loaded policy
+/// (agreeing with the learner on every action) and sorts the driven
+/// episodes by how they end, on the same starts.
+#[test]
+fn deploy_example_quick_mode() {
+    let out = std::env::temp_dir().join(format!("utree-deploy-{}", std::process::id()));
+    let out_arg = out.to_str().unwrap();
+    let v = example_json(
+        "deploy",
+        &["--train", "--episodes", "5", "--drive", "3", "--json", "--out", out_arg],
+    );
+    let (goals, time_outs, loops) = (v["goals"].as_u64(), v["time_outs"].as_u64(), v["loops"].as_u64());
+    let (goals, time_outs, loops) = (goals.unwrap(), time_outs.unwrap(), loops.unwrap());
+    assert!(goals + time_outs <= 3 && loops <= time_outs, "{v}");
+    assert_eq!(v["agree"].as_f64(), Some(1.0), "{v}");
+    assert!(out.join("policy.json").exists() && out.join("checkpoint.json").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -42,13 +42,15 @@ impl Endings {
         self.loops.values().sum()
     }
 
-    /// The loops as text: `23 x period 2 (turn_left, turn_right)`, most
-    /// frequent first, `-` when there is none.
-    pub fn describe(&self, actions: &[String]) -> String {
+    /// The `most` most frequent loops as text, `23 x period 2 (turn_left,
+    /// turn_right)`, and how many other episodes looped; `-` when none did.
+    pub fn describe(&self, actions: &[String], most: usize) -> String {
         let mut loops: Vec<_> = self.loops.iter().collect();
         loops.sort_by(|a, b| b.1.cmp(a.1).then(a.0.cmp(b.0)));
-        let parts: Vec<String> = loops
+        let others: usize = loops.iter().skip(most).map(|l| l.1).sum();
+        let mut parts: Vec<String> = loops
             .iter()
+            .take(most)
             .map(|((period, cycle), n)| {
                 let names: Vec<&str> = cycle
                     .iter()
@@ -57,6 +59,9 @@ impl Endings {
                 format!("{n} x period {period} ({})", names.join(", "))
             })
             .collect();
+        if others > 0 {
+            parts.push(format!("{others} in other loops"));
+        }
         if parts.is_empty() {
             "-".into()
         } else {
@@ -216,8 +221,9 @@ mod tests {
         assert_eq!(dither.loops, BTreeMap::from([((2, vec![0, 1]), 3)]));
         assert_eq!(dither.looped(), 3);
         let names = spec().actions;
-        assert_eq!(dither.describe(&names), "3 x period 2 (left, right)");
-        assert_eq!(right.describe(&names), "-");
+        assert_eq!(dither.describe(&names, 3), "3 x period 2 (left, right)");
+        assert_eq!(dither.describe(&names, 0), "3 in other loops");
+        assert_eq!(right.describe(&names, 3), "-");
     }
 
     #[test]
