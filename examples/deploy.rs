@@ -25,7 +25,7 @@ use utree::split::Method;
 use utree::train::run;
 use utree_envs::physics::PhysicsFootball;
 use utree_lab::config::PhysicsJob;
-use utree_lab::loops::endings;
+use utree_lab::loops::{Endings, Recent};
 
 #[derive(Parser)]
 #[command(
@@ -131,10 +131,14 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
 
     // 4. The control loop: observe, act, step; the loaded policy alone decides.
     let mut rng = rng_from_seed(args.seed);
+    //    Each episode's last steps are kept to sort it by how it ends: a
+    //    time-out whose observation repeats is a loop the policy cannot leave.
     let (mut obs, mut next) = (Vec::new(), Vec::new());
-    let (mut observations, mut agree, mut goals) = (0u64, 0u64, 0usize);
+    let (mut observations, mut agree) = (0u64, 0u64);
+    let (mut recent, mut ends) = (Recent::default(), Endings::default());
     for _ in 0..args.drive {
         obs.clear();
+        recent.clear();
         robot.reset(&mut rng, &mut obs);
         loop {
             let action = policy.act(&obs)?;
@@ -144,16 +148,15 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
             }
             next.clear();
             let step = robot.step(action, &mut rng, &mut next);
+            recent.push(&obs, action);
             if step.status.is_done() {
-                goals += usize::from(step.success);
+                ends.end(Some(&step), &recent, &next);
                 break;
             }
             std::mem::swap(&mut obs, &mut next);
         }
     }
-    // 5. The same episodes again (the same starts), sorted by how they end:
-    //    a time-out whose observation repeats is a loop the policy cannot leave.
-    let ends = endings(&mut robot, &policy, args.drive, &mut rng_from_seed(args.seed), u32::MAX)?;
+    let goals = ends.successes;
     let agree = learned.as_ref().map(|_| agree as f64 / observations.max(1) as f64);
     println!(
         "drove {} episodes with the loaded policy: {goals} goals (goal rate {:.3}), {observations} observations{}",

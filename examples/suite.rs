@@ -119,28 +119,30 @@ fn run<E: Env + Send>(
     episodes: usize,
     sets: &[String],
     make: impl Fn() -> E + Sync,
-) -> Result<(Comparison, E), String> {
+    loops: bool,
+) -> Result<(Comparison, String), String> {
     let cmp = compare(
         settings,
         |_| Ok(make()),
         |m, seed| apply(&RunConfig::new(m, episodes, seed), sets),
     )?;
-    Ok((cmp, make()))
+    let table = loops_if(loops, &cmp, || Ok(make()), settings)?;
+    Ok((cmp, table))
 }
 
-/// A task's comparison, and with `loops` its [`loops_table`] on `env`
-/// (empty without).
-fn finish<E: Env>(
-    (cmp, mut env): (Comparison, E),
-    settings: &Settings,
+/// With `loops`, the [`loops_table`] of a task's comparison on an env that
+/// `make` builds then; empty without.
+fn loops_if<E: Env>(
     loops: bool,
-) -> Result<(Comparison, String), String> {
-    let table = if loops {
-        loops_table(&cmp, &mut env, settings)?
+    cmp: &Comparison,
+    make: impl FnOnce() -> Result<E, String>,
+    settings: &Settings,
+) -> Result<String, String> {
+    if loops {
+        loops_table(cmp, &mut make()?, settings)
     } else {
-        String::new()
-    };
-    Ok((cmp, table))
+        Ok(String::new())
+    }
 }
 
 /// How each run's frozen greedy episodes end on `env` (as many as the
@@ -273,16 +275,12 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let sets = &sets;
         let (cmp, loops) = match task {
-            "cartpole" => finish(run(&settings, episodes, sets, CartPole::new)?, &settings, args.loops)?,
-            "mountaincar" => finish(run(&settings, episodes, sets, MountainCar::new)?, &settings, args.loops)?,
-            "acrobot" => finish(run(&settings, episodes, sets, Acrobot::new)?, &settings, args.loops)?,
-            "cliffwalking" => finish(
-                run(&settings, episodes, sets, CliffWalking::new)?,
-                &settings,
-                args.loops,
-            )?,
-            "frozenlake" => finish(run(&settings, episodes, sets, FrozenLake::new)?, &settings, args.loops)?,
-            "navigation" => finish(run(&settings, episodes, sets, Navigation::new)?, &settings, args.loops)?,
+            "cartpole" => run(&settings, episodes, sets, CartPole::new, args.loops)?,
+            "mountaincar" => run(&settings, episodes, sets, MountainCar::new, args.loops)?,
+            "acrobot" => run(&settings, episodes, sets, Acrobot::new, args.loops)?,
+            "cliffwalking" => run(&settings, episodes, sets, CliffWalking::new, args.loops)?,
+            "frozenlake" => run(&settings, episodes, sets, FrozenLake::new, args.loops)?,
+            "navigation" => run(&settings, episodes, sets, Navigation::new, args.loops)?,
             "physics" => {
                 // The default job's task (observation, odometry, shaping,
                 // static opponents) and its rules' discount, with the
@@ -306,12 +304,18 @@ fn real_main() -> Result<(), Box<dyn std::error::Error>> {
                         Ok(rc)
                     },
                 )?;
-                finish((cmp, PhysicsFootball::new(cfg)?), &settings, args.loops)?
+                let loops = loops_if(
+                    args.loops,
+                    &cmp,
+                    || PhysicsFootball::new(cfg).map_err(|e| e.to_string()),
+                    &settings,
+                )?;
+                (cmp, loops)
             }
             "grid" => {
                 settings.methods.retain(|m| *m != Method::Sarsa);
                 let grid = || GridFootball::with_opponents(Opponents::Midfielder);
-                finish(run(&settings, episodes, sets, grid)?, &settings, args.loops)?
+                run(&settings, episodes, sets, grid, args.loops)?
             }
             other => return Err(format!("unknown task `{other}`").into()),
         };

@@ -3,13 +3,14 @@
 //! A deterministic policy on a deterministic task that meets an
 //! observation it met a few steps before repeats the steps between them
 //! until the episode is cut. [`endings`] plays a policy greedily and sorts
-//! its episodes into successes, other terminations and time-outs; a
+//! its episodes (a control loop of its own feeds [`Recent`] and
+//! [`Endings::end`] instead) into successes, other terminations and time-outs; a
 //! time-out whose last observation repeats one of the [`WINDOW`] before it
 //! is a loop, counted by its period and the actions it repeats. On a
 //! stochastic task (FrozenLake's slips) a repeat need not be a loop: the
 //! count is then one of repeats.
 
-use crate::api::{Env, Policy, Rng, Status};
+use crate::api::{Env, Policy, Rng, Status, Step};
 use std::collections::{BTreeMap, VecDeque};
 
 /// How many steps back a time-out's last observation is looked for.
@@ -24,7 +25,7 @@ const SAME: f64 = 1e-9;
 pub struct Endings {
     /// Episodes played.
     pub episodes: usize,
-    /// Episodes that reached the task's goal ([`Step::success`](crate::api::Step)).
+    /// Episodes that reached the task's goal ([`Step::success`]).
     pub successes: usize,
     /// Episodes that terminated without it (a crash, a fall, the cliff).
     pub failures: usize,
@@ -70,6 +71,70 @@ impl Endings {
     }
 }
 
+/// The last [`WINDOW`] + 1 observations of an episode and the action taken
+/// in each: what a control loop feeds step by step ([`Recent::push`]) so that
+/// [`Endings::end`] can tell at the episode's end whether it was a loop.
+#[derive(Debug, Clone, Default)]
+pub struct Recent {
+    steps: VecDeque<(Vec<f64>, usize)>,
+}
+
+impl Recent {
+    /// Forget the episode (call at every reset).
+    pub fn clear(&mut self) {
+        self.steps.clear();
+    }
+
+    /// Record that `action` was taken on `obs`. The oldest entry's buffer
+    /// is reused: no allocation per step once the window is full.
+    pub fn push(&mut self, obs: &[f64], action: usize) {
+        let mut slot = if self.steps.len() > WINDOW {
+            self.steps.pop_front().unwrap_or_default()
+        } else {
+            (Vec::new(), 0)
+        };
+        slot.0.clear();
+        slot.0.extend_from_slice(obs);
+        slot.1 = action;
+        self.steps.push_back(slot);
+    }
+
+    /// The loop `last` closes: the smallest period `p` such that the
+    /// observation `p` steps back is `last`, with the `p` actions since,
+    /// from their smallest rotation.
+    fn cycle(&self, last: &[f64]) -> Option<(usize, Vec<usize>)> {
+        let same = |a: &[f64]| a.len() == last.len() && a.iter().zip(last).all(|(x, y)| (x - y).abs() <= SAME);
+        let n = self.steps.len();
+        let period = (1..=n.min(WINDOW)).find(|&p| same(&self.steps[n - p].0))?;
+        let actions: Vec<usize> = self.steps.iter().skip(n - period).map(|r| r.1).collect();
+        let smallest = (0..period)
+            .map(|k| actions[k..].iter().chain(&actions[..k]).copied().collect::<Vec<_>>())
+            .min()?;
+        Some((period, smallest))
+    }
+}
+
+impl Endings {
+    /// Count one finished episode: `last` is its final step, or `None` when
+    /// a step cap cut it; `recent` its steps and `last_obs` the observation
+    /// after the final one.
+    pub fn end(&mut self, last: Option<&Step>, recent: &Recent, last_obs: &[f64]) {
+        self.episodes += 1;
+        let status = last.map_or(Status::Truncated, |s| s.status);
+        if last.is_some_and(|s| s.success) {
+            self.successes += 1;
+        } else if status == Status::Terminated {
+            self.failures += 1;
+        }
+        if status == Status::Truncated {
+            self.time_outs += 1;
+            if let Some(cycle) = recent.cycle(last_obs) {
+                *self.loops.entry(cycle).or_insert(0) += 1;
+            }
+        }
+    }
+}
+
 /// Play `policy` greedily for `episodes` episodes, starts drawn from
 /// `env_rng`, each cut after `max_steps` steps at the latest.
 pub fn endings<E: Env + ?Sized, P: Policy + ?Sized>(
@@ -79,71 +144,34 @@ pub fn endings<E: Env + ?Sized, P: Policy + ?Sized>(
     env_rng: &mut Rng,
     max_steps: u32,
 ) -> utree::Result<Endings> {
-    let mut out = Endings {
-        episodes,
-        ..Endings::default()
-    };
-    // The last WINDOW + 1 observations and the action taken in each.
-    let mut recent: VecDeque<(Vec<f64>, usize)> = VecDeque::with_capacity(WINDOW + 2);
+    let mut out = Endings::default();
+    let mut recent = Recent::default();
     let (mut obs, mut next) = (Vec::new(), Vec::new());
     for _ in 0..episodes {
         recent.clear();
         obs.clear();
         env.reset(env_rng, &mut obs);
-        let mut cut = true;
+        let mut last = None;
         for _ in 0..max_steps {
             let action = policy.act(&obs)?;
             next.clear();
             let step = env.step(action, env_rng, &mut next);
-            // The oldest entry's buffer is reused: no allocation per step
-            // once the window is full.
-            let mut slot = match recent.len() > WINDOW {
-                true => recent.pop_front().unwrap_or_default(),
-                false => (Vec::new(), 0),
-            };
-            slot.0.clear();
-            slot.0.extend_from_slice(&obs);
-            slot.1 = action;
-            recent.push_back(slot);
+            recent.push(&obs, action);
             std::mem::swap(&mut obs, &mut next);
-            if step.success {
-                out.successes += 1;
-            } else if step.status == Status::Terminated {
-                out.failures += 1;
-            }
-            if step.success || step.status != Status::Running {
-                cut = step.status == Status::Truncated;
+            if step.success || step.status.is_done() {
+                last = Some(step);
                 break;
             }
         }
-        if cut {
-            out.time_outs += 1;
-            if let Some(cycle) = cycle(&recent, &obs) {
-                *out.loops.entry(cycle).or_insert(0) += 1;
-            }
-        }
+        out.end(last.as_ref(), &recent, &obs);
     }
     Ok(out)
-}
-
-/// The loop `last` closes: the smallest period `p` such that the
-/// observation `p` steps back is `last`, with the `p` actions since, from
-/// their smallest rotation.
-fn cycle(recent: &VecDeque<(Vec<f64>, usize)>, last: &[f64]) -> Option<(usize, Vec<usize>)> {
-    let same = |a: &[f64]| a.len() == last.len() && a.iter().zip(last).all(|(x, y)| (x - y).abs() <= SAME);
-    let n = recent.len();
-    let period = (1..=n.min(WINDOW)).find(|&p| same(&recent[n - p].0))?;
-    let actions: Vec<usize> = recent.iter().skip(n - period).map(|r| r.1).collect();
-    let smallest = (0..period)
-        .map(|k| actions[k..].iter().chain(&actions[..k]).copied().collect::<Vec<_>>())
-        .min()?;
-    Some((period, smallest))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::api::{rng_from_seed, EnvSpec, Step};
+    use crate::api::{rng_from_seed, EnvSpec};
     use utree::env::Feature;
 
     /// A deterministic corridor of cells `0..=4` from cell 2: action 0

@@ -449,15 +449,22 @@ impl Agent for Cqi {
         self.reward_scale = self.reward_scale.max(step.reward.abs());
         self.steps += 1;
         self.visit(leaf);
+        let next_leaf = self.tree.lookup(next_obs);
         let next_max = if step.status == Status::Terminated {
             0.0
         } else {
-            self.tree.max_q(self.tree.lookup(next_obs))
+            self.tree.max_q(next_leaf)
         };
         // A failed split (never for a learning tree's own candidates) keeps
         // the tree as it was.
+        let splits = self.splits;
         let _ = self.learn(leaf, obs, action, step.reward, next_max);
-        self.cur_leaf = self.tree.lookup(next_obs);
+        // Only a split can have moved the next observation to another leaf.
+        self.cur_leaf = if self.splits == splits {
+            next_leaf
+        } else {
+            self.tree.lookup(next_obs)
+        };
         let next = self.choose(rng);
         if !self.traces.is_empty() && self.tree.q(self.cur_leaf)[next] < self.tree.max_q(self.cur_leaf) {
             // Watkins's cut: what follows an exploratory action (one not

@@ -100,52 +100,22 @@ fn utility_is_the_visit_weighted_gain_over_the_leafs_greedy_action() {
     assert_eq!(c.utility(2, 1), 0.75 * 2.0);
 }
 
+/// A change of one parameter.
+type Setter = fn(&mut CqiParams);
+
 #[test]
 fn bad_parameters_are_refused_with_their_name() {
-    for (p, name) in [
-        (
-            CqiParams {
-                visit_decay: 1.0,
-                ..CqiParams::default()
-            },
-            "visit_decay",
-        ),
-        (
-            CqiParams {
-                bar_reset: 0.0,
-                ..CqiParams::default()
-            },
-            "bar_reset",
-        ),
-        (
-            CqiParams {
-                bar_decay: 0.0,
-                ..CqiParams::default()
-            },
-            "bar_decay",
-        ),
-        (
-            CqiParams {
-                splits_per_feature: 0,
-                ..CqiParams::default()
-            },
-            "splits_per_feature",
-        ),
-        (
-            CqiParams {
-                reservoir: 1,
-                ..CqiParams::default()
-            },
-            "reservoir",
-        ),
-        (
-            CqiParams {
-                lambda: 1.5,
-                ..CqiParams::default()
-            },
-            "lambda",
-        ),
-    ] {
+    let cases: [(Setter, &str); 6] = [
+        (|p| p.visit_decay = 1.0, "visit_decay"),
+        (|p| p.bar_reset = 0.0, "bar_reset"),
+        (|p| p.bar_decay = 0.0, "bar_decay"),
+        (|p| p.splits_per_feature = 0, "splits_per_feature"),
+        (|p| p.reservoir = 1, "reservoir"),
+        (|p| p.lambda = 1.5, "lambda"),
+    ];
+    for (set, name) in cases {
+        let mut p = CqiParams::default();
+        set(&mut p);
         let e = p.check().unwrap_err().to_string();
         assert!(e.contains(name), "{e}");
     }
